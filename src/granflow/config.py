@@ -1,0 +1,327 @@
+"""Typed, validated configuration: the one place every parameter of granflow lives.
+
+Every value carries a unit (``json_schema_extra={"unit": ...}``) and an allowed range.
+Configs are TOML; presets (``freefall``, ``vibrated``) ship in ``granflow/presets``.
+Dotted overrides (``vibration.gamma=2.5``) work for any key.
+
+Defaults are the paper's (SPEC §2). Lengths the user gives are in ball diameters D unless
+the key says ``_mm``; times in seconds; accelerations in g.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from .errors import GranflowError
+
+G_SI = 9.81  # m/s^2, standard gravity used for unit conversion
+
+
+class ConfigError(GranflowError, ValueError):
+    """A user-facing configuration error; its message is one line naming key, value, range."""
+
+
+def q(default: Any, unit: str, description: str = "", **ranges: Any) -> Any:
+    """A field with a unit and a validated range (pydantic ``ge/gt/le/lt``)."""
+    return Field(default, description=description, json_schema_extra={"unit": unit}, **ranges)
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+class Cell(_Section):
+    """The experimental cell and the balls (SPEC §2)."""
+
+    diameter_mm: float = q(3.175, "mm", "ball diameter D", gt=0.01, le=1000.0)
+    width: float = q(17.5, "D", "cell width", ge=2.0, le=1000.0)
+    height: float = q(20.0, "D", "cell height (floor to lid)", ge=2.0, le=1000.0)
+    n_balls: int = q(85, "1", "number of balls N (paper: 51-117)", ge=1, le=100000)
+    g: float = q(G_SI, "m/s^2", "gravitational acceleration", gt=0.0, le=1000.0)
+
+    @property
+    def t0(self) -> float:
+        """Time unit sqrt(D/g) [s]."""
+        return math.sqrt(self.diameter_mm * 1e-3 / self.g)
+
+
+class Material(_Section):
+    """Collisional closures of the kinetic theory (SPEC §3)."""
+
+    e0: float = q(0.7, "1", "restitution coefficient at T >= T0", gt=0.0, le=1.0)
+    T0: float = q(1.0, "g*D", "temperature above which e = e0", gt=0.0, le=1e6)
+    e_exponent: float = q(0.1, "1", "exponent of e(T) = 1-(1-e0)(T/T0)^x", ge=0.0, le=2.0)
+    l0: float = q(20.0, "D", "transport cutoff mean free path; nu0 = 1/(6 sqrt2 l0)", gt=0.0, le=1e6)
+    nu_f: float = q(0.69, "1", "freezing volume fraction of the Torquato g(nu)", gt=0.1, lt=0.9)
+    nu_c: float = q(0.82, "1", "random close packing of the Torquato g(nu)", gt=0.1, lt=0.9069)
+
+    @property
+    def nu0(self) -> float:
+        """Low-density transport cutoff volume fraction [1]."""
+        return 1.0 / (6.0 * math.sqrt(2.0) * self.l0)
+
+
+class Wall(_Section):
+    """Jenkins (1992) flat-wall conditions, both walls (SPEC §4)."""
+
+    e_w: float = q(0.5, "1", "wall restitution", ge=0.0, le=1.0)
+    mu_w: float = q(0.0, "1", "wall friction (0: free slip)", ge=0.0, le=10.0)
+    energy_constant: float = q(
+        4.0 * math.sqrt(2.0) / (3.0 * math.pi), "1",
+        "C in the wall energy flux C(1-e_w)sqrt(T)p_w", ge=0.0, le=10.0,
+    )
+
+
+class Grid(_Section):
+    """The continuum grid: nx columns (periodic), nz nodes wall to wall."""
+
+    nx: int = q(5, "1", "columns in x (periodic)", ge=1, le=4096)
+    nz: int = q(161, "1", "nodes in z, wall to wall", ge=9, le=20001)
+
+
+class Solver(_Section):
+    """Time stepping and the dense-limit treatment (SPEC §3, §5)."""
+
+    cfl: float = q(0.4, "1", "acoustic/advective Courant number", gt=0.0, le=1.0)
+    accel_c: float = q(0.25, "1", "c in dt <= c sqrt(dz/|a|max)", gt=0.0, le=2.0)
+    dt_min: float = q(1e-9, "s", "smallest time step before the run stops", gt=0.0, le=1.0)
+    dt_max: float = q(2e-4, "s", "largest time step", gt=0.0, le=1.0)
+    nu_max: float = q(0.80, "1", "dense cap: nu is kept below this (< nu_c)", gt=0.1, lt=0.9)
+    T_floor: float = q(1e-6, "g*D", "temperature floor (energy added is reported)", gt=0.0, le=1.0)
+    checkpoint_seconds: float = q(60.0, "s (wall)", "checkpoint interval", gt=0.0, le=1e6)
+
+
+class FreeFall(_Section):
+    """Free fall from the lid (SPEC §6); time zero is the flip of gravity."""
+
+    pack_time: float = q(0.15, "s", "gravity up at full strength, packs against the lid", ge=0.0, le=100.0)
+    ramp_time: float = q(0.15, "s", "slow ramp of |g| to zero", ge=0.0, le=100.0)
+    fall_time: float = q(0.25, "s", "time after the flip", gt=0.0, le=100.0)
+    flux_line_depth: float = q(5.0, "D", "flux line below the lid", gt=0.0, le=1000.0)
+    output_rate: float = q(840.0, "Hz", "output frames per second", gt=0.0, le=1e6)
+
+
+class Vibration(_Section):
+    """The vibrated plate (SPEC §6): half-sine z_b = A max(0, sin 2 pi f t)."""
+
+    gamma: float = q(3.0, "1", "Gamma = A (2 pi f)^2 / g", gt=0.0, le=100.0)
+    frequency: float = q(10.0, "Hz", "drive frequency f", gt=0.0, le=10000.0)
+    cycles: int = q(8, "1", "cycles simulated (the last is reported)", ge=1, le=100000)
+    sample_rate: float = q(840.0, "Hz", "position sampling rate (camera)", gt=0.0, le=1e7)
+    smoothing: float = q(5e-3, "s", "top-hat width applied to the acceleration", ge=0.0, le=1.0)
+    noise_mm: float = q(0.0, "mm", "rms noise added to the sampled position", ge=0.0, le=100.0)
+    noise_seed: int = q(0, "1", "seed of the position noise", ge=0)
+    trajectory_csv: str | None = Field(
+        None, description="measured plate trajectory CSV (time [s], position [mm])",
+        json_schema_extra={"unit": "path"},
+    )
+    output_rate: float = q(840.0, "Hz", "output frames per second", gt=0.0, le=1e6)
+
+
+class Analysis(_Section):
+    """Experiment analysis and flight timing (SPEC §7, §8)."""
+
+    pixels_per_diameter: int = q(20, "1/D", "raster resolution", ge=2, le=200)
+    average_diameters: float = q(2.0, "D", "mask-preserving average width", ge=0.0, le=100.0)
+    phase_bins: int = q(40, "1", "phase bins per cycle (vibrated)", ge=2, le=10000)
+    time_bin: float = q(1.0 / 840.0, "s", "time bin (free fall)", gt=0.0, le=10.0)
+    smoothing: float = q(5e-3, "s", "top-hat width for a_b before timing", ge=0.0, le=1.0)
+    takeoff_threshold: float = q(0.05, "g", "take-off where a_b drops below", ge=-10.0, le=10.0)
+    landing_threshold: float = q(0.25, "g", "landing where a_b next rises above", ge=-10.0, le=10.0)
+
+
+class DEM(_Section):
+    """Particle simulation on LAMMPS (SPEC §9). Steel defaults."""
+
+    youngs_modulus: float = q(193e9, "Pa", "Young's modulus of the balls", gt=1e3, le=1e13)
+    poisson: float = q(0.29, "1", "Poisson ratio", ge=0.0, lt=0.5)
+    density: float = q(7900.0, "kg/m^3", "ball material density", gt=1.0, le=1e5)
+    restitution: float = q(0.9, "1", "ball-ball restitution", gt=0.0, le=1.0)
+    friction: float = q(0.15, "1", "ball-ball friction", ge=0.0, le=10.0)
+    wall_restitution: float = q(0.9, "1", "ball-wall restitution", gt=0.0, le=1.0)
+    wall_friction: float = q(0.15, "1", "ball-wall friction", ge=0.0, le=10.0)
+    glass_drag: float = q(0.0, "1/s", "optional front/back glass dissipation rate (0: off)", ge=0.0, le=1e6)
+    timestep: float = q(0.0, "s", "DEM time step (0: automatic from the contact time)", ge=0.0, le=1e-2)
+    seed: int = q(12345, "1", "master seed; repeat k uses a seed derived from it", ge=0)
+    withdraw_accel: float = q(4.0, "g", "plunger withdrawal acceleration (free fall)", gt=0.0, le=1000.0)
+    settle_time: float = q(0.3, "s", "settling before the drive starts", ge=0.0, le=100.0)
+    fall_time: float = q(0.15, "s", "free fall: time recorded after release", gt=0.0, le=100.0)
+    cycles: int = q(8, "1", "vibrated: drive cycles simulated", ge=1, le=100000)
+    frame_rate: float = q(840.0, "Hz", "camera frame rate of the output", gt=0.0, le=1e7)
+
+
+class RunConfig(_Section):
+    """A complete resolved configuration of one run (continuum or particles)."""
+
+    scenario: Literal["freefall", "vibrated"] = "vibrated"
+    bc: Literal["old", "new"] = "new"
+    cell: Cell = Field(default_factory=Cell)
+    material: Material = Field(default_factory=Material)
+    wall: Wall = Field(default_factory=Wall)
+    grid: Grid = Field(default_factory=Grid)
+    solver: Solver = Field(default_factory=Solver)
+    freefall: FreeFall = Field(default_factory=FreeFall)
+    vibration: Vibration = Field(default_factory=Vibration)
+    analysis: Analysis = Field(default_factory=Analysis)
+    dem: DEM = Field(default_factory=DEM)
+
+    def flat(self) -> dict[str, Any]:
+        """Flattened ``{"section.key": value}`` (None dropped) for NetCDF attributes."""
+        out: dict[str, Any] = {}
+
+        def walk(prefix: str, obj: Any) -> None:
+            for k, v in obj.items():
+                key = f"{prefix}{k}"
+                if isinstance(v, dict):
+                    walk(key + ".", v)
+                elif v is not None:
+                    out[key] = v
+
+        walk("", self.model_dump())
+        return out
+
+
+# --------------------------------------------------------------------------- errors
+
+
+def _range_text(model: type[BaseModel], loc: tuple) -> str:
+    """Allowed range of the field at ``loc`` as text, from its pydantic metadata."""
+    cls: Any = model
+    info = None
+    for part in loc:
+        if not (isinstance(cls, type) and issubclass(cls, BaseModel)) or part not in cls.model_fields:
+            return ""
+        info = cls.model_fields[part]
+        cls = info.annotation
+    if info is None:
+        return ""
+    lo = hi = None
+    lo_s = hi_s = ""
+    for m in info.metadata:
+        for attr, sym in (("ge", ">="), ("gt", ">")):
+            if getattr(m, attr, None) is not None:
+                lo, lo_s = getattr(m, attr), sym
+        for attr, sym in (("le", "<="), ("lt", "<")):
+            if getattr(m, attr, None) is not None:
+                hi, hi_s = getattr(m, attr), sym
+    unit = (info.json_schema_extra or {}).get("unit", "") if isinstance(info.json_schema_extra, dict) else ""
+    parts = []
+    if lo is not None:
+        parts.append(f"{lo_s} {lo}")
+    if hi is not None:
+        parts.append(f"{hi_s} {hi}")
+    if not parts:
+        return ""
+    return "allowed: " + " and ".join(parts) + (f" [{unit}]" if unit and unit != "1" else "")
+
+
+def _format_error(err: ValidationError, model: type[BaseModel] = None) -> str:
+    model = model or RunConfig
+    e = err.errors()[0]
+    loc = tuple(str(p) for p in e["loc"])
+    key = ".".join(loc) or "<config>"
+    if e["type"] == "extra_forbidden":
+        return f"unknown config key '{key}'"
+    value = e.get("input")
+    rng = _range_text(model, loc)
+    msg = e["msg"]
+    if rng:
+        return f"invalid value {key} = {value!r}: {rng}"
+    return f"invalid value {key} = {value!r}: {msg}"
+
+
+# --------------------------------------------------------------------------- loading
+
+
+PRESETS = ("freefall", "vibrated")
+
+
+def _deep_update(base: dict, upd: dict) -> dict:
+    for k, v in upd.items():
+        if isinstance(v, dict) and isinstance(base.get(k), dict):
+            _deep_update(base[k], v)
+        else:
+            base[k] = v
+    return base
+
+
+def _parse_value(text: str) -> Any:
+    """Parse an override value with TOML rules; bare words become strings."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def parse_overrides(items: list[str] | None) -> dict:
+    """``["vibration.gamma=2.5", "bc=old"]`` -> nested dict."""
+    out: dict = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ConfigError(f"override '{item}' must be key=value (e.g. vibration.gamma=2.5)")
+        key, text = item.split("=", 1)
+        key = key.strip()
+        if not key:
+            raise ConfigError(f"override '{item}' has an empty key")
+        node = out
+        parts = key.split(".")
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"override '{item}' conflicts with another override")
+        node[parts[-1]] = _parse_value(text.strip())
+    return out
+
+
+def read_toml(path: str | Path) -> dict:
+    """Read a TOML file into a dict, with one-line errors."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"config file '{p}' not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"config file '{p}' cannot be read: {exc}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file '{p}' is not valid TOML: {exc}") from None
+
+
+def preset_dict(name: str) -> dict:
+    """The TOML dict of a shipped preset."""
+    text = resources.files("granflow").joinpath("presets", f"{name}.toml").read_text()
+    return tomllib.loads(text)
+
+
+def from_dict(data: dict) -> RunConfig:
+    """Validate a nested dict into a RunConfig, raising ConfigError with a one-line message."""
+    try:
+        return RunConfig.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(_format_error(err)) from None
+
+
+def load_config(preset_or_path: str | Path = "vibrated", overrides: list[str] | dict | None = None,
+                **top: Any) -> RunConfig:
+    """Load a preset name or TOML path, apply dotted overrides and top-level keys (e.g. bc)."""
+    name = str(preset_or_path)
+    if name in PRESETS:
+        data = preset_dict(name)
+    else:
+        data = read_toml(name)
+        base = data.pop("base", None)
+        if base is not None:
+            if base not in PRESETS:
+                raise ConfigError(f"invalid value base = {base!r}: allowed: {', '.join(PRESETS)}")
+            data = _deep_update(preset_dict(base), data)
+    upd = overrides if isinstance(overrides, dict) else parse_overrides(overrides)
+    _deep_update(data, upd)
+    _deep_update(data, {k: v for k, v in top.items() if v is not None})
+    return from_dict(data)

@@ -1,0 +1,229 @@
+"""The vibrating plate: the single definition of the drive for continuum and particles.
+
+The lab measured the plate *position* with the camera and took the acceleration from it;
+granflow does exactly the same (SPEC §6): sample the position (840 Hz default, optional
+noise), take the second difference, convolve with a 5 ms top-hat, subtract the mean.
+
+All functions here are plain numpy over SI-ish units: time in s, position in mm,
+acceleration in mm/s^2 unless a name says ``_g``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..config import ConfigError, RunConfig
+
+
+def amplitude_mm(gamma: float, frequency: float, g: float = 9.81) -> float:
+    """Drive amplitude A [mm] from Gamma = A (2 pi f)^2 / g."""
+    return gamma * g / (2.0 * math.pi * frequency) ** 2 * 1e3
+
+
+def half_sine(t: np.ndarray, amplitude: float, frequency: float) -> np.ndarray:
+    """Boundary position z_b = A max(0, sin 2 pi f t) [units of amplitude]."""
+    return amplitude * np.maximum(0.0, np.sin(2.0 * math.pi * frequency * np.asarray(t, float)))
+
+
+def half_sine_velocity(t: np.ndarray, amplitude: float, frequency: float) -> np.ndarray:
+    """Exact velocity of the half-sine [amplitude units / s] (zero while under the floor)."""
+    w = 2.0 * math.pi * frequency
+    s = np.sin(w * np.asarray(t, float))
+    return np.where(s > 0.0, amplitude * w * np.cos(w * np.asarray(t, float)), 0.0)
+
+
+def tophat(signal: np.ndarray, dt: float, width: float, periodic: bool) -> np.ndarray:
+    """Convolve a uniformly sampled signal with a centred top-hat of ``width`` seconds.
+
+    The top-hat is exact for non-integer widths (end samples weighted fractionally) and
+    normalised, so the integral of the signal (the velocity jump of an impulse) is kept.
+    """
+    if width <= 0.0:
+        return signal.copy()
+    half = 0.5 * width / dt  # half width in samples
+    m = int(math.floor(half + 0.5))
+    offs = np.arange(-m, m + 1)
+    w = np.clip(half + 0.5 - np.abs(offs), 0.0, 1.0)
+    w /= w.sum()
+    if periodic:
+        out = np.zeros_like(signal)
+        for o, wi in zip(offs, w):
+            out += wi * np.roll(signal, -o)
+        return out
+    padded = np.pad(signal, m, mode="edge")
+    return np.convolve(padded, w[::-1], mode="valid")
+
+
+def acceleration_from_position(z: np.ndarray, rate: float, smoothing: float,
+                               periodic: bool) -> np.ndarray:
+    """Lab recipe: second difference of sampled position, top-hat, mean removed [mm/s^2]."""
+    z = np.asarray(z, float)
+    dt = 1.0 / rate
+    if periodic:
+        a = (np.roll(z, -1) - 2.0 * z + np.roll(z, 1)) / dt**2
+    else:
+        a = np.empty_like(z)
+        a[1:-1] = (z[2:] - 2.0 * z[1:-1] + z[:-2]) / dt**2
+        a[0], a[-1] = a[1], a[-2]
+    a = tophat(a, dt, smoothing, periodic)
+    return a - a.mean()
+
+
+def read_trajectory_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """Read a measured plate trajectory CSV: columns time [s], position [mm].
+
+    A header line is allowed. Times must be finite and strictly increasing, at least 8 rows.
+    """
+    p = Path(path)
+    try:
+        raw = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"vibration.trajectory_csv = '{p}': file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"vibration.trajectory_csv = '{p}': cannot be read ({exc})") from None
+    rows = []
+    for lineno, line in enumerate(raw.splitlines(), 1):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        parts = [x.strip() for x in s.replace(";", ",").split(",")]
+        if len(parts) < 2:
+            parts = s.split()
+        try:
+            t, z = float(parts[0]), float(parts[1])
+        except (ValueError, IndexError):
+            if not rows and lineno == 1:
+                continue  # header
+            raise ConfigError(
+                f"vibration.trajectory_csv = '{p}': line {lineno} is not 'time, position' numbers"
+            ) from None
+        rows.append((t, z))
+    if len(rows) < 8:
+        raise ConfigError(f"vibration.trajectory_csv = '{p}': needs at least 8 rows, has {len(rows)}")
+    arr = np.asarray(rows)
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError(f"vibration.trajectory_csv = '{p}': contains non-finite values")
+    if np.any(np.diff(arr[:, 0]) <= 0):
+        raise ConfigError(f"vibration.trajectory_csv = '{p}': time must be strictly increasing")
+    return arr[:, 0], arr[:, 1]
+
+
+def write_trajectory_csv(path: str | Path, t: np.ndarray, z: np.ndarray) -> None:
+    """Write a plate trajectory CSV (time [s], position [mm]) atomically."""
+    p = Path(path)
+    tmp = p.with_name(p.name + ".tmp")
+    with open(tmp, "w", encoding="utf-8") as fh:
+        fh.write("time_s,position_mm\n")
+        for ti, zi in zip(t, z):
+            fh.write(f"{ti:.9g},{zi:.9g}\n")
+    tmp.replace(p)
+
+
+@dataclass
+class PlateDrive:
+    """A plate trajectory and the acceleration the lab would infer from it.
+
+    ``t``, ``z`` are the (sampled) position [s, mm]; ``a`` the processed acceleration
+    [mm/s^2] on the same samples. ``period`` is set for a periodic (synthesised) drive, in
+    which case the samples cover exactly one period and evaluation wraps.
+    """
+
+    t: np.ndarray
+    z: np.ndarray
+    a: np.ndarray
+    period: float | None
+    amplitude: float  # mm
+    frequency: float  # Hz
+    g_mm: float  # mm/s^2
+
+    # -- evaluation ----------------------------------------------------------------
+    def _wrap(self, t: np.ndarray | float) -> np.ndarray:
+        t = np.asarray(t, float)
+        if self.period is not None:
+            return np.mod(t, self.period)
+        if np.any(t < self.t[0] - 1e-12) or np.any(t > self.t[-1] + 1e-12):
+            raise ConfigError(
+                f"vibration.trajectory_csv covers {self.t[0]:.4g}-{self.t[-1]:.4g} s, "
+                f"the run needs up to {float(np.max(t)):.4g} s"
+            )
+        return t
+
+    def _interp(self, t: np.ndarray | float, y: np.ndarray) -> np.ndarray:
+        tw = self._wrap(t)
+        if self.period is not None:
+            tt = np.append(self.t, self.period)
+            yy = np.append(y, y[0])
+            return np.interp(tw, tt, yy)
+        return np.interp(tw, self.t, y)
+
+    def position(self, t):
+        """Plate position [mm] at time t [s] (linear interpolation of the samples)."""
+        return self._interp(t, self.z)
+
+    def true_position(self, t):
+        """Noise-free trajectory [mm]: the analytic half-sine, or the measured samples."""
+        if self.period is not None:
+            return half_sine(np.asarray(t, float), self.amplitude, self.frequency)
+        return self.position(t)
+
+    def acceleration(self, t):
+        """Processed plate acceleration [mm/s^2] at time t [s]."""
+        return self._interp(t, self.a)
+
+    def acceleration_g(self, t):
+        """Processed plate acceleration in units of g."""
+        return self.acceleration(t) / self.g_mm
+
+    @property
+    def duration(self) -> float:
+        return self.period if self.period is not None else float(self.t[-1] - self.t[0])
+
+    def gamma_estimate(self) -> float:
+        """Gamma recovered from the position samples: A_measured (2 pi f)^2 / g."""
+        amp = float(np.max(self.z) - np.min(self.z))
+        return amp * (2.0 * math.pi * self.frequency) ** 2 / self.g_mm
+
+
+def synthesised_drive(gamma: float, frequency: float, sample_rate: float = 840.0,
+                      smoothing: float = 5e-3, noise_mm: float = 0.0, seed: int = 0,
+                      g: float = 9.81) -> PlateDrive:
+    """The half-sine sampled over one period at ``sample_rate`` and processed as in the lab."""
+    n = max(8, int(round(sample_rate / frequency)))
+    dt = 1.0 / (n * frequency)  # an exact number of samples per period
+    t = np.arange(n) * dt
+    amp = amplitude_mm(gamma, frequency, g)
+    z = half_sine(t, amp, frequency)
+    if noise_mm > 0:
+        z = z + np.random.default_rng(seed).normal(0.0, noise_mm, n)
+    a = acceleration_from_position(z, 1.0 / dt, smoothing, periodic=True)
+    return PlateDrive(t, z, a, 1.0 / frequency, amp, frequency, g * 1e3)
+
+
+def measured_drive(path: str | Path, frequency: float, sample_rate: float | None = None,
+                   smoothing: float = 5e-3, noise_mm: float = 0.0, seed: int = 0,
+                   g: float = 9.81) -> PlateDrive:
+    """A user-measured trajectory, resampled uniformly (at ``sample_rate`` if given)."""
+    t_raw, z_raw = read_trajectory_csv(path)
+    rate = sample_rate or 1.0 / float(np.median(np.diff(t_raw)))
+    n = int(math.floor((t_raw[-1] - t_raw[0]) * rate)) + 1
+    t = t_raw[0] + np.arange(n) / rate
+    z = np.interp(t, t_raw, z_raw)
+    if noise_mm > 0:
+        z = z + np.random.default_rng(seed).normal(0.0, noise_mm, n)
+    a = acceleration_from_position(z, rate, smoothing, periodic=False)
+    amp = 0.5 * float(np.max(z) - np.min(z))
+    return PlateDrive(t - t[0], z, a, None, 2 * amp, frequency, g * 1e3)
+
+
+def drive_from_config(cfg: RunConfig) -> PlateDrive:
+    """The plate drive a config describes (synthesised half-sine or measured CSV)."""
+    v = cfg.vibration
+    if v.trajectory_csv:
+        return measured_drive(v.trajectory_csv, v.frequency, v.sample_rate, v.smoothing,
+                              v.noise_mm, v.noise_seed, cfg.cell.g)
+    return synthesised_drive(v.gamma, v.frequency, v.sample_rate, v.smoothing,
+                             v.noise_mm, v.noise_seed, cfg.cell.g)

@@ -1,0 +1,121 @@
+"""The tracks format (SPEC §10): one row per particle per frame, real or simulated.
+
+Columns ``frame`` (int), ``particle`` (int), ``x``, ``z`` [mm, lab frame, z up from the
+container floor, x from the left wall]; optional ``vx``, ``vz`` [mm/s]. Per-frame data
+(``z_plate`` [mm], wall forces) live in a second table, one row per frame. Metadata live in
+the Parquet key-value store and in a JSON sidecar ``NAME.json`` (the sidecar wins).
+
+Files: ``NAME.parquet`` (tracks), ``NAME.frames.parquet`` (per-frame), ``NAME.json``.
+CSV works the same way (``NAME.csv``, ``NAME.frames.csv``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+REQUIRED_COLUMNS = ("frame", "particle", "x", "z")
+
+
+@dataclass
+class TracksMeta:
+    """Metadata of a tracks file (units in the names' docs)."""
+
+    frame_rate: float = 840.0  # Hz
+    diameter: float = 3.175  # mm
+    cell_width: float = 17.5 * 3.175  # mm
+    cell_height: float = 20.0 * 3.175  # mm
+    scenario: str = "vibrated"  # "freefall" or "vibrated"
+    frequency: float | None = None  # Hz, vibrated
+    gamma: float | None = None  # 1, vibrated
+    length_unit: str = "mm"  # "mm" or "D"
+    release_frame: int | None = None  # free fall: frame of the release (time zero)
+    extra: dict = field(default_factory=dict)  # anything else (seed, engine, config, ...)
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self), indent=1, sort_keys=True, default=str)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "TracksMeta":
+        known = {k: d[k] for k in cls.__dataclass_fields__ if k in d}
+        extra = dict(known.pop("extra", {}) or {})
+        extra.update({k: v for k, v in d.items() if k not in cls.__dataclass_fields__})
+        return cls(**known, extra=extra)
+
+
+def _stem(path: Path) -> Path:
+    name = path.name
+    for suf in (".parquet", ".csv"):
+        if name.endswith(suf):
+            return path.with_name(name[: -len(suf)])
+    return path
+
+
+def _atomic_write(path: Path, writer) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        writer(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_tracks(path: str | Path, tracks: pd.DataFrame, meta: TracksMeta,
+                 frames: pd.DataFrame | None = None) -> Path:
+    """Write tracks (+ per-frame table, + JSON sidecar) atomically; format from the suffix."""
+    path = Path(path)
+    stem = _stem(path)
+    csv = path.suffix == ".csv"
+    suffix = ".csv" if csv else ".parquet"
+    main = stem.with_name(stem.name + suffix)
+    tracks = tracks.reset_index(drop=True)
+    mj = meta.to_json()
+
+    def put(df: pd.DataFrame, target: Path) -> None:
+        if csv:
+            _atomic_write(target, lambda p: df.to_csv(p, index=False))
+        else:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            table = pa.Table.from_pandas(df, preserve_index=False)
+            table = table.replace_schema_metadata({**(table.schema.metadata or {}),
+                                                   b"granflow": mj.encode()})
+            _atomic_write(target, lambda p: pq.write_table(table, p))
+
+    if frames is not None:
+        put(frames.reset_index(drop=True), stem.with_name(stem.name + ".frames" + suffix))
+    _atomic_write(stem.with_name(stem.name + ".json"), lambda p: Path(p).write_text(mj))
+    put(tracks, main)  # last: its presence marks a complete write
+    return main
+
+
+def read_tracks(path: str | Path) -> tuple[pd.DataFrame, pd.DataFrame | None, TracksMeta]:
+    """Read tracks, the per-frame table (or None) and metadata. No validation here."""
+    path = Path(path)
+    stem = _stem(path)
+    csv = path.suffix == ".csv"
+    meta_d: dict = {}
+    if csv:
+        tracks = pd.read_csv(path)
+    else:
+        import pyarrow.parquet as pq
+
+        table = pq.read_table(path)
+        md = table.schema.metadata or {}
+        if b"granflow" in md:
+            meta_d.update(json.loads(md[b"granflow"]))
+        tracks = table.to_pandas()
+    side = stem.with_name(stem.name + ".json")
+    if side.exists():
+        meta_d.update(json.loads(side.read_text()))
+    fpath = stem.with_name(stem.name + ".frames" + (".csv" if csv else ".parquet"))
+    frames = None
+    if fpath.exists():
+        frames = pd.read_csv(fpath) if csv else pd.read_parquet(fpath)
+    return tracks, frames, TracksMeta.from_dict(meta_d)
