@@ -1,0 +1,135 @@
+"""Observables shared by continuum and particles (SPEC §7): one definition for both.
+
+Plain numpy functions over uniformly sampled time series.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from .scenarios.plate import tophat as _tophat_signal
+
+
+def tophat(y: np.ndarray, dt: float, width: float) -> np.ndarray:
+    """Centred, normalised top-hat of ``width`` seconds over samples ``dt`` apart (edges held)."""
+    return _tophat_signal(np.asarray(y, float), dt, width, periodic=False)
+
+
+def flight_events(time: np.ndarray, a_b: np.ndarray, period: float, smoothing: float = 5e-3,
+                  takeoff: float = 0.05, landing: float = 0.25, phase0: float = 0.0) -> pd.DataFrame:
+    """Take-off and landing phase per drive cycle from a_b [g] (SPEC §7).
+
+    a_b is smoothed with a ``smoothing`` s top-hat; take-off is where it drops below
+    ``takeoff`` g, landing where it next rises above ``landing`` g (hysteresis). Phase 0 is
+    where the plunger emerges (time ``phase0``). Rows: one per cycle that has a take-off;
+    ``landing_phase`` is measured from the same cycle's start (may exceed 1 if the layer
+    lands in the next cycle), NaN if it never lands in the record. ``flight_fraction`` is
+    (landing - takeoff) phase.
+    """
+    t = np.asarray(time, float)
+    if t.size < 3:
+        return pd.DataFrame(columns=["cycle", "takeoff_phase", "landing_phase", "flight_fraction"])
+    dt = float(np.median(np.diff(t)))
+    a = tophat(np.asarray(a_b, float), dt, smoothing)
+    phase_abs = (t - phase0) / period
+    rows = []
+    airborne = a[0] < takeoff
+    t_off = None
+    for i in range(1, t.size):
+        if not airborne and a[i] < takeoff <= a[i - 1]:
+            f = (a[i - 1] - takeoff) / (a[i - 1] - a[i])
+            t_off = phase_abs[i - 1] + f * (phase_abs[i] - phase_abs[i - 1])
+            airborne = True
+        elif airborne and a[i] > landing >= a[i - 1]:
+            f = (landing - a[i - 1]) / (a[i] - a[i - 1])
+            t_on = phase_abs[i - 1] + f * (phase_abs[i] - phase_abs[i - 1])
+            if t_off is not None:
+                c = math.floor(t_off)
+                rows.append((c, t_off - c, t_on - c, t_on - t_off))
+            airborne = False
+            t_off = None
+    if t_off is not None:
+        c = math.floor(t_off)
+        rows.append((c, t_off - c, float("nan"), float("nan")))
+    return pd.DataFrame(rows, columns=["cycle", "takeoff_phase", "landing_phase", "flight_fraction"])
+
+
+def passage_times(time: np.ndarray, flux: np.ndarray, total: float,
+                  levels: tuple[float, ...] = (0.5, 0.9), t_start: float = 0.0) -> dict[float, float]:
+    """Times [s] at which the fractions ``levels`` of ``total`` particles have crossed the line.
+
+    ``flux`` is particles per second (downward positive), integrated from ``t_start`` with
+    the trapezoid rule; NaN for a level never reached.
+    """
+    t = np.asarray(time, float)
+    j = np.asarray(flux, float)
+    keep = t >= t_start
+    t, j = t[keep], j[keep]
+    out: dict[float, float] = {}
+    if t.size < 2:
+        return {lv: float("nan") for lv in levels}
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (j[1:] + j[:-1]) * np.diff(t))]) / total
+    for lv in levels:
+        idx = np.nonzero(cum >= lv)[0]
+        if idx.size == 0:
+            out[lv] = float("nan")
+            continue
+        k = int(idx[0])
+        if k == 0:
+            out[lv] = float(t[0])
+        else:
+            f = (lv - cum[k - 1]) / (cum[k] - cum[k - 1])
+            out[lv] = float(t[k - 1] + f * (t[k] - t[k - 1]))
+    return out
+
+
+def bouncing_ball_flight(gamma: float, drive=None, frequency: float = 10.0, cycles: int = 60,
+                         g: float = 9.81) -> dict[str, float]:
+    """Completely inelastic bouncing ball on the drive: take-off, landing, flight fraction.
+
+    The ball sticks to the plate on landing and leaves when the plate's acceleration drops
+    below -g. ``drive`` is a PlateDrive (its processed acceleration is used, as the
+    continuum uses it); without it the ideal half-sine of ``gamma`` is used. Integrated
+    until periodic; returns the last cycle's phases.
+    """
+    from .scenarios.plate import synthesised_drive
+
+    if drive is None:
+        drive = synthesised_drive(gamma, frequency, sample_rate=frequency * 2000, smoothing=0.0, g=g)
+    period = 1.0 / drive.frequency
+    n = 4000
+    dt = period / n
+    # plate velocity/position from the processed acceleration (double integration, periodic)
+    ts = np.arange(n * cycles) * dt
+    ap = drive.acceleration(ts) * 1e-3  # m/s^2
+    vp = np.cumsum(ap) * dt
+    vp -= vp[:n].mean()
+    zp = np.cumsum(vp) * dt
+    gg = g
+    on = True
+    zb = vb = 0.0
+    t_off = t_on = float("nan")
+    events: list[tuple[float, float]] = []
+    for i in range(ts.size):
+        if on:
+            zb, vb = zp[i], vp[i]
+            if ap[i] < -gg:
+                on = False
+                t_off = ts[i]
+        else:
+            vb -= gg * dt
+            zb += vb * dt
+            if zb <= zp[i]:
+                on = True
+                t_on = ts[i]
+                events.append((t_off, t_on))
+                zb, vb = zp[i], vp[i]
+    if not events:
+        return {"takeoff_phase": float("nan"), "landing_phase": float("nan"), "flight_fraction": 0.0}
+    t_off, t_on = events[-1]
+    c = math.floor(t_off / period)
+    return {"takeoff_phase": t_off / period - c, "landing_phase": t_on / period - c,
+            "flight_fraction": (t_on - t_off) / period}
