@@ -1,0 +1,210 @@
+"""Tracks in, datasets out (SPEC §10): reading, validation, unit handling, NetCDF writing.
+
+Everything user-facing fails with a one-line :class:`~granflow.errors.InputError` naming
+the file, column, value and allowed range, or (``drop_bad=True``) drops the offending rows
+and records how many and why in :attr:`Repeat.dropped`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..errors import InputError
+from ..tracks import REQUIRED_COLUMNS, TracksMeta, read_tracks
+
+SCENARIOS = ("freefall", "vibrated")
+FORCE_COLUMNS = ("fz_plate", "fz_lid", "fz_floor")
+
+
+@dataclass
+class Repeat:
+    """One validated run: tracks and per-frame table in mm (lab frame), metadata resolved.
+
+    ``tracks``: frame, particle, x, z [mm] (+ vx, vz [mm/s] after velocities).
+    ``frames``: indexed by frame; ``time`` [s] (free fall: since release), ``z_plate``
+    [mm, lab] (vibrated), wall forces [N] where present.
+    """
+
+    tracks: pd.DataFrame
+    frames: pd.DataFrame
+    meta: TracksMeta
+    source: str = ""
+    dropped: dict[str, int] = field(default_factory=dict)
+
+
+def _fmt(v) -> str:
+    return f"{v:.6g}" if isinstance(v, (float, np.floating)) else str(v)
+
+
+def resolve_meta(meta: TracksMeta, **overrides) -> TracksMeta:
+    """Apply non-None overrides (CLI flags win over metadata) and check the values."""
+    upd = {k: v for k, v in overrides.items() if v is not None}
+    m = replace(meta, **upd)
+    for name, lo in (("frame_rate", 0.0), ("diameter", 0.0), ("cell_width", 0.0), ("cell_height", 0.0)):
+        v = getattr(m, name)
+        if v is None or not math.isfinite(float(v)) or float(v) <= lo:
+            raise InputError(f"metadata {name} = {v!r}: must be a finite number > {lo:g}")
+    if m.scenario not in SCENARIOS:
+        raise InputError(f"metadata scenario = {m.scenario!r}: allowed: {', '.join(SCENARIOS)}")
+    if m.length_unit not in ("mm", "D"):
+        raise InputError(f"metadata length_unit = {m.length_unit!r}: allowed: mm, D")
+    if m.scenario == "vibrated" and (m.frequency is None or not float(m.frequency) > 0):
+        raise InputError(f"metadata frequency = {m.frequency!r}: vibrated runs need a drive "
+                         "frequency > 0 Hz (give --frequency)")
+    if m.cell_width < 2 * m.diameter or m.cell_height < 2 * m.diameter:
+        raise InputError(f"cell {m.cell_width:g} x {m.cell_height:g} mm is smaller than 2 ball "
+                         f"diameters ({m.diameter:g} mm)")
+    return m
+
+
+class _Dropper:
+    def __init__(self, name: str, drop: bool):
+        self.name, self.drop, self.dropped = name, drop, {}
+
+    def check(self, df: pd.DataFrame, bad: np.ndarray, reason: str, detail: str) -> pd.DataFrame:
+        n = int(np.count_nonzero(bad))
+        if n == 0:
+            return df
+        if not self.drop:
+            raise InputError(f"tracks '{self.name}': {n} row(s) with {detail} "
+                             "(use --drop-bad to drop them)")
+        self.dropped[reason] = self.dropped.get(reason, 0) + n
+        return df[~bad]
+
+
+def validate(tracks: pd.DataFrame, frames: pd.DataFrame | None, meta: TracksMeta,
+             name: str = "<tracks>", drop_bad: bool = False) -> Repeat:
+    """Check and normalise one run (converts D to mm). See the module doc for the rules."""
+    missing = [c for c in REQUIRED_COLUMNS if c not in tracks.columns]
+    if missing:
+        raise InputError(f"tracks '{name}': missing column '{missing[0]}' "
+                         f"(required: {', '.join(REQUIRED_COLUMNS)})")
+    cols = list(REQUIRED_COLUMNS) + [c for c in ("vx", "vz") if c in tracks.columns]
+    df = tracks[cols].copy()
+    for c in cols:
+        if not pd.api.types.is_numeric_dtype(df[c]):
+            conv = pd.to_numeric(df[c], errors="coerce")
+            bad = conv.isna() & df[c].notna()
+            if bad.any():
+                raise InputError(f"tracks '{name}': column '{c}' has non-numeric value "
+                                 f"{df[c][bad].iloc[0]!r}")
+            df[c] = conv
+    if len(df) == 0:
+        raise InputError(f"tracks '{name}': no rows")
+    scale = meta.diameter if meta.length_unit == "D" else 1.0
+    drop = _Dropper(name, drop_bad)
+    for c in ("frame", "particle"):
+        v = df[c].to_numpy(float)
+        df = drop.check(df, ~np.isfinite(v), f"NaN {c}", f"NaN in column '{c}'")
+        v = df[c].to_numpy(float)
+        df = drop.check(df, v != np.round(v), f"non-integer {c}", f"non-integer values in column '{c}'")
+    df["frame"] = df["frame"].astype(np.int64)
+    df["particle"] = df["particle"].astype(np.int64)
+    for c in ("x", "z"):
+        df[c] = df[c].astype(float) * scale
+        df = drop.check(df, ~np.isfinite(df[c].to_numpy()), "NaN position", f"NaN in column '{c}'")
+    for c, hi in (("x", meta.cell_width), ("z", meta.cell_height)):
+        v = df[c].to_numpy()
+        bad = (v < 0.0) | (v > hi)
+        if bad.any() and not drop_bad:
+            w = v[bad][np.argmax(np.abs(v[bad] - 0.5 * hi))]
+            raise InputError(f"tracks '{name}': {int(bad.sum())} row(s) with {c} outside the cell, "
+                             f"e.g. {c} = {w:.6g} mm (allowed: 0 to {hi:.6g} mm)")
+        df = drop.check(df, bad, f"{c} outside the cell", "")
+    dup = df.duplicated(["frame", "particle"], keep="first").to_numpy()
+    df = drop.check(df, dup, "duplicate (frame, particle)", "duplicate (frame, particle) pairs")
+    for c in ("vx", "vz"):
+        if c in df:
+            df[c] = df[c].astype(float) * scale
+
+    # per-frame table
+    fr_all = np.unique(df["frame"].to_numpy())
+    if frames is not None and len(frames):
+        if "frame" not in frames.columns:
+            raise InputError(f"per-frame table of '{name}': missing column 'frame'")
+        ft = frames.copy()
+        ft = ft[np.isfinite(pd.to_numeric(ft["frame"], errors="coerce"))]
+        ft["frame"] = ft["frame"].astype(np.int64)
+        ft = ft.drop_duplicates("frame").set_index("frame").sort_index()
+    else:
+        ft = pd.DataFrame(index=pd.Index([], name="frame", dtype=np.int64))
+    ft = ft.reindex(fr_all)
+    ft.index.name = "frame"
+    if "time" in ft and ft["time"].notna().all():
+        ft["time"] = ft["time"].astype(float)
+    else:
+        ft["time"] = ft.index.to_numpy(float) / meta.frame_rate
+    if meta.scenario == "freefall" and meta.release_frame is not None:
+        t_rel = (ft["time"].get(int(meta.release_frame)) if int(meta.release_frame) in ft.index
+                 else meta.release_frame / meta.frame_rate)
+        ft["time"] = ft["time"] - float(t_rel)
+    if "z_plate" in ft:
+        ft["z_plate"] = pd.to_numeric(ft["z_plate"], errors="coerce") * scale
+    if meta.scenario == "vibrated":
+        if "z_plate" not in ft:
+            raise InputError(f"tracks '{name}': vibrated run without plate positions "
+                             "(per-frame column 'z_plate' missing)")
+        nof = ft.index[~np.isfinite(ft["z_plate"].to_numpy(float))]
+        if len(nof):
+            bad = df["frame"].isin(nof).to_numpy()
+            if not drop_bad:
+                raise InputError(f"tracks '{name}': {len(nof)} frame(s) without plate position "
+                                 f"z_plate, e.g. frame {int(nof[0])} (use --drop-bad to drop them)")
+            df = drop.check(df, bad, "frame without z_plate", "")
+            ft = ft.drop(index=nof)
+        zb = np.maximum(ft["z_plate"].to_numpy(float), 0.0)
+        below = df["z"].to_numpy() < df["frame"].map(pd.Series(zb, index=ft.index)).to_numpy()
+        if below.any() and not drop_bad:
+            raise InputError(f"tracks '{name}': {int(below.sum())} row(s) with z below the plate "
+                             "(z < z_plate)")
+        df = drop.check(df, below, "z below the plate", "")
+    for c in FORCE_COLUMNS:
+        if c in ft:
+            ft[c] = pd.to_numeric(ft[c], errors="coerce").astype(float)
+    if len(df) == 0:
+        raise InputError(f"tracks '{name}': no rows left after dropping bad ones")
+    ft = ft.loc[np.unique(df["frame"].to_numpy())]
+    dt = np.diff(ft["time"].to_numpy())
+    if np.any(dt <= 0):
+        raise InputError(f"tracks '{name}': frame times are not strictly increasing")
+    meta = replace(meta, length_unit="mm")
+    return Repeat(df.sort_values(["frame", "particle"]).reset_index(drop=True), ft, meta, name,
+                  drop.dropped)
+
+
+def load_repeat(path: str | Path, drop_bad: bool = False, **overrides) -> Repeat:
+    """Read a tracks file (Parquet or CSV, see :mod:`granflow.tracks`) and validate it."""
+    p = Path(path)
+    if not p.exists():
+        raise InputError(f"tracks file '{p}' not found")
+    if p.suffix not in (".parquet", ".csv"):
+        raise InputError(f"tracks file '{p}': unknown format (allowed: .parquet, .csv)")
+    try:
+        tracks, frames, meta = read_tracks(p)
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any reader failure is a bad file
+        raise InputError(f"tracks file '{p}' cannot be read: {type(exc).__name__}: "
+                         f"{str(exc).splitlines()[0] if str(exc) else ''}") from None
+    meta = resolve_meta(meta, **overrides)
+    return validate(tracks, frames, meta, str(p), drop_bad)
+
+
+def write_dataset(ds, path: str | Path) -> Path:
+    """Write an xarray Dataset to NetCDF (h5netcdf) via a temp file and an atomic rename."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
+    try:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, p)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return p

@@ -1,0 +1,79 @@
+"""Driver: many tracks files -> one Dataset, in parallel over repeats (I/O + orchestration)."""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from ..errors import InputError
+from .io import load_repeat, write_dataset
+from .pipeline import Settings, combine, repeat_sums, with_velocities
+
+
+def _one(path: str, settings: Settings, drop_bad: bool, overrides: dict):
+    rep = with_velocities(load_repeat(path, drop_bad=drop_bad, **overrides))
+    return repeat_sums(rep, settings), rep.meta
+
+
+def _check_same(metas, paths) -> None:
+    m0 = metas[0]
+    for m, p in zip(metas[1:], paths[1:]):
+        for k in ("scenario", "diameter", "cell_width", "cell_height", "frequency"):
+            a, b = getattr(m0, k), getattr(m, k)
+            if a != b and not (isinstance(a, float) and isinstance(b, float) and abs(a - b) <= 1e-9 * abs(a)):
+                raise InputError(f"tracks '{p}': {k} = {b!r} differs from '{paths[0]}' ({a!r}); "
+                                 "repeats must share the condition")
+
+
+def compute_fields(paths: list[str | Path], settings: Settings | None = None, workers: int = 1,
+                   drop_bad: bool = False, progress: bool = False, out: str | Path | None = None,
+                   report=print, **overrides):
+    """Tracks files (repeats of one condition) -> Dataset (written to ``out`` if given).
+
+    ``overrides`` (frame_rate, diameter, cell_width, cell_height, scenario, frequency) win
+    over each file's metadata. Repeats run in ``workers`` processes. ``report`` receives
+    one line per repeat that had rows dropped.
+    """
+    settings = settings or Settings()
+    paths = [str(p) for p in paths]
+    if not paths:
+        raise InputError("no tracks files given")
+    for p in paths:
+        if not Path(p).exists():
+            raise InputError(f"tracks file '{p}' not found")
+    workers = max(1, min(int(workers), len(paths), os.cpu_count() or 1))
+    results: list = [None] * len(paths)
+
+    bar = None
+    if progress:
+        from rich.progress import Progress
+        bar = Progress(transient=True)
+        bar.start()
+        task = bar.add_task("fields", total=len(paths))
+    try:
+        if workers == 1:
+            for i, p in enumerate(paths):
+                results[i] = _one(p, settings, drop_bad, overrides)
+                if bar:
+                    bar.advance(task)
+        else:
+            with ProcessPoolExecutor(workers) as ex:
+                futs = {ex.submit(_one, p, settings, drop_bad, overrides): i for i, p in enumerate(paths)}
+                for fu in as_completed(futs):
+                    results[futs[fu]] = fu.result()
+                    if bar:
+                        bar.advance(task)
+    finally:
+        if bar:
+            bar.stop()
+    parts = [r[0] for r in results]
+    metas = [r[1] for r in results]
+    _check_same(metas, paths)
+    for p in parts:
+        if p["dropped"]:
+            report(f"{p['source']}: dropped " + ", ".join(f"{v} row(s) ({k})" for k, v in p["dropped"].items()))
+    ds = combine(parts, settings, metas[0])
+    if out is not None:
+        write_dataset(ds, out)
+    return ds

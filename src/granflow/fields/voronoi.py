@@ -1,0 +1,223 @@
+"""Modified Voronoi cells (SPEC §8.1): numerics only, no I/O.
+
+Cell of particle i = (Voronoi cell of i) ∩ container ∩ footprint F, where F is the union,
+over all pairs with centres closer than 2D, of the stadium (pair segment buffered by D/2),
+plus every particle's own disk (so an isolated particle keeps a finite cell).
+
+Two implementations of the same definition:
+
+* :func:`raster_frame` (fast, used by the pipeline): a numba kernel that evaluates the
+  definition exactly at every pixel centre of a regular grid — pixel in F (distance to a
+  pair segment or to a centre <= D/2), pixel in the container, and the nearest centre
+  (which *is* the Voronoi cell; clipping a Voronoi diagram to a convex container is the
+  nearest-centre partition of the container). Each cell is filled with the volume fraction
+  (pi D^2/4)/area with area = (pixel count) x h^2, so the raster integrates to exactly N
+  balls. Cost is O(N) pixel visits (each particle paints a box of side 2.24 D).
+* :func:`modified_voronoi_cells` (exact polygons, shapely 2 vectorised; ~100 ms/frame,
+  for checks and figures): the same cells as polygons.
+
+Lengths in any consistent unit (mm in the pipeline); positions as (N, 2) arrays (x, z).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+from scipy.spatial import cKDTree
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Pixel grid: pixel (i, j) has centre (x0 + (j+0.5) h, z0 + (i+0.5) h); row i is z."""
+
+    x0: float
+    z0: float
+    h: float
+    nx: int
+    nz: int
+
+    @classmethod
+    def covering(cls, width: float, height: float, h: float, x0: float = 0.0, z0: float = 0.0) -> "Grid":
+        """The smallest grid of pixel size ``h`` covering [x0, x0+width] x [z0, z0+height]."""
+        return cls(x0, z0, h, int(math.ceil(width / h - 1e-9)), int(math.ceil(height / h - 1e-9)))
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.x0 + (np.arange(self.nx) + 0.5) * self.h
+
+    @property
+    def z(self) -> np.ndarray:
+        return self.z0 + (np.arange(self.nz) + 0.5) * self.h
+
+
+def close_pairs(points: np.ndarray, diameter: float) -> np.ndarray:
+    """Index pairs (M, 2) of centres closer than 2 D (the footprint's stadiums)."""
+    pts = np.asarray(points, float)
+    if len(pts) < 2:
+        return np.zeros((0, 2), np.int64)
+    pairs = cKDTree(pts).query_pairs(2.0 * diameter, output_type="ndarray")
+    if len(pairs):
+        d = np.hypot(*(pts[pairs[:, 0]] - pts[pairs[:, 1]]).T)
+        pairs = pairs[d < 2.0 * diameter]
+    return pairs.astype(np.int64)
+
+
+@numba.njit(cache=True)
+def _raster_kernel(px, pz, pairs, radius, x0, z0, h, nx, nz, xmin, xmax, zmin, zmax,
+                   label, best):
+    """Fill ``label`` (nz, nx) with the index of the modified Voronoi cell, -1 outside.
+
+    Returns the pixel count of each cell. ``best`` is scratch (nz, nx) float64.
+    """
+    n = px.shape[0]
+    r2 = radius * radius
+    # 1) footprint: own disks and pair stadiums; mark with -2 (in F, owner unknown)
+    for i in range(nz):
+        for j in range(nx):
+            label[i, j] = -1
+            best[i, j] = np.inf
+    for k in range(n):
+        j0 = max(0, int(math.floor((px[k] - radius - x0) / h)))
+        j1 = min(nx - 1, int(math.floor((px[k] + radius - x0) / h)))
+        i0 = max(0, int(math.floor((pz[k] - radius - z0) / h)))
+        i1 = min(nz - 1, int(math.floor((pz[k] + radius - z0) / h)))
+        for i in range(i0, i1 + 1):
+            zc = z0 + (i + 0.5) * h
+            for j in range(j0, j1 + 1):
+                xc = x0 + (j + 0.5) * h
+                if (xc - px[k]) ** 2 + (zc - pz[k]) ** 2 <= r2:
+                    label[i, j] = -2
+    for m in range(pairs.shape[0]):
+        a = pairs[m, 0]
+        b = pairs[m, 1]
+        ax, az = px[a], pz[a]
+        dx, dz = px[b] - ax, pz[b] - az
+        L2 = dx * dx + dz * dz
+        j0 = max(0, int(math.floor((min(ax, px[b]) - radius - x0) / h)))
+        j1 = min(nx - 1, int(math.floor((max(ax, px[b]) + radius - x0) / h)))
+        i0 = max(0, int(math.floor((min(az, pz[b]) - radius - z0) / h)))
+        i1 = min(nz - 1, int(math.floor((max(az, pz[b]) + radius - z0) / h)))
+        for i in range(i0, i1 + 1):
+            zc = z0 + (i + 0.5) * h
+            for j in range(j0, j1 + 1):
+                if label[i, j] == -2:
+                    continue
+                xc = x0 + (j + 0.5) * h
+                t = ((xc - ax) * dx + (zc - az) * dz) / L2
+                t = min(1.0, max(0.0, t))
+                ex = xc - ax - t * dx
+                ez = zc - az - t * dz
+                if ex * ex + ez * ez <= r2:
+                    label[i, j] = -2
+    # 2) container and nearest centre. Any F pixel lies within D/2 of a segment shorter
+    #    than 2D, hence within sqrt(D^2 + (D/2)^2) of a centre: paint that far.
+    reach = math.sqrt(4.0 * r2 + r2) * (1.0 + 1e-9)
+    for k in range(n):
+        j0 = max(0, int(math.floor((px[k] - reach - x0) / h)))
+        j1 = min(nx - 1, int(math.floor((px[k] + reach - x0) / h)))
+        i0 = max(0, int(math.floor((pz[k] - reach - z0) / h)))
+        i1 = min(nz - 1, int(math.floor((pz[k] + reach - z0) / h)))
+        for i in range(i0, i1 + 1):
+            zc = z0 + (i + 0.5) * h
+            if zc < zmin or zc > zmax:
+                continue
+            for j in range(j0, j1 + 1):
+                lab = label[i, j]
+                if lab == -1:
+                    continue
+                xc = x0 + (j + 0.5) * h
+                if xc < xmin or xc > xmax:
+                    continue
+                d2 = (xc - px[k]) ** 2 + (zc - pz[k]) ** 2
+                if d2 < best[i, j]:
+                    best[i, j] = d2
+                    label[i, j] = k
+    counts = np.zeros(n, np.int64)
+    for i in range(nz):
+        for j in range(nx):
+            lab = label[i, j]
+            if lab == -2:  # in F but outside the container
+                label[i, j] = -1
+            elif lab >= 0:
+                counts[lab] += 1
+    return counts
+
+
+@numba.njit(cache=True)
+def _fill_kernel(label, value, out):
+    for i in range(label.shape[0]):
+        for j in range(label.shape[1]):
+            lab = label[i, j]
+            out[i, j] = value[lab] if lab >= 0 else 0.0
+
+
+def raster_frame(points: np.ndarray, diameter: float, grid: Grid,
+                 container: tuple[float, float, float, float],
+                 pairs: np.ndarray | None = None, scratch: dict | None = None):
+    """Rasterised modified Voronoi field of one frame.
+
+    ``points`` (N, 2) centres (x, z); ``container`` = (xmin, xmax, zmin, zmax) in the
+    grid's frame. Returns ``(nu, label, area)``: volume fraction image (nz, nx) [1], cell
+    index per pixel (-1 outside F or the container), and each cell's area [length^2].
+    """
+    pts = np.ascontiguousarray(points, dtype=float)
+    if pairs is None:
+        pairs = close_pairs(pts, diameter)
+    if scratch is None:
+        scratch = {}
+    shape = (grid.nz, grid.nx)
+    if scratch.get("shape") != shape:
+        scratch.update(shape=shape, label=np.empty(shape, np.int32), best=np.empty(shape),
+                       nu=np.empty(shape))
+    label = scratch["label"]
+    counts = _raster_kernel(pts[:, 0].copy(), pts[:, 1].copy(), np.ascontiguousarray(pairs, np.int64),
+                            0.5 * diameter, grid.x0, grid.z0, grid.h, grid.nx, grid.nz,
+                            *map(float, container), label, scratch["best"])
+    area = counts * grid.h**2
+    with np.errstate(divide="ignore"):
+        value = np.where(counts > 0, 0.25 * math.pi * diameter**2 / np.maximum(area, 1e-300), 0.0)
+    nu = scratch["nu"]
+    _fill_kernel(label, value, nu)
+    return nu, label, area
+
+
+# ------------------------------------------------------------------ exact polygons (shapely)
+
+
+def footprint_polygon(points: np.ndarray, diameter: float, quad_segs: int = 32):
+    """The footprint F as one shapely geometry: union of pair stadiums and own disks."""
+    import shapely
+
+    pts = np.asarray(points, float)
+    pairs = close_pairs(pts, diameter)
+    parts = [shapely.buffer(shapely.points(pts), 0.5 * diameter, quad_segs=quad_segs)]
+    if len(pairs):
+        segs = shapely.linestrings(np.stack([pts[pairs[:, 0]], pts[pairs[:, 1]]], axis=1))
+        parts.append(shapely.buffer(segs, 0.5 * diameter, quad_segs=quad_segs))
+    return shapely.union_all(np.concatenate(parts))
+
+
+def modified_voronoi_cells(points: np.ndarray, diameter: float,
+                           container: tuple[float, float, float, float], quad_segs: int = 32):
+    """Exact modified Voronoi cells as shapely polygons (input order) and their areas.
+
+    Reference implementation of the definition (slow: the footprint union costs ~0.1 s
+    for N = 117). Returns ``(cells, areas, footprint)`` with the footprint cut to the
+    container.
+    """
+    import shapely
+
+    pts = np.asarray(points, float)
+    box = shapely.box(container[0], container[2], container[1], container[3])
+    if len(pts) == 1:
+        vor = np.array([box])
+    else:
+        vc = shapely.voronoi_polygons(shapely.multipoints(pts), extend_to=box, ordered=True)
+        vor = shapely.get_parts(vc)
+    F = shapely.intersection(footprint_polygon(pts, diameter, quad_segs), box)
+    shapely.prepare(F)
+    cells = shapely.intersection(shapely.intersection(vor, box), F)
+    return cells, shapely.area(cells), F
