@@ -45,6 +45,64 @@ def _main() -> None:
     """granflow: granular-fluid continuum, particles and experiment analysis."""
 
 
+@app.command("dem")
+@user_errors
+def dem_command(
+    preset_or_config: str = typer.Argument(..., help="preset (freefall, vibrated) or TOML config"),
+    repeats: int = typer.Option(1, "--repeats", help="number of seeded repeats"),
+    out: Path = typer.Option(Path("dem-out"), "--out", help="folder for repeat-XXXX.parquet"),
+    set_: Optional[List[str]] = typer.Option(None, "--set", help="override, e.g. dem.youngs_modulus=2e9"),
+    workers: Optional[int] = typer.Option(None, "--workers", help="processes (default: all cores)"),
+) -> None:
+    """Particle simulation of the experiment (LAMMPS) -> tracks, one file per repeat."""
+    from .config import load_config
+    from .particles import run_repeats
+
+    s = run_repeats(load_config(preset_or_config, set_), repeats, out, workers)
+    typer.echo(f"{len(s.ran)} repeat(s) run, {len(s.skipped)} already done, in '{s.out_dir}'")
+
+
+@app.command("fields")
+@user_errors
+def fields_command(
+    tracks: List[Path] = typer.Argument(..., help="tracks files (.parquet/.csv), one per repeat"),
+    out: Path = typer.Option(Path("fields.nc"), "--out", help="output NetCDF"),
+    keep_2d: bool = typer.Option(False, "--keep-2d", help="also store nu2d(time, z, x)"),
+    frame_rate: Optional[float] = typer.Option(None, "--frame-rate", help="[Hz] overrides metadata"),
+    diameter: Optional[float] = typer.Option(None, "--diameter", help="ball diameter [mm]"),
+    cell_width: Optional[float] = typer.Option(None, "--cell-width", help="[mm]"),
+    cell_height: Optional[float] = typer.Option(None, "--cell-height", help="[mm]"),
+    scenario: Optional[str] = typer.Option(None, "--scenario", help="freefall or vibrated"),
+    frequency: Optional[float] = typer.Option(None, "--frequency", help="drive frequency [Hz]"),
+    time_bin: Optional[float] = typer.Option(None, "--time-bin", help="free-fall bin [s] (default: one frame)"),
+    phase_bins: Optional[int] = typer.Option(None, "--phase-bins", help="vibrated: bins per cycle"),
+    workers: int = typer.Option(1, "--workers", help="processes (parallel over repeats)"),
+    drop_bad: bool = typer.Option(False, "--drop-bad", help="drop bad rows and report them"),
+) -> None:
+    """Tracks -> modified-Voronoi nu(z, t), flux and a_b (NetCDF)."""
+    from .fields.run import cli_fields
+
+    cli_fields(tracks, out, keep_2d, workers, drop_bad, time_bin, phase_bins, frame_rate=frame_rate,
+               diameter=diameter, cell_width=cell_width, cell_height=cell_height,
+               scenario=scenario, frequency=frequency)
+
+
+@app.command("track")
+@user_errors
+def track_command(
+    frames: List[Path] = typer.Argument(..., help="image files (one frame each, or stacks), in order"),
+    calibration: str = typer.Option(..., "--calibration",
+                                    help="JSON file or 'mm_per_pixel=..,origin_col=..,origin_row=..'"),
+    out: Path = typer.Option(Path("tracks.parquet"), "--out", help="tracks file (.parquet/.csv)"),
+    diameter: float = typer.Option(3.175, "--diameter", help="ball diameter [mm]"),
+    frame_rate: float = typer.Option(840.0, "--frame-rate", help="[Hz]"),
+) -> None:
+    """Camera frames -> tracks (trackpy locate + link)."""
+    from .fields.camera import cli_track
+
+    cli_track(frames, calibration, out, diameter, frame_rate)
+
+
 def main() -> None:  # pragma: no cover - entry point helper
     app()
 

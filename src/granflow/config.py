@@ -92,8 +92,10 @@ class Solver(_Section):
     accel_c: float = q(0.25, "1", "c in dt <= c sqrt(dz/|a|max)", gt=0.0, le=2.0)
     dt_min: float = q(1e-9, "s", "smallest time step before the run stops", gt=0.0, le=1.0)
     dt_max: float = q(2e-4, "s", "largest time step", gt=0.0, le=1.0)
-    nu_max: float = q(0.80, "1", "dense cap: nu is kept below this (< nu_c)", gt=0.1, lt=0.9)
-    T_floor: float = q(1e-6, "g*D", "temperature floor (energy added is reported)", gt=0.0, le=1.0)
+    nu_max: float = q(0.815, "1", "safety cap: mass fluxes keep nu below this (< nu_c)", gt=0.1, lt=0.9)
+    jam_nu: float = q(0.78, "1", "onset nu_j of the jammed-state pressure", gt=0.1, lt=0.9)
+    jam_stiffness: float = q(100.0, "m*g/D", "K of p_jam = K (nu-nu_j)^2/(nu_c-nu)", ge=0.0, le=1e8)
+    T_floor: float = q(1e-8, "g*D", "temperature floor (energy added is reported)", gt=0.0, le=1.0)
     checkpoint_seconds: float = q(60.0, "s (wall)", "checkpoint interval", gt=0.0, le=1e6)
 
 
@@ -137,9 +139,15 @@ class Analysis(_Section):
 
 
 class DEM(_Section):
-    """Particle simulation on LAMMPS (SPEC §9). Steel defaults."""
+    """Particle simulation on LAMMPS (SPEC §9). Steel balls; see docs/dem.md.
 
-    youngs_modulus: float = q(193e9, "Pa", "Young's modulus of the balls", gt=1e3, le=1e13)
+    ``youngs_modulus`` defaults to a *softened* 2 GPa (steel: 193 GPa): it lengthens the
+    Hertz contact time and so the time step, and docs/dem.md shows that the take-off,
+    landing and passage-time observables change by less than the run-to-run spread.
+    """
+
+    youngs_modulus: float = q(2e9, "Pa", "Young's modulus of the balls (softened; steel 193e9)",
+                              gt=1e3, le=1e13)
     poisson: float = q(0.29, "1", "Poisson ratio", ge=0.0, lt=0.5)
     density: float = q(7900.0, "kg/m^3", "ball material density", gt=1.0, le=1e5)
     restitution: float = q(0.9, "1", "ball-ball restitution", gt=0.0, le=1.0)
@@ -148,12 +156,26 @@ class DEM(_Section):
     wall_friction: float = q(0.15, "1", "ball-wall friction", ge=0.0, le=10.0)
     glass_drag: float = q(0.0, "1/s", "optional front/back glass dissipation rate (0: off)", ge=0.0, le=1e6)
     timestep: float = q(0.0, "s", "DEM time step (0: automatic from the contact time)", ge=0.0, le=1e-2)
+    steps_per_contact: float = q(20.0, "1", "automatic time step: Hertz contact time / this",
+                                 ge=5.0, le=1000.0)
+    impact_speed: float = q(0.0, "m/s", "speed the automatic time step resolves (0: from cell and drive)",
+                            ge=0.0, le=1000.0)
+    neighbor_skin: float = q(0.3, "D", "neighbour-list skin", gt=0.0, le=10.0)
+    jitter_position: float = q(1e-3, "D", "rms random displacement of the initial positions", ge=0.0, le=0.05)
+    jitter_velocity: float = q(1.0, "mm/s", "rms random initial velocity", ge=0.0, le=1000.0)
     seed: int = q(12345, "1", "master seed; repeat k uses a seed derived from it", ge=0)
     withdraw_accel: float = q(4.0, "g", "plunger withdrawal acceleration (free fall)", gt=0.0, le=1000.0)
-    settle_time: float = q(0.3, "s", "settling before the drive starts", ge=0.0, le=100.0)
+    hold_time: float = q(0.01, "s", "free fall: plunger holds the packing before release (recorded, t < 0)",
+                         ge=0.0, le=100.0)
+    settle_time: float = q(0.15, "s", "vibrated: settling on the plate at rest before the drive starts",
+                           ge=0.0, le=100.0)
     fall_time: float = q(0.15, "s", "free fall: time recorded after release", gt=0.0, le=100.0)
-    cycles: int = q(8, "1", "vibrated: drive cycles simulated", ge=1, le=100000)
+    cycles: int = q(6, "1", "vibrated: drive cycles simulated", ge=1, le=100000)
     frame_rate: float = q(840.0, "Hz", "camera frame rate of the output", gt=0.0, le=1e7)
+    initial_state: str | None = Field(
+        None, description="CSV of initial ball centres (x [mm], z [mm]); replaces the generated packing",
+        json_schema_extra={"unit": "path"},
+    )
 
 
 class RunConfig(_Section):
