@@ -205,3 +205,15 @@ def match_error(truth: pd.DataFrame, found: pd.DataFrame, max_dist: float) -> np
         d, _ = cKDTree(h[["x", "z"]].to_numpy()).query(g[["x", "z"]].to_numpy(), distance_upper_bound=max_dist)
         errs.append(d)
     return np.concatenate(errs)
+
+
+def cli_track(frame_paths, calibration: str, out, diameter: float = 3.175,
+              frame_rate: float = 840.0) -> None:
+    """Body of ``granflow track``."""
+    cal = Calibration.parse(calibration)
+    if not diameter > 0 or not frame_rate > 0:
+        raise InputError("--diameter and --frame-rate must be > 0")
+    if Path(out).suffix not in (".parquet", ".csv"):
+        raise InputError(f"--out '{out}': use a .parquet or .csv name")
+    tracks = track_frames(read_frames(frame_paths), cal, diameter, frame_rate, out=out)
+    print(f"wrote '{out}': {tracks['particle'].nunique()} tracks over {tracks['frame'].nunique()} frames")

@@ -77,3 +77,21 @@ def compute_fields(paths: list[str | Path], settings: Settings | None = None, wo
     if out is not None:
         write_dataset(ds, out)
     return ds
+
+
+def cli_fields(paths, out, keep_2d=False, workers=1, drop_bad=False, time_bin=None,
+               phase_bins=None, **overrides) -> None:
+    """Body of ``granflow fields``: paper defaults from ``granflow.config``, one-line report."""
+    from ..config import RunConfig
+
+    cfg = RunConfig()
+    s = Settings.from_config(cfg, time_bin=time_bin, keep_2d=keep_2d)
+    if phase_bins is not None:
+        if phase_bins < 2:
+            raise InputError(f"--phase-bins = {phase_bins}: must be >= 2")
+        s.phase_bins = phase_bins
+    if time_bin is not None and not time_bin > 0:
+        raise InputError(f"--time-bin = {time_bin}: must be > 0 s")
+    ds = compute_fields(paths, s, workers, drop_bad, progress=True, out=out, **overrides)
+    print(f"wrote '{out}': {ds.attrs['scenario']}, {ds.attrs['n_repeats']} repeat(s), "
+          f"{ds.attrs['n_frames']} frames, {ds.sizes['time']} time bins x {ds.sizes['z']} z")
