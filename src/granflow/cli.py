@@ -45,6 +45,23 @@ def _main() -> None:
     """granflow: granular-fluid continuum, particles and experiment analysis."""
 
 
+@app.command("dem")
+@user_errors
+def dem_command(
+    preset_or_config: str = typer.Argument(..., help="preset (freefall, vibrated) or TOML config"),
+    repeats: int = typer.Option(1, "--repeats", help="number of seeded repeats"),
+    out: Path = typer.Option(Path("dem-out"), "--out", help="folder for repeat-XXXX.parquet"),
+    set_: Optional[List[str]] = typer.Option(None, "--set", help="override, e.g. dem.youngs_modulus=2e9"),
+    workers: Optional[int] = typer.Option(None, "--workers", help="processes (default: all cores)"),
+) -> None:
+    """Particle simulation of the experiment (LAMMPS) -> tracks, one file per repeat."""
+    from .config import load_config
+    from .particles import run_repeats
+
+    s = run_repeats(load_config(preset_or_config, set_), repeats, out, workers)
+    typer.echo(f"{len(s.ran)} repeat(s) run, {len(s.skipped)} already done, in '{s.out_dir}'")
+
+
 @app.command("fields")
 @user_errors
 def fields_command(
