@@ -58,6 +58,7 @@ class Material(_Section):
     T0: float = q(1.0, "g*D", "temperature above which e = e0", gt=0.0, le=1e6)
     e_exponent: float = q(0.1, "1", "exponent of e(T) = 1-(1-e0)(T/T0)^x", ge=0.0, le=2.0)
     l0: float = q(20.0, "D", "transport cutoff mean free path; nu0 = 1/(6 sqrt2 l0)", gt=0.0, le=1e6)
+    nu_vacuum: float = q(1e-3, "1", "vacuum cutoff of the pressure, p *= nu^2/(nu_v^2+nu^2)", gt=0.0, le=0.1)
     nu_f: float = q(0.69, "1", "freezing volume fraction of the Torquato g(nu)", gt=0.1, lt=0.9)
     nu_c: float = q(0.82, "1", "random close packing of the Torquato g(nu)", gt=0.1, lt=0.9069)
 
@@ -141,12 +142,12 @@ class Analysis(_Section):
 class DEM(_Section):
     """Particle simulation on LAMMPS (SPEC §9). Steel balls; see docs/dem.md.
 
-    ``youngs_modulus`` defaults to a *softened* 2 GPa (steel: 193 GPa): it lengthens the
+    ``youngs_modulus`` defaults to a *softened* 20 GPa (steel: 193 GPa): it lengthens the
     Hertz contact time and so the time step, and docs/dem.md shows that the take-off,
     landing and passage-time observables change by less than the run-to-run spread.
     """
 
-    youngs_modulus: float = q(2e9, "Pa", "Young's modulus of the balls (softened; steel 193e9)",
+    youngs_modulus: float = q(20e9, "Pa", "Young's modulus of the balls (softened; steel 193e9)",
                               gt=1e3, le=1e13)
     poisson: float = q(0.29, "1", "Poisson ratio", ge=0.0, lt=0.5)
     density: float = q(7900.0, "kg/m^3", "ball material density", gt=1.0, le=1e5)

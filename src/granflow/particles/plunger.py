@@ -65,10 +65,11 @@ def hermite_coefficients(path, t_a: float, t_b: float) -> tuple[float, float, fl
     kink at a chunk boundary stays a kink.
     """
     tau = t_b - t_a
-    h = 1e-4 * tau
+    h = 1e-3 * tau
     za, zb = (float(v) for v in path.position(np.array([t_a, t_b])))
-    va = (float(path.position(t_a + h)) - za) / h
-    vb = (zb - float(path.position(t_b - h))) / h
+    # one-sided second-order differences: exact for the parabola, blind to a kink outside
+    va = (-3.0 * za + 4.0 * float(path.position(t_a + h)) - float(path.position(t_a + 2 * h))) / (2 * h)
+    vb = (3.0 * zb - 4.0 * float(path.position(t_b - h)) + float(path.position(t_b - 2 * h))) / (2 * h)
     c2 = (3.0 * (zb - za) / tau - 2.0 * va - vb) / tau
     c3 = (2.0 * (za - zb) / tau + va + vb) / tau**2
     return za, va, c2, c3
