@@ -93,6 +93,9 @@ def repeat_sums(rep: Repeat, s: Settings, progress: Callable[[int], None] | None
     ft = rep.frames
     b, nb, k0, dt = _frame_bins(rep, s)
     zb = np.maximum(ft["z_plate"].to_numpy(float), 0.0) if vib else np.zeros(len(ft))
+    # free fall: the plunger (if recorded) is the container's lower edge, lab frame kept
+    zlow = (np.maximum(np.nan_to_num(ft["z_plate"].to_numpy(float), nan=0.0), 0.0)
+            if (not vib and "z_plate" in ft) else np.zeros(len(ft)))
 
     tr = rep.tracks
     fr = tr["frame"].to_numpy()
@@ -106,7 +109,7 @@ def repeat_sums(rep: Repeat, s: Settings, progress: Callable[[int], None] | None
     for f in range(len(ft)):
         sl = slice(bounds[f], bounds[f + 1])
         pts = np.column_stack([xs[sl], zs[sl] - zb[f]])
-        container = (0.0, meta.cell_width, 0.0, meta.cell_height - zb[f])
+        container = (0.0, meta.cell_width, zlow[f], meta.cell_height - zb[f])
         nu, label, _ = raster_frame(pts, D, grid, container, close_pairs(pts, D), scratch)
         sm = avg.masked_average(nu, label >= 0, size)
         nu_sum[b[f]] += avg.horizontal_average(sm, grid.h, meta.cell_width)
@@ -142,7 +145,7 @@ def repeat_sums(rep: Repeat, s: Settings, progress: Callable[[int], None] | None
     out["a_b_cm"] = np.bincount(b, weights=abcm, minlength=nb)
 
     ab = None
-    mass = meta.extra.get("ball_mass")
+    mass = meta.extra.get("ball_mass", meta.extra.get("ball_mass_kg"))
     cols = ["fz_plate", "fz_floor"] if vib else ["fz_lid"]
     have = [c for c in cols if c in ft and np.isfinite(ft[c].to_numpy(float)).any()]
     if mass and (("fz_plate" in have) if vib else have):
