@@ -153,6 +153,13 @@ class PlateDrive:
         return t
 
     def _interp(self, t: np.ndarray | float, y: np.ndarray) -> np.ndarray:
+        if self.period is not None and isinstance(t, float):  # fast scalar path (solver)
+            n = self.t.size
+            x = (t % self.period) / self.period * n
+            j = int(x)
+            f = x - j
+            j %= n
+            return float(y[j] + f * (y[(j + 1) % n] - y[j]))
         tw = self._wrap(t)
         if self.period is not None:
             tt = np.append(self.t, self.period)

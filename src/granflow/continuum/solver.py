@@ -1,0 +1,216 @@
+"""Time integration: adaptive IMEX steps with retry, wall diagnostics, body force g_eff(t).
+
+``ContinuumSolver`` owns the numerical parameters and advances a ``State``; what happens
+around it (scenario forcing, recording, output) belongs to ``granflow.scenarios``.
+Internal units: sigma = m = g = 1; times in t0 = sqrt(sigma/g).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..config import RunConfig
+from ..errors import SolverError
+from . import closures as C
+from .grid import Grid, State
+from .kernels import OK, imex_step, stable_dt
+from .walls import JenkinsWall, NormalCondition, normal_condition
+
+BodyForce = Callable[[float], tuple[float, float]]
+
+_CAUSES = {1: "negative density", 2: "negative temperature", 3: "non-finite value"}
+
+
+@dataclass
+class Numerics:
+    """Numerical parameters in internal units."""
+
+    cfl: float = 0.4
+    accel_c: float = 0.25
+    dt_min: float = 1e-7
+    dt_max: float = 0.011
+    growth: float = 1.25
+    rho_floor: float = 1e-10
+    T_floor: float = 1e-8
+    nu_max: float = 0.815
+
+
+@dataclass
+class Model:
+    """Physical parameters of the kinetic theory (internal units)."""
+
+    e0: float = 0.7
+    T0: float = 1.0
+    e_exponent: float = 0.1
+    nu0: float = 5.89e-3
+    nu_vacuum: float = 1e-3
+    nu_f: float = 0.69
+    nu_c: float = 0.82
+    nu_jam: float = 0.78
+    K_jam: float = 100.0
+    wall: JenkinsWall = field(default_factory=JenkinsWall)
+
+
+def pack_params(grid: Grid, model: Model, num: Numerics) -> np.ndarray:
+    """The flat float64 parameter vector the kernels read (layout in closures.P_*)."""
+    par = np.zeros(C.N_PARAMS)
+    par[C.P_DX] = grid.dx
+    par[C.P_DZ] = grid.dz
+    par[C.P_E0] = model.e0
+    par[C.P_T0] = model.T0
+    par[C.P_EX] = model.e_exponent
+    par[C.P_NU0] = model.nu0
+    par[C.P_NUF] = model.nu_f
+    par[C.P_NUC] = model.nu_c
+    par[C.P_GF] = C.g_at_freezing(model.nu_f)
+    par[C.P_EW] = model.wall.e_w
+    par[C.P_MUW] = model.wall.mu_w
+    par[C.P_CW] = model.wall.C
+    par[C.P_NUJ] = model.nu_jam
+    par[C.P_KJ] = model.K_jam
+    par[C.P_NUMAX] = num.nu_max
+    par[C.P_TFLOOR] = num.T_floor
+    par[C.P_RHOFLOOR] = num.rho_floor
+    par[C.P_NUV] = model.nu_vacuum
+    par[C.P_CFL] = num.cfl
+    return par
+
+
+@dataclass
+class StepReport:
+    """Wall diagnostics of the last accepted step (per column) and counters."""
+
+    S_bot: np.ndarray
+    S_top: np.ndarray
+    contact_bot: np.ndarray
+    contact_top: np.ndarray
+    amax: float = 0.0
+    limiter: float = 0.0
+    floor_count: float = 0.0
+    floor_energy: float = 0.0
+    force_bot: float = 0.0  # sum over columns of S dx [m g]
+    force_top: float = 0.0
+    frac_bot: float = 1.0  # fraction of columns in contact
+    frac_top: float = 1.0
+
+
+class ContinuumSolver:
+    """Adaptive first-order IMEX integrator of the 2D kinetic-theory equations.
+
+    ``bottom`` and ``top`` are normal-velocity conditions (``NoPenetrationWall`` or
+    ``CavitationWall``). ``advance(state, t_end, body_force, on_step)`` steps until
+    ``t_end`` exactly; ``on_step(state, dt, report)`` is called after every accepted step.
+    """
+
+    def __init__(self, grid: Grid, model: Model, numerics: Numerics,
+                 bottom: NormalCondition, top: NormalCondition):
+        if not numerics.nu_max < model.nu_c:
+            raise SolverError(f"solver.nu_max = {numerics.nu_max} must be below nu_c = {model.nu_c}")
+        self.grid, self.model, self.num = grid, model, numerics
+        self.bottom, self.top = bottom, top
+        self.par = pack_params(grid, model, numerics)
+        nx, nz = grid.nx, grid.nz
+        self._buf = State(np.empty((nx, nz)), np.empty((nx, nz)), np.empty((nx, nz + 1)),
+                          np.empty((nx, nz)))
+        self.report = StepReport(np.zeros(nx), np.zeros(nx), np.ones(nx), np.ones(nx))
+        self._info = np.zeros(16)
+        self._dt_stable: float | None = None
+        self.dt_last = numerics.dt_max * 0.01
+        self.amax = 0.0
+        self.steps = 0
+        self.retries = 0
+
+    @classmethod
+    def from_config(cls, cfg: RunConfig) -> "ContinuumSolver":
+        """Solver for a resolved config (units converted to internal ones)."""
+        t0 = cfg.cell.t0
+        grid = Grid(cfg.grid.nx, cfg.grid.nz, cfg.cell.width, cfg.cell.height)
+        s = cfg.solver
+        model = Model(e0=cfg.material.e0, T0=cfg.material.T0, e_exponent=cfg.material.e_exponent,
+                      nu0=cfg.material.nu0, nu_vacuum=cfg.material.nu_vacuum, nu_f=cfg.material.nu_f, nu_c=cfg.material.nu_c,
+                      nu_jam=s.jam_nu, K_jam=s.jam_stiffness,
+                      wall=JenkinsWall(cfg.wall.e_w, cfg.wall.mu_w, cfg.wall.energy_constant))
+        num = Numerics(cfl=s.cfl, accel_c=s.accel_c, dt_min=s.dt_min / t0, dt_max=s.dt_max / t0,
+                       T_floor=s.T_floor, nu_max=s.nu_max)
+        bc = normal_condition(cfg.bc)
+        return cls(grid, model, num, bc, bc)
+
+    # ------------------------------------------------------------------ stepping
+    def next_dt(self, state: State) -> float:
+        """The step the stability limits allow now (before clipping to an output time)."""
+        num = self.num
+        if self._dt_stable is None:
+            self._dt_stable = stable_dt(state.rho, state.u, state.w, state.T, self.par, num.cfl)
+        dt = self._dt_stable
+        if self.amax > 0.0:
+            dt = min(dt, num.accel_c * math.sqrt(self.grid.dz / self.amax))
+        dt = min(dt, num.dt_max, self.dt_last * num.growth)
+        return max(dt, num.dt_min)
+
+    def try_step(self, state: State, dt: float, gx: float, gz: float) -> int:
+        """One step into the internal buffer; returns the kernel's status code."""
+        b, r = self._buf, self.report
+        return imex_step(state.rho, state.u, state.w, state.T, dt, gx, gz, self.par,
+                         self.bottom.mode, self.top.mode, b.rho, b.u, b.w, b.T,
+                         r.S_bot, r.S_top, r.contact_bot, r.contact_top, self._info)
+
+    def step(self, state: State, body_force: BodyForce, dt_cap: float = math.inf) -> float:
+        """Advance ``state`` in place by one accepted step (retrying smaller); returns dt."""
+        dt = min(self.next_dt(state), dt_cap)
+        while True:
+            gx, gz = body_force(state.t + dt)
+            status = self.try_step(state, dt, gx, gz)
+            if status == OK:
+                break
+            self.retries += 1
+            if dt <= self.num.dt_min * 1.0000001:
+                info = self._info
+                raise SolverError(
+                    f"step failed at t = {state.t:.6g} t0, column {int(info[1])}, cell {int(info[2])}: "
+                    f"{_CAUSES.get(status, 'unknown')} even at dt = {dt:.3g} t0 (solver.dt_min)"
+                )
+            dt = max(0.5 * dt, self.num.dt_min)
+        b = self._buf
+        state.rho, b.rho = b.rho, state.rho
+        state.u, b.u = b.u, state.u
+        state.w, b.w = b.w, state.w
+        state.T, b.T = b.T, state.T
+        state.t += dt
+        info = self._info
+        self.amax = float(info[3])
+        self._dt_stable = float(info[7])
+        r = self.report
+        r.amax, r.limiter, r.floor_count, r.floor_energy = info[3], info[4], info[5], info[6]
+        r.force_bot, r.force_top, r.frac_bot, r.frac_top = info[8], info[9], info[10], info[11]
+        if dt < dt_cap * 0.999999 or dt_cap == math.inf:
+            self.dt_last = dt
+        self.steps += 1
+        return dt
+
+    def advance(self, state: State, t_end: float, body_force: BodyForce,
+                on_step: Callable[[State, float, StepReport], None] | None = None) -> None:
+        """Step until ``state.t == t_end`` (the last step is shortened to land on it)."""
+        while state.t < t_end - 1e-12:
+            dt = self.step(state, body_force, dt_cap=t_end - state.t)
+            if on_step is not None:
+                on_step(state, dt, self.report)
+        state.t = max(state.t, t_end) if abs(state.t - t_end) < 1e-9 else state.t
+
+    # ------------------------------------------------------------------ diagnostics
+    def mass(self, state: State) -> float:
+        """Total mass per unit depth [m] (sum over the whole domain)."""
+        return float(state.rho.sum() * self.grid.cell_area)
+
+    def centre_of_mass(self, state: State) -> float:
+        """Height of the centre of mass [sigma]."""
+        zc = self.grid.z_cells
+        return float((state.rho * zc[None, :]).sum() / state.rho.sum())
+
+    def momentum_z(self, state: State) -> float:
+        """Total z momentum carried by the mass fluxes [m sigma / t0] = M dZ_cm/dt."""
+        rf = 0.5 * (state.rho[:, 1:] + state.rho[:, :-1])
+        return float((rf * state.w[:, 1:-1]).sum() * self.grid.cell_area)

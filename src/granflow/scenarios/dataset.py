@@ -1,0 +1,119 @@
+"""Build the labelled output dataset of a continuum run (SPEC §10 names, dims and units)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import xarray as xr
+
+from .. import __version__
+from ..config import RunConfig
+from ..observables import flight_events
+
+_CF = {"Conventions": "CF-1.10"}
+
+
+def _var(dims, data, units, long_name, **extra):
+    return (dims, np.asarray(data), {"units": units, "long_name": long_name, **extra})
+
+
+def cm_acceleration(time_s: np.ndarray, z_cm_mm: np.ndarray) -> np.ndarray:
+    """Second derivative of the centre-of-mass height [mm/s^2] (central differences)."""
+    v = np.gradient(z_cm_mm, time_s)
+    return np.gradient(v, time_s)
+
+
+def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: dict) -> xr.Dataset:
+    """Dataset of one continuum run: profiles, wall series, observables, resolved config."""
+    t0 = cfg.cell.t0
+    D = cfg.cell.diameter_mm
+    g_mm = cfg.cell.g * 1e3
+    n = rec.n
+    t_s = (times[:n] - setup.t_zero) * t0
+    z_mm = solver.grid.z_cells * D
+    ser = {k: v[:n] for k, v in rec.series.items()}
+    sign = setup.normal_sign
+    a_b = ser["force_top"] if setup.reference_wall == "top" else ser["force_bottom"]
+    # centre-of-mass check: (a_cm - g_eff,z) . n_z in g, in the solver's frame
+    gz = np.array([setup.body_force(float(t))[1] for t in times[:n]])
+    a_cm = cm_acceleration(t_s, ser["z_cm"] * D) / g_mm
+    a_b_cm = (a_cm - gz) * sign
+    data = {
+        "nu": _var(("time", "z"), rec.nu[:n], "1", "horizontally averaged volume fraction"),
+        "w": _var(("time", "z"), rec.w[:n] * D / t0, "mm/s",
+                  "horizontally averaged vertical velocity (mass weighted)"),
+        "T": _var(("time", "z"), rec.T[:n], "g*D", "granular temperature (mass weighted)"),
+        "a_b": _var(("time",), a_b, "g", "reference wall force on the grains along its inward normal per unit mass",
+                    reference_wall=("lid" if setup.reference_wall == "top" else "plate")),
+        "a_b_cm": _var(("time",), a_b_cm, "g", "a_b from the centre-of-mass acceleration"),
+        "force_bottom": _var(("time",), ser["force_bottom"], "g",
+                             "bottom wall force on the grains along +z per unit mass"),
+        "force_top": _var(("time",), ser["force_top"], "g",
+                          "top wall force on the grains along -z per unit mass"),
+        "contact_bottom": _var(("time",), ser["contact_bottom"], "1",
+                               "fraction of bottom wall columns in contact"),
+        "contact_top": _var(("time",), ser["contact_top"], "1", "fraction of top wall columns in contact"),
+        "mass": _var(("time",), ser["mass"], "1", "total mass relative to the start"),
+        "z_cm": _var(("time",), ser["z_cm"] * D, "mm", "centre-of-mass height in the solver frame"),
+        "g_eff": _var(("time",), gz, "g", "vertical body force per unit mass in the solver frame"),
+        "limiter_count": _var(("time",), ser["limiter"], "1", "mass-flux limiter activations per frame"),
+        "floor_energy": _var(("time",), ser["floor_energy"], "m*g*D",
+                             "cumulative energy added by the temperature floor"),
+    }
+    flux_line_z = None
+    if setup.flux_face is not None:
+        M = ser["mass_above"]
+        mass_total = solver.mass(setup.initial)
+        n_per_mass = cfg.cell.n_balls / mass_total
+        flux = -np.gradient(M, t_s) * n_per_mass
+        data["flux"] = _var(("time",), flux, "1/s",
+                            "number flux through the flux line, whole cell, downward positive")
+        data["fraction_passed"] = _var(("time",), 1.0 - M / M[np.searchsorted(t_s, 0.0)],
+                                       "1", "fraction of the mass that has crossed the flux line since t = 0")
+        flux_line_z = setup.flux_face * solver.grid.dz * D
+    else:
+        data["flux"] = _var(("time",), np.zeros(n), "1/s", "number flux (no flux line in this scenario)")
+    coords = {
+        "time": ("time", t_s, {"units": "s", "long_name": "time" + (" since the gravity flip" if setup.name == "freefall" else ""), "axis": "T"}),
+        "z": ("z", z_mm, {"units": "mm", "long_name": f"height above the bottom wall ({setup.frame} frame)", "axis": "Z"}),
+    }
+    attrs = {**_CF, "title": f"granflow continuum run: {setup.name}, bc={cfg.bc}",
+             "source": "continuum", "scenario": setup.name, "bc": cfg.bc, "frame": setup.frame,
+             "granflow_version": __version__, "N": cfg.cell.n_balls,
+             "grid": f"{cfg.grid.nx}x{cfg.grid.nz}", "e0": cfg.material.e0,
+             "diameter_mm": D, "cell_width_mm": cfg.cell.width * D,
+             "cell_height_mm": cfg.cell.height * D, "t0_s": t0,
+             "steps": int(cost["steps"]), "retries": int(cost["retries"]),
+             "solver_wall_seconds": float(cost["solver_wall_seconds"]),
+             "config_json": json.dumps(cfg.model_dump(), sort_keys=True)}
+    for k, v in cfg.flat().items():
+        attrs[f"config.{k}"] = v if not isinstance(v, bool) else int(v)
+    if flux_line_z is not None:
+        attrs["flux_line_z"] = flux_line_z
+    if setup.name == "vibrated":
+        f = cfg.vibration.frequency
+        attrs.update(gamma=cfg.vibration.gamma, frequency=f)
+        coords["phase"] = ("time", np.mod(t_s * f, 1.0), {"units": "1", "long_name": "drive phase (0: plunger emerges)"})
+        data["z_plate"] = _var(("time",), setup.drive.position(t_s), "mm", "plate (boundary) position, lab frame")
+        data["a_plate"] = _var(("time",), setup.drive.acceleration(t_s) / g_mm, "g",
+                               "processed plate acceleration (from the sampled position)")
+        ev = flight_events(t_s, a_b, 1.0 / f, cfg.analysis.smoothing, cfg.analysis.takeoff_threshold,
+                           cfg.analysis.landing_threshold)
+        ncyc = cfg.vibration.cycles
+        to = np.full(ncyc, np.nan)
+        la = np.full(ncyc, np.nan)
+        for _, r in ev.iterrows():
+            c = int(r["cycle"])
+            if 0 <= c < ncyc:
+                to[c], la[c] = r["takeoff_phase"], r["landing_phase"]
+        coords["cycle"] = ("cycle", np.arange(ncyc), {"units": "1", "long_name": "drive cycle"})
+        data["takeoff_phase"] = _var(("cycle",), to, "1", "take-off phase from a_b (hysteresis)")
+        data["landing_phase"] = _var(("cycle",), la, "1", "landing phase from a_b, from the cycle start")
+        # cycle-to-cycle change of the last two cycles
+        per = int(round(1.0 / f / (t_s[1] - t_s[0])))
+        if n > 2 * per:
+            last, prev = rec.nu[n - per:n], rec.nu[n - 2 * per:n - per]
+            rng = max(float(rec.nu[:n].max() - rec.nu[:n].min()), 1e-12)
+            attrs["periodicity_change"] = float(np.abs(last - prev).max() / rng)
+    return xr.Dataset(data, coords=coords, attrs=attrs)
