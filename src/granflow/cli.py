@@ -45,6 +45,37 @@ def _main() -> None:
     """granflow: granular-fluid continuum, particles and experiment analysis."""
 
 
+@app.command("run")
+@user_errors
+def run_command(
+    preset_or_config: str = typer.Argument(..., help="preset (freefall, vibrated) or TOML config"),
+    bc: Optional[str] = typer.Option(None, "--bc", help="normal wall condition: old or new"),
+    set_: Optional[List[str]] = typer.Option(None, "--set", help="override, e.g. vibration.gamma=2.5"),
+    out: Optional[Path] = typer.Option(None, "--out", help="output NetCDF (default: SCENARIO-BC.nc)"),
+    resume: bool = typer.Option(False, "--resume", help="continue from OUT.ckpt.npz if present"),
+    quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
+) -> None:
+    """One continuum run -> NetCDF (SPEC §10 variables)."""
+    from .scenarios.api import run_to_file
+
+    path, ds = run_to_file(preset_or_config, bc, set_, out, resume=resume, progress=not quiet)
+    typer.echo(f"wrote {path} ({ds.attrs['steps']} steps, {ds.attrs['solver_wall_seconds']:.2f} s solver time)")
+
+
+@app.command("plot")
+@user_errors
+def plot_command(
+    files: List[Path] = typer.Argument(..., help="NetCDF files from run, fields or sweep"),
+    out: Optional[Path] = typer.Option(None, "--out", help="folder for the PNGs (default: beside each file)"),
+) -> None:
+    """Figures of runs: space-time nu(z,t), a_b(t), flux(t); sweeps: flight fraction vs Gamma."""
+    from .plotting import plot_file
+
+    for f in files:
+        for p in plot_file(f, out):
+            typer.echo(f"wrote {p}")
+
+
 @app.command("dem")
 @user_errors
 def dem_command(

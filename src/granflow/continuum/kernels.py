@@ -56,6 +56,21 @@ def _harm(a, b):
     return 2.0 * a * b / s
 
 
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _muscl(rm2, rm1, rp1, rp2, vel, has_m2, has_p2):
+    """Face value between cells m1 and p1 by van Leer-limited upwind reconstruction
+    (second order on smooth fields, monotone at fronts: no odd-even stripes)."""
+    if vel >= 0.0:
+        a = rm1 - rm2 if has_m2 else 0.0
+        b = rp1 - rm1
+        s_ = 2.0 * a * b / (a + b) if a * b > 0.0 else 0.0
+        return rm1 + 0.5 * s_
+    a = rp1 - rm1
+    b = rp2 - rp1 if has_p2 else 0.0
+    s_ = 2.0 * a * b / (a + b) if a * b > 0.0 else 0.0
+    return rp1 - 0.5 * s_
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def thomas(a, b, c, d, x, n):
     """Solve a tridiagonal system (sub a, diag b, super c, rhs d) of size n into x.
@@ -220,6 +235,7 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     # ---------------------------------------------------------------- 3. w momentum
     nf = nz + 1
     amax = 0.0
+    Rh = np.zeros((nx, nf))
     for i in range(nx):
         im = (i - 1) % nx
         ip = (i + 1) % nx
@@ -229,14 +245,15 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
         for k in range(nz):
             Pe[k] = p[i, k] + pj[i, k] - (lam[i, k] - mu[i, k]) * dudx[i, k]
             eta[k] = lam[i, k] + mu[i, k]
-        rh = np.empty(nf)  # face densities (central), zero flux at walls
+        rh = Rh[i]  # face densities of the mass flux (upwind-biased), zero at walls
         rh[0] = 0.0
         rh[nz] = 0.0
         for k in range(1, nz):
-            rh[k] = 0.5 * (rho[i, k - 1] + rho[i, k])
+            rh[k] = _muscl(rho[i, k - 2] if k >= 2 else 0.0, rho[i, k - 1], rho[i, k],
+                           rho[i, k + 1] if k + 1 < nz else 0.0, w[i, k], k >= 2, k + 1 < nz)
         # interior rows
         for k in range(1, nz):
-            rf = rh[k]
+            rf = 0.5 * (rho[i, k - 1] + rho[i, k])  # face inertia (arithmetic)
             if rf < rfl:
                 rf = rfl
             ww = w[i, k]
@@ -324,7 +341,7 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
             con_top[i] = 0.0
         for k in range(nf):
             # empty faces (no mass on either side) carry no momentum: vacuum is at rest
-            if k >= 1 and k < nz and rh[k] < rfl:
+            if k >= 1 and k < nz and rho[i, k - 1] + rho[i, k] < 2.0 * rfl:
                 x_[k] = 0.0
             w_n[i, k] = x_[k]
             acc = abs(x_[k] - w[i, k]) / dt
@@ -336,11 +353,12 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     Fx = np.zeros((nx, nz))
     for i in range(nx):
         for k in range(1, nz):
-            Fz[i, k] = 0.5 * (rho[i, k - 1] + rho[i, k]) * w_n[i, k]
+            Fz[i, k] = Rh[i, k] * w_n[i, k]
         if has_x:
             im = (i - 1) % nx
             for k in range(nz):
-                Fx[i, k] = 0.5 * (rho[im, k] + rho[i, k]) * u_n[i, k]
+                Fx[i, k] = _muscl(rho[(i - 2) % nx, k], rho[im, k], rho[i, k], rho[(i + 1) % nx, k],
+                                  u_n[i, k], True, True) * u_n[i, k]
     # positivity: scale each cell's outgoing fluxes so it keeps >= 0 (donor-based)
     lim_count = 0.0
     sc = np.ones((nx, nz))

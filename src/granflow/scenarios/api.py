@@ -1,0 +1,33 @@
+"""High-level entry points of continuum runs (used by the CLI, reproduce and sweeps)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..config import RunConfig, load_config
+from ..progress import progress_bar
+from .runner import run, write_run
+
+
+def default_output(cfg: RunConfig) -> Path:
+    return Path(f"{cfg.scenario}-{cfg.bc}.nc")
+
+
+def run_to_file(preset_or_config: str, bc: str | None = None, overrides: list[str] | None = None,
+                out: Path | None = None, resume: bool = False, progress: bool = True,
+                cfg: RunConfig | None = None):
+    """Resolve the config, run with a progress bar and a checkpoint beside OUT, write OUT."""
+    cfg = cfg or load_config(preset_or_config, overrides, bc=bc)
+    out = Path(out) if out is not None else default_output(cfg)
+    if out.exists() and out.is_dir():
+        from ..errors import GranflowError
+
+        raise GranflowError(f"--out '{out}' is a folder; give a file name ending in .nc")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    ckpt = out.with_name(out.name + ".ckpt.npz")
+    with progress_bar(f"{cfg.scenario} bc={cfg.bc}", unit="s simulated", enabled=progress) as bar:
+        ds, _ = run(cfg, progress=bar, checkpoint=ckpt, resume=resume)
+    write_run(ds, out)
+    if ckpt.exists():
+        ckpt.unlink()
+    return out, ds
