@@ -52,8 +52,8 @@ def test_restitution_unsoftened_steel():
     assert _bounce_restitution(0.9, youngs=193e9) == pytest.approx(0.9, abs=0.01)
 
 
-def test_free_flight_is_ballistic(short_freefall):
-    cfg = short_freefall
+def test_free_flight_is_ballistic():
+    cfg = load_config("freefall", ["dem.hold_time=0.03", "dem.fall_time=0.06"])
     rec, info = run_protocol(cfg, np.random.default_rng(3))
     cell = Cell.from_config(cfg)
     m_total = cell.n_balls * cell.mass
@@ -67,9 +67,9 @@ def test_free_flight_is_ballistic(short_freefall):
     a_cm = (zcm[k + 1] - 2 * zcm[k] + zcm[k - 1]) * fr**2
     a_b_cm = (a_cm + cell.g) / cell.g
     assert np.abs(a_b_cm).max() < 1e-3  # a_b = 0 in free flight: CM falls at -g
-    # while the plunger holds the layer, it carries the weight on average (a_b ~ 1)
-    hold = slice(1, release)
-    assert rec.forces["fz_plate"][hold].mean() / (m_total * cell.g) == pytest.approx(1.0, abs=0.25)
+    # late in the hold the plunger carries the weight (lid and floor do nothing)
+    hold = slice(release // 2, release - 1)
+    assert rec.forces["fz_plate"][hold].mean() / (m_total * cell.g) == pytest.approx(1.0, abs=0.1)
 
 
 def test_plunger_follows_its_trajectory_free_fall(short_freefall):
