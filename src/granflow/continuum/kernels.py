@@ -60,15 +60,23 @@ def _harm(a, b):
 def _muscl(rm2, rm1, rp1, rp2, vel, has_m2, has_p2):
     """Face value between cells m1 and p1 by van Leer-limited upwind reconstruction
     (second order on smooth fields, monotone at fronts: no odd-even stripes)."""
+    # next to a wall the upwind cell has one neighbour only: its one-sided slope is used
+    # (the face value is then the mean of the two cells, still between them)
     if vel >= 0.0:
-        a = rm1 - rm2 if has_m2 else 0.0
         b = rp1 - rm1
+        a = rm1 - rm2 if has_m2 else b
         s_ = 2.0 * a * b / (a + b) if a * b > 0.0 else 0.0
         return rm1 + 0.5 * s_
     a = rp1 - rm1
-    b = rp2 - rp1 if has_p2 else 0.0
+    b = rp2 - rp1 if has_p2 else a
     s_ = 2.0 * a * b / (a + b) if a * b > 0.0 else 0.0
     return rp1 - 0.5 * s_
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _vl(a, b):
+    """van Leer limited slope of two one-sided differences."""
+    return 2.0 * a * b / (a + b) if a * b > 0.0 else 0.0
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -251,6 +259,12 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
         for k in range(1, nz):
             rh[k] = _muscl(rho[i, k - 2] if k >= 2 else 0.0, rho[i, k - 1], rho[i, k],
                            rho[i, k + 1] if k + 1 < nz else 0.0, w[i, k], k >= 2, k + 1 < nz)
+        # limited slopes of w (deferred second-order correction of the upwind advection)
+        sw = np.zeros(nf)
+        for k in range(1, nz):
+            sw[k] = _vl(w[i, k] - w[i, k - 1], w[i, k + 1] - w[i, k])
+        sw[0] = w[i, 1] - w[i, 0]  # one-sided at the walls
+        sw[nz] = w[i, nz] - w[i, nz - 1]
         # interior rows
         for k in range(1, nz):
             rf = 0.5 * (rho[i, k - 1] + rho[i, k])  # face inertia (arithmetic)
@@ -274,6 +288,10 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
             fb = 0.5 * (rh[k - 1] * w[i, k - 1] + rh[k] * ww)     # cell k-1 (below)
             at = -min(fa, 0.0) / dz
             ab = max(fb, 0.0) / dz
+            # deferred MUSCL correction of the flux form d(F w)/dz - w dF/dz (second order)
+            ca = 0.5 * sw[k] if fa > 0.0 else -0.5 * sw[k + 1]
+            cb = 0.5 * sw[k - 1] if fb > 0.0 else -0.5 * sw[k]
+            advx += (fa * ca - fb * cb) / dz
             ku = dt * c2[i, k] * rh[k + 1] + eta[k]      # Pi_k coefficient on w'_{k+1}
             kd = dt * c2[i, k] * rh[k] + eta[k]          # Pi_k coefficient on w'_k
             lu = dt * c2[i, k - 1] * rh[k] + eta[k - 1]  # Pi_{k-1} on w'_k
@@ -421,9 +439,14 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     # ---------------------------------------------------------------- 5. temperature
     floor_count = 0.0
     floor_energy = 0.0
+    sT = np.zeros(nz)
     for i in range(nx):
         im = (i - 1) % nx
         ip = (i + 1) % nx
+        for k in range(1, nz - 1):
+            sT[k] = _vl(T[i, k] - T[i, k - 1], T[i, k + 1] - T[i, k])
+        sT[0] = _vl(T[i, 1] - T[i, 0], T[i, 1] - T[i, 0])
+        sT[nz - 1] = _vl(T[i, nz - 1] - T[i, nz - 2], T[i, nz - 1] - T[i, nz - 2])
         for k in range(nz):
             rn = rho_n[i, k] if rho_n[i, k] > rfl else rfl
             TT = T[i, k]
@@ -456,6 +479,15 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
             fzb = Fz[i, k]
             at = -min(fzt, 0.0) / dz
             ab = max(fzb, 0.0) / dz
+            # deferred second-order correction (dropped where it would make rhs negative)
+            # (flux form d(F T)/dz - T dF/dz with MUSCL face values of T)
+            corr = 0.0
+            if k + 1 < nz:
+                corr += fzt * (0.5 * sT[k] if fzt > 0.0 else -0.5 * sT[k + 1]) / dz
+            if k >= 1:
+                corr -= fzb * (0.5 * sT[k - 1] if fzb > 0.0 else -0.5 * sT[k]) / dz
+            if rhs - corr >= 0.0:
+                rhs -= corr
             diag = rn / dt + gamT[i, k]
             if div < 0.0:
                 rhs += -p[i, k] * div
