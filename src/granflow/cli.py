@@ -134,6 +134,22 @@ def track_command(
     cli_track(frames, calibration, out, diameter, frame_rate)
 
 
+@app.command("sweep")
+@user_errors
+def sweep_command(
+    sweep_file: Path = typer.Argument(..., help="sweep TOML: base, [set], [grid] (docs/sweeps.md)"),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="dask scheduler address (default: local cluster)"),
+    workers: Optional[int] = typer.Option(None, "--workers", min=1, help="local cluster worker processes (default: all cores)"),
+    out: Optional[Path] = typer.Option(None, "--out", help="output folder (default: the sweep file's stem)"),
+    quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
+) -> None:
+    """Parameter sweep on dask.distributed -> DIR/points/*.nc and DIR/sweep.nc (resumable)."""
+    from .sweep import run_sweep
+
+    path, _, c = run_sweep(sweep_file, out, scheduler, workers, progress=not quiet)
+    typer.echo(f"wrote {path} ({c['points']} points: {c['ran']} run, {c['skipped']} already done)")
+
+
 def main() -> None:  # pragma: no cover - entry point helper
     app()
 

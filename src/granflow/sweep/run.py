@@ -1,0 +1,336 @@
+"""Running a sweep on dask.distributed: one task per point, one file per point, resumable.
+
+Layout of the output folder ``DIR``::
+
+    DIR/points/<key=value,...>.nc        one continuum run per point (written atomically)
+    DIR/points/<key=value,...>.json      its receipt: config hash, sha256 of the .nc, summary
+    DIR/points/<key=value,...>.nc.ckpt.npz   checkpoint while the point runs (resumed on retry)
+    DIR/points/<key=value,...>.nc.worker     in-progress marker: pid and host of the worker
+    DIR/index.json                       the points: values, file, hash, status, summary
+    DIR/sweep.nc                         combined summaries, attrs kind="sweep"
+
+A point is *finished* when its receipt exists, the sha256 of its ``.nc`` matches the
+receipt, the file opens, and its ``config_hash`` attribute matches the point's resolved
+configuration. Anything else (missing, truncated, corrupted, stale config) is recomputed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import socket
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from ..errors import GranflowError
+from .spec import Point, SweepSpec, load_sweep
+
+SUMMARY_KEYS = ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b", "t50", "t90")
+COST_KEYS = ("solver_wall_seconds", "steps")
+UNITS = {"takeoff_phase": "1", "landing_phase": "1", "flight_fraction": "1", "min_a_b": "g",
+         "t50": "s", "t90": "s", "solver_wall_seconds": "s", "steps": "1"}
+LONG_NAMES = {"takeoff_phase": "take-off phase of the last cycle",
+              "landing_phase": "landing phase of the last cycle",
+              "flight_fraction": "fraction of the cycle in flight",
+              "min_a_b": "minimum boundary acceleration of the last cycle",
+              "t50": "time at which 50 % of the mass has passed the flux line",
+              "t90": "time at which 90 % of the mass has passed the flux line",
+              "solver_wall_seconds": "wall time spent stepping the solver",
+              "steps": "solver steps"}
+
+
+# --------------------------------------------------------------------------- files
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _write_json_atomic(path: Path, obj: Any) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            json.dump(obj, fh, indent=1, sort_keys=True, default=_json_default)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _json_default(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    raise TypeError(type(o).__name__)
+
+
+def _summary_of(ds, cfg) -> dict[str, float]:
+    from ..compare.summary import summarize
+
+    a = cfg.analysis
+    s = summarize(ds, smoothing=a.smoothing, takeoff=a.takeoff_threshold, landing=a.landing_threshold,
+                  n_balls=cfg.cell.n_balls)
+    out = {k: float(s[k]) for k in SUMMARY_KEYS}
+    out["solver_wall_seconds"] = float(ds.attrs.get("solver_wall_seconds", math.nan))
+    out["steps"] = float(ds.attrs.get("steps", math.nan))
+    return out
+
+
+def check_point(path: Path, config_hash: str, cfg) -> dict | None:
+    """The summary of a finished point file, or None if it must be (re)computed."""
+    receipt = path.with_suffix(".json")
+    if not path.is_file() or not receipt.is_file():
+        return None
+    try:
+        rec = json.loads(receipt.read_text(encoding="utf-8"))
+        if rec.get("config_hash") != config_hash or rec.get("sha256") != _sha256(path):
+            return None
+        import xarray as xr
+
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            if ds.attrs.get("config_hash") != config_hash:
+                return None
+            ds = ds.load()
+        return _summary_of(ds, cfg)
+    except Exception:  # noqa: BLE001 - any failure to read means: recompute
+        return None
+
+
+# --------------------------------------------------------------------------- the task
+
+
+def run_point(cfg_json: str, path: str, config_hash: str, values: dict) -> dict:
+    """One sweep point (runs on a dask worker): continuum run -> ``path`` + receipt.
+
+    Resumes from the point's checkpoint if an earlier attempt (e.g. on a worker that was
+    killed) left one. Returns the summary dict (and ``resumed``)."""
+    from ..config import RunConfig
+    from ..scenarios.runner import run, write_run
+
+    cfg = RunConfig.model_validate_json(cfg_json)
+    p = Path(path)
+    ckpt = p.with_name(p.name + ".ckpt.npz")
+    marker = p.with_name(p.name + ".worker")
+    resumed = ckpt.exists()
+    _write_json_atomic(marker, {"pid": os.getpid(), "host": socket.gethostname(),
+                                "started": time.time(), "resumed": resumed})
+    try:
+        ds, _ = run(cfg, progress=None, checkpoint=ckpt, resume=True)
+        ds.attrs["config_hash"] = config_hash
+        ds.attrs["sweep_point"] = json.dumps(values, sort_keys=True)
+        ds.attrs["sweep_resumed"] = int(resumed)
+        write_run(ds, p)
+        summary = _summary_of(ds, cfg)
+        _write_json_atomic(p.with_suffix(".json"), {"config_hash": config_hash, "sha256": _sha256(p),
+                                                    "values": values, "summary": summary,
+                                                    "resumed": resumed})
+        if ckpt.exists():
+            ckpt.unlink()
+    finally:
+        if marker.exists():
+            marker.unlink()
+    summary["resumed"] = resumed
+    return summary
+
+
+# --------------------------------------------------------------------------- the cluster
+
+
+WORKER_ENV = {
+    # one thread per worker process: no oversubscription of the cores by BLAS/numba
+    "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+    "NUMBA_NUM_THREADS": "1",
+}
+
+
+def _worker_env() -> dict[str, str]:
+    env = dict(WORKER_ENV)
+    # numba's on-disk cache (cache=True) lives beside the sources unless NUMBA_CACHE_DIR says
+    # otherwise; pass the parent's choice on so workers load, not recompile, the kernels.
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        env["NUMBA_CACHE_DIR"] = os.environ["NUMBA_CACHE_DIR"]
+    return env
+
+
+def _client(scheduler: str | None, workers: int | None):
+    import dask
+    import distributed
+
+    dask.config.set({"distributed.scheduler.allowed-failures": 3,
+                     "distributed.worker.daemon": False,
+                     "distributed.admin.tick.limit": "30s"})
+    if scheduler:
+        try:
+            return distributed.Client(scheduler, timeout="20s"), None
+        except (OSError, TimeoutError) as exc:
+            raise GranflowError(f"cannot connect to dask scheduler '{scheduler}': {exc}") from None
+    n = workers or max(1, min(os.cpu_count() or 1, 8))
+    cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                       dashboard_address=":0", env=_worker_env(),
+                                       silence_logs=40)
+    return distributed.Client(cluster), cluster
+
+
+# --------------------------------------------------------------------------- the sweep
+
+
+def _check_out_dir(out: Path) -> None:
+    try:
+        (out / "points").mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test.{os.getpid()}"
+        probe.write_bytes(b"x")
+        probe.unlink()
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__
+        raise GranflowError(f"cannot write sweep output folder '{out}': {why}") from None
+
+
+def _default_out(spec: SweepSpec) -> Path:
+    return Path(spec.path.stem if spec.path is not None else "sweep")
+
+
+def combine(spec: SweepSpec, results: dict[tuple, dict], errors: dict[tuple, str], out: Path):
+    """The combined dataset: one dim per swept key, per-point summary variables."""
+    import xarray as xr
+
+    from .. import __version__
+
+    shape = spec.shape
+    data = {k: np.full(shape, np.nan) for k in SUMMARY_KEYS + COST_KEYS}
+    files = np.full(shape, "", dtype=object)
+    status = np.full(shape, "failed", dtype=object)
+    for p in spec.points:
+        files[p.index] = f"points/{p.file_name}"
+        r = results.get(p.index)
+        if r is not None:
+            status[p.index] = "done"
+            for k in data:
+                data[k][p.index] = r[k]
+    dims = spec.dims
+    coords = {}
+    for k, vals in spec.grid.items():
+        arr = np.array(vals, dtype=object if isinstance(vals[0], str) else float)
+        if not isinstance(vals[0], str) and all(isinstance(v, int) for v in vals):
+            arr = np.array(vals, dtype=np.int64)
+        coords[k] = xr.Variable(k, arr.astype(str) if arr.dtype == object else arr,
+                                {"long_name": f"swept config key {k}"})
+    dvars = {k: xr.Variable(dims, v, {"units": UNITS[k], "long_name": LONG_NAMES[k]})
+             for k, v in data.items()}
+    dvars["point_file"] = xr.Variable(dims, files.astype(str), {"long_name": "point file, relative to the sweep folder"})
+    dvars["status"] = xr.Variable(dims, status.astype(str), {"long_name": "done or failed"})
+    base_cfg = spec.base_config()
+    attrs = {"kind": "sweep", "title": "granflow parameter sweep: per-point summaries",
+             "engine": spec.engine, "base": spec.base, "swept_keys": json.dumps(dims),
+             "fixed": json.dumps(spec.fixed, sort_keys=True),
+             "grid": json.dumps(spec.grid), "base_config": base_cfg.model_dump_json(),
+             "scenario": base_cfg.scenario, "frequency": base_cfg.vibration.frequency,
+             "n_points": len(spec.points), "n_failed": len(errors),
+             "errors": json.dumps({",".join(map(str, k)): v for k, v in errors.items()}),
+             "granflow_version": __version__, "Conventions": "CF-1.8"}
+    return xr.Dataset(dvars, coords=coords, attrs=attrs)
+
+
+def run_sweep(spec_or_path: SweepSpec | str | Path, out: str | Path | None = None,
+              scheduler: str | None = None, workers: int | None = None, progress: bool = True,
+              echo: Callable[[str], None] | None = None):
+    """Run (or resume) a sweep; returns (path of sweep.nc, dataset, counts dict).
+
+    Raises GranflowError after writing ``sweep.nc`` if any point failed."""
+    from ..progress import progress_bar
+    from ..scenarios.runner import write_run
+
+    echo = echo or (lambda s: print(s, file=sys.stderr))
+    spec = spec_or_path if isinstance(spec_or_path, SweepSpec) else load_sweep(spec_or_path)
+    out = Path(out) if out is not None else _default_out(spec)
+    _check_out_dir(out)
+    out = out.resolve()
+    pdir = out / "points"
+    results: dict[tuple, dict] = {}
+    todo: list[Point] = []
+    for p in spec.points:
+        s = check_point(pdir / p.file_name, p.config_hash, p.cfg)
+        if s is None:
+            todo.append(p)
+        else:
+            results[p.index] = s
+    n_skip = len(results)
+    errors: dict[tuple, str] = {}
+    _write_index(out, spec, results, errors, todo)
+    echo(f"sweep: {len(spec.points)} point(s), {n_skip} already finished, {len(todo)} to run")
+    t0 = time.perf_counter()
+    if todo:
+        client, cluster = _client(scheduler, workers)
+        try:
+            import distributed
+
+            try:
+                import bokeh  # noqa: F401 - the dashboard needs it
+
+                echo(f"dask dashboard: {client.dashboard_link}")
+            except ImportError:
+                echo(f"dask scheduler: {client.scheduler.address} (dashboard needs bokeh: pip install bokeh)")
+            futs = {}
+            for p in todo:
+                f = client.submit(run_point, p.cfg.model_dump_json(), str(pdir / p.file_name),
+                                  p.config_hash, p.values, key=f"point-{p.config_hash[:20]}",
+                                  pure=False, retries=0)
+                futs[f] = p
+            done = n_skip
+            with progress_bar("sweep", unit="points", enabled=progress) as bar:
+                bar(done, len(spec.points))
+                for f in distributed.as_completed(futs):
+                    p = futs[f]
+                    try:
+                        results[p.index] = f.result()
+                    except GranflowError as exc:
+                        errors[p.index] = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+                    except distributed.KilledWorker as exc:
+                        errors[p.index] = f"worker died repeatedly running this point ({exc})".splitlines()[0]
+                    except Exception as exc:  # noqa: BLE001 - a bug in one point must not lose the others
+                        errors[p.index] = f"{type(exc).__name__}: {exc}".splitlines()[0]
+                    done += 1
+                    bar(done, len(spec.points))
+                    _write_index(out, spec, results, errors, [q for q in todo if q.index not in results
+                                                              and q.index not in errors])
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    ds = combine(spec, results, errors, out)
+    ds.attrs["sweep_wall_seconds"] = time.perf_counter() - t0
+    path = write_run(ds, out / "sweep.nc")
+    _write_index(out, spec, results, errors, [])
+    counts = {"points": len(spec.points), "skipped": n_skip, "ran": len(todo) - len(errors),
+              "failed": len(errors)}
+    if errors:
+        first = next(iter(errors.items()))
+        where = ", ".join(f"{k}={v}" for k, v in spec.points[_flat_index(spec, first[0])].values.items())
+        raise GranflowError(f"{len(errors)} of {len(spec.points)} sweep point(s) failed, e.g. ({where}): "
+                            f"{first[1]}; see {out / 'index.json'} (rerun to retry them)")
+    return path, ds, counts
+
+
+def _flat_index(spec: SweepSpec, idx: tuple) -> int:
+    return int(np.ravel_multi_index(idx, spec.shape))
+
+
+def _write_index(out: Path, spec: SweepSpec, results, errors, pending) -> None:
+    pend = {p.index for p in pending}
+    rows = []
+    for p in spec.points:
+        st = ("done" if p.index in results else "failed" if p.index in errors
+              else "pending" if p.index in pend else "pending")
+        rows.append({"values": p.values, "file": f"points/{p.file_name}", "config_hash": p.config_hash,
+                     "status": st, "error": errors.get(p.index), "summary": results.get(p.index)})
+    _write_json_atomic(out / "index.json", {"dims": spec.dims, "grid": spec.grid, "points": rows})
