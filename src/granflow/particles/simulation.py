@@ -151,7 +151,7 @@ class CellSimulation:
         return [
             "compute ymin all reduce min y", "compute ymax all reduce max y",
             "compute xmin all reduce min x", "compute xmax all reduce max x",
-            "compute pairs all pair/local dist", "compute dmin all reduce min c_pairs",
+            "compute pairs all pair/local dist", "compute dmin all reduce min c_pairs inputs local",
             f"variable zpl equal {self.z_ref:.17g}+v_zp",
             f"variable overlap equal {expr}",
             "fix overlaps all vector 1 v_overlap",
@@ -207,9 +207,13 @@ class CellSimulation:
             return None
         from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
 
-        n = self.step
-        vals = [self.lmp.extract_fix("overlaps", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, i) for i in range(n)]
-        return float(max(vals))
+        vals = []
+        for i in range(self.step + 1):  # fix vector stores one value per step run
+            try:
+                vals.append(self.lmp.extract_fix("overlaps", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, i))
+            except Exception:  # past the last stored value
+                break
+        return float(max(vals)) if vals else None
 
     def close(self) -> None:
         self.lmp.close()
