@@ -8,8 +8,11 @@ continues from it and gives output identical to an uninterrupted run.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import os
+import zipfile
 import time
 from pathlib import Path
 from typing import Callable
@@ -24,7 +27,7 @@ from .setups import Setup, make_setup, output_times
 
 Progress = Callable[[float, float], None]  # (simulated seconds done, total)
 
-_SERIES = ("force_bottom", "force_top", "contact_bottom", "contact_top", "mass", "z_cm",
+_SERIES = ("force_bottom", "force_top", "contact_bottom", "contact_top", "g_eff", "mass", "z_cm",
            "mass_above", "limiter", "floor_energy")
 
 
@@ -40,7 +43,7 @@ class Recorder:
         self.T = np.zeros((n_frames, g.nz))
         self.series = {k: np.zeros(n_frames) for k in _SERIES}
         self.n = 0
-        self._acc = np.zeros(6)  # impulse bottom, top, contact b, contact t, time, limiter
+        self._acc = np.zeros(7)  # impulse bottom, top, contact b, contact t, time, limiter, g_eff
         self._floor = 0.0
         self.mass0 = solver.mass(setup.initial)
 
@@ -52,6 +55,7 @@ class Recorder:
         a[3] += r.frac_top * dt
         a[4] += dt
         a[5] += r.limiter
+        a[6] += self.setup.body_force(state.t)[1] * dt  # the step used g_eff(t_new)
         self._floor += r.floor_energy
 
     def record(self, state: State) -> None:
@@ -73,12 +77,14 @@ class Recorder:
             ser["force_top"][j] = a[1] / a[4] / M
             ser["contact_bottom"][j] = a[2] / a[4]
             ser["contact_top"][j] = a[3] / a[4]
+            ser["g_eff"][j] = a[6] / a[4]
         else:  # first frame: instantaneous values of the last step
             r = s.report
             ser["force_bottom"][j] = r.S_bot.sum() * g.dx / M
             ser["force_top"][j] = r.S_top.sum() * g.dx / M
             ser["contact_bottom"][j] = r.contact_bot.mean()
             ser["contact_top"][j] = r.contact_top.mean()
+            ser["g_eff"][j] = self.setup.body_force(state.t)[1]
         ser["limiter"][j] = a[5]
         ser["floor_energy"][j] = self._floor
         ser["mass"][j] = M / self.mass0
@@ -106,27 +112,46 @@ class Recorder:
             self.series[k][:] = d[f"ser_{k}"]
 
 
+def _config_key(cfg: RunConfig) -> str:
+    """What a checkpoint must match to be resumed: the resolved config, except the
+    checkpoint interval (which does not change the numbers)."""
+    d = cfg.model_dump(mode="json")
+    d["solver"].pop("checkpoint_seconds", None)
+    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
+
+
 def _save_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Recorder,
-                     frame: int) -> None:
+                     frame: int, config_key: str = "") -> None:
     tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez(tmp, rho=state.rho, u=state.u, w=state.w, T=state.T, t=np.array([state.t]),
-             solver=np.array([solver.dt_last, solver.amax, solver.steps, solver.retries]),
-             frame=np.array([frame]), **rec.arrays())
-    os.replace(tmp, path)
+    try:
+        np.savez(tmp, rho=state.rho, u=state.u, w=state.w, T=state.T, t=np.array([state.t]),
+                 solver=np.array([solver.dt_last, solver.amax, solver.steps, solver.retries,
+                                  np.nan if solver._dt_stable is None else solver._dt_stable]),
+                 frame=np.array([frame]), config=np.array(config_key), **rec.arrays())
+        os.replace(tmp, path)
+    finally:  # no half-written checkpoint left behind (e.g. disk full)
+        if tmp.exists():
+            tmp.unlink()
 
 
-def _load_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Recorder) -> int:
+def _load_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Recorder,
+                     config_key: str = "") -> int:
     try:
         d = np.load(path)
+        if "config" in d.files and config_key and str(d["config"]) != config_key:
+            raise GranflowError(f"checkpoint '{path}' was written by a different configuration; "
+                                "delete it or run without --resume")
         state.rho, state.u, state.w, state.T = (d["rho"].copy(), d["u"].copy(), d["w"].copy(),
                                                 d["T"].copy())
         state.t = float(d["t"][0])
         sv = d["solver"]
         solver.dt_last, solver.amax = float(sv[0]), float(sv[1])
         solver.steps, solver.retries = int(sv[2]), int(sv[3])
+        # the stability limit of the next step as the uninterrupted run has it (not recomputed)
+        solver._dt_stable = float(sv[4]) if sv.size > 4 and np.isfinite(sv[4]) else None
         rec.restore(d)
         return int(d["frame"][0])
-    except (OSError, KeyError, ValueError) as exc:
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise GranflowError(f"checkpoint '{path}' is unreadable ({exc}); delete it to start afresh") from None
 
 
@@ -142,8 +167,9 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
     state.t = setup.t_start
     rec = Recorder(solver, setup, times.size)
     start_frame = 0
+    ckey = _config_key(cfg) if checkpoint is not None else ""
     if resume and checkpoint is not None and checkpoint.exists():
-        start_frame = _load_checkpoint(checkpoint, state, solver, rec)
+        start_frame = _load_checkpoint(checkpoint, state, solver, rec, ckey)
     else:
         rec.record(state)
         start_frame = 1
@@ -161,11 +187,11 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
             if progress is not None:
                 progress((times[j] - setup.t_start) * t0, total)
             if checkpoint is not None and time.monotonic() - last_ckpt > cfg.solver.checkpoint_seconds:
-                _save_checkpoint(checkpoint, state, solver, rec, j + 1)
+                _save_checkpoint(checkpoint, state, solver, rec, j + 1, ckey)
                 last_ckpt = time.monotonic()
     except SolverError as exc:
         if checkpoint is not None:
-            _save_checkpoint(checkpoint, state, solver, rec, rec.n)
+            _save_checkpoint(checkpoint, state, solver, rec, rec.n, ckey)
         raise SolverError(f"{exc} (t = {(state.t - setup.t_zero) * t0:.5f} s; last good state "
                           f"saved{' to ' + str(checkpoint) if checkpoint else ''})") from None
     cost = {"steps": solver.steps, "retries": solver.retries,
