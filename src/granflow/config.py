@@ -115,7 +115,7 @@ class Vibration(_Section):
 
     gamma: float = q(3.0, "1", "Gamma = A (2 pi f)^2 / g", gt=0.0, le=100.0)
     frequency: float = q(10.0, "Hz", "drive frequency f", gt=0.0, le=10000.0)
-    cycles: int = q(8, "1", "cycles simulated (the last is reported)", ge=1, le=100000)
+    cycles: int = q(10, "1", "cycles simulated (the last is reported)", ge=1, le=100000)
     sample_rate: float = q(840.0, "Hz", "position sampling rate (camera)", gt=0.0, le=1e7)
     smoothing: float = q(5e-3, "s", "top-hat width applied to the acceleration", ge=0.0, le=1.0)
     noise_mm: float = q(0.0, "mm", "rms noise added to the sampled position", ge=0.0, le=100.0)

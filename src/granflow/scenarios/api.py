@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..config import RunConfig, load_config
 from ..progress import progress_bar
-from .runner import run, write_run
+from .runner import prepare, run, write_run
 
 
 def default_output(cfg: RunConfig) -> Path:
@@ -25,8 +25,9 @@ def run_to_file(preset_or_config: str, bc: str | None = None, overrides: list[st
         raise GranflowError(f"--out '{out}' is a folder; give a file name ending in .nc")
     out.parent.mkdir(parents=True, exist_ok=True)
     ckpt = out.with_name(out.name + ".ckpt.npz")
+    prepared = prepare(cfg)  # validates before any output or progress bar appears
     with progress_bar(f"{cfg.scenario} bc={cfg.bc}", unit="s simulated", enabled=progress) as bar:
-        ds, _ = run(cfg, progress=bar, checkpoint=ckpt, resume=resume)
+        ds, _ = run(cfg, progress=bar, checkpoint=ckpt, resume=resume, prepared=prepared)
     write_run(ds, out)
     if ckpt.exists():
         ckpt.unlink()

@@ -19,9 +19,21 @@ def _var(dims, data, units, long_name, **extra):
 
 
 def cm_acceleration(time_s: np.ndarray, z_cm_mm: np.ndarray) -> np.ndarray:
-    """Second derivative of the centre-of-mass height [mm/s^2] (central differences)."""
-    v = np.gradient(z_cm_mm, time_s)
-    return np.gradient(v, time_s)
+    """Second derivative of the centre-of-mass height [mm/s^2]: the three-point second
+    difference (a triangle average of a over [t-h, t+h]); ends copied from neighbours."""
+    h = np.diff(time_s)
+    a = np.empty_like(z_cm_mm)
+    a[1:-1] = 2.0 * ((z_cm_mm[2:] - z_cm_mm[1:-1]) / h[1:] - (z_cm_mm[1:-1] - z_cm_mm[:-2]) / h[:-1]) \
+        / (h[1:] + h[:-1])
+    a[0], a[-1] = a[1], a[-2]
+    return a
+
+
+def centre_intervals(x: np.ndarray) -> np.ndarray:
+    """Interval averages over (t_{j-1}, t_j] -> averages over (t_{j-1}, t_{j+1}) centred on t_j."""
+    out = x.copy()
+    out[1:-1] = 0.5 * (x[1:-1] + x[2:])
+    return out
 
 
 def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: dict) -> xr.Dataset:
@@ -33,10 +45,12 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
     t_s = (times[:n] - setup.t_zero) * t0
     z_mm = solver.grid.z_cells * D
     ser = {k: v[:n] for k, v in rec.series.items()}
+    for k in ("force_bottom", "force_top", "contact_bottom", "contact_top", "g_eff"):
+        ser[k] = centre_intervals(ser[k])
     sign = setup.normal_sign
     a_b = ser["force_top"] if setup.reference_wall == "top" else ser["force_bottom"]
     # centre-of-mass check: (a_cm - g_eff,z) . n_z in g, in the solver's frame
-    gz = np.array([setup.body_force(float(t))[1] for t in times[:n]])
+    gz = ser["g_eff"]  # interval-averaged like the wall forces
     a_cm = cm_acceleration(t_s, ser["z_cm"] * D) / g_mm
     a_b_cm = (a_cm - gz) * sign
     data = {
@@ -56,7 +70,7 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
         "contact_top": _var(("time",), ser["contact_top"], "1", "fraction of top wall columns in contact"),
         "mass": _var(("time",), ser["mass"], "1", "total mass relative to the start"),
         "z_cm": _var(("time",), ser["z_cm"] * D, "mm", "centre-of-mass height in the solver frame"),
-        "g_eff": _var(("time",), gz, "g", "vertical body force per unit mass in the solver frame"),
+        "g_eff": _var(("time",), gz, "g", "vertical body force per unit mass in the solver frame (frame-interval average)"),
         "limiter_count": _var(("time",), ser["limiter"], "1", "mass-flux limiter activations per frame"),
         "floor_energy": _var(("time",), ser["floor_energy"], "m*g*D",
                              "cumulative energy added by the temperature floor"),

@@ -155,13 +155,18 @@ def _load_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Rec
         raise GranflowError(f"checkpoint '{path}' is unreadable ({exc}); delete it to start afresh") from None
 
 
+def prepare(cfg: RunConfig) -> tuple[ContinuumSolver, Setup]:
+    """Build (and so validate) the solver and the scenario set-up of ``cfg``."""
+    solver = ContinuumSolver.from_config(cfg)
+    return solver, make_setup(cfg, solver.grid)
+
+
 def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | None = None,
-        resume: bool = False):
+        resume: bool = False, prepared: tuple[ContinuumSolver, Setup] | None = None):
     """Run the continuum scenario of ``cfg``; returns (dataset, cost dict)."""
     from .dataset import build_dataset
 
-    solver = ContinuumSolver.from_config(cfg)
-    setup = make_setup(cfg, solver.grid)
+    solver, setup = prepared or prepare(cfg)
     times = output_times(setup)
     state = setup.initial.copy()
     state.t = setup.t_start
