@@ -28,7 +28,7 @@ P_NUV, P_CFL = 17, 18
 N_PARAMS = 19
 
 # fast-math without 'nnan'/'ninf', so NaN checks survive
-FASTMATH = {"contract", "arcp", "reassoc", "nsz"}
+FASTMATH = {"contract", "arcp", "reassoc", "nsz", "afn"}
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
