@@ -205,15 +205,37 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
     return ds, cost
 
 
+def _netcdf_bytes(ds) -> memoryview:
+    """The NetCDF file as bytes. Inside a dask worker xarray would take a distributed lock
+    named after the in-memory buffer (which fails): use the local scheduler's locks."""
+    try:
+        import dask
+    except ImportError:
+        return ds.to_netcdf(engine="h5netcdf")
+    with dask.config.set(scheduler="synchronous"):
+        return ds.to_netcdf(engine="h5netcdf")
+
+
 def write_run(ds, path: str | Path) -> Path:
     """Write a dataset to NetCDF (h5netcdf) atomically: temporary file, then rename."""
     path = Path(path)
     if path.parent and not path.parent.exists():
         path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    # serialise in memory, then write plain bytes: a failed disk write (e.g. disk full) is then
+    # an ordinary OSError naming the file; HDF5 writing to a full disk itself segfaults later
+    # when it tears down the file it could not flush (exit -11 instead of a one-line error)
+    data = _netcdf_bytes(ds)
     try:
-        ds.to_netcdf(tmp, engine="h5netcdf")
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
         os.replace(tmp, path)
+    except OSError as exc:
+        if exc.filename is None:
+            exc.filename = str(path)
+        raise
     finally:
         if tmp.exists():
             tmp.unlink()

@@ -178,7 +178,7 @@ def _client(scheduler: str | None, workers: int | None):
     n = workers or max(1, min(os.cpu_count() or 1, 8))
     cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                        dashboard_address=":0", env=_worker_env(),
-                                       silence_logs=40)
+                                       silence_logs=50)  # task errors are reported by the sweep itself
     return distributed.Client(cluster), cluster
 
 
@@ -266,7 +266,10 @@ def run_sweep(spec_or_path: SweepSpec | str | Path, out: str | Path | None = Non
             results[p.index] = s
     n_skip = len(results)
     errors: dict[tuple, str] = {}
-    _write_index(out, spec, results, errors, todo)
+    try:
+        _write_index(out, spec, results, errors, todo)
+    except OSError as exc:
+        raise GranflowError(f"cannot write the sweep index: {_os_text(exc, out / 'index.json')}") from None
     echo(f"sweep: {len(spec.points)} point(s), {n_skip} already finished, {len(todo)} to run")
     t0 = time.perf_counter()
     if todo:
@@ -297,20 +300,27 @@ def run_sweep(spec_or_path: SweepSpec | str | Path, out: str | Path | None = Non
                         errors[p.index] = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
                     except distributed.KilledWorker as exc:
                         errors[p.index] = f"worker died repeatedly running this point ({exc})".splitlines()[0]
+                    except OSError as exc:  # disk full, folder gone, ...
+                        errors[p.index] = _os_text(exc, pdir / p.file_name)
                     except Exception as exc:  # noqa: BLE001 - a bug in one point must not lose the others
                         errors[p.index] = f"{type(exc).__name__}: {exc}".splitlines()[0]
                     done += 1
                     bar(done, len(spec.points))
-                    _write_index(out, spec, results, errors, [q for q in todo if q.index not in results
-                                                              and q.index not in errors])
+                    try:  # best effort while running; the final index below must succeed
+                        _write_index(out, spec, results, errors, [])
+                    except OSError:
+                        pass
         finally:
             client.close()
             if cluster is not None:
                 cluster.close()
     ds = combine(spec, results, errors, out)
     ds.attrs["sweep_wall_seconds"] = time.perf_counter() - t0
-    path = write_run(ds, out / "sweep.nc")
-    _write_index(out, spec, results, errors, [])
+    try:
+        path = write_run(ds, out / "sweep.nc")
+        _write_index(out, spec, results, errors, [])
+    except OSError as exc:
+        raise GranflowError(f"cannot write the combined file: {_os_text(exc, out / 'sweep.nc')}") from None
     counts = {"points": len(spec.points), "skipped": n_skip, "ran": len(todo) - len(errors),
               "failed": len(errors)}
     if errors:
@@ -319,6 +329,14 @@ def run_sweep(spec_or_path: SweepSpec | str | Path, out: str | Path | None = Non
         raise GranflowError(f"{len(errors)} of {len(spec.points)} sweep point(s) failed, e.g. ({where}): "
                             f"{first[1]}; see {out / 'index.json'} (rerun to retry them)")
     return path, ds, counts
+
+
+def _os_text(exc: OSError, path: Path) -> str:
+    """One line for an OSError: what went wrong and where (h5py often leaves no filename)."""
+    why = exc.strerror or (str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+    if exc.errno == 28 or "No space left" in str(exc) or "errno = 28" in str(exc):
+        why = "no space left on device"
+    return f"{why} writing '{exc.filename or path}'"
 
 
 def _flat_index(spec: SweepSpec, idx: tuple) -> int:
