@@ -150,6 +150,23 @@ def sweep_command(
     typer.echo(f"wrote {path} ({c['points']} points: {c['ran']} run, {c['skipped']} already done)")
 
 
+@app.command("reproduce")
+@user_errors
+def reproduce_command(
+    out: Path = typer.Option(Path("reproduce"), "--out", help="output folder (reused pieces are skipped)"),
+    repeats: Optional[int] = typer.Option(None, "--repeats", help="DEM repeats per scenario (default 24; paper: 100)"),
+    quick: bool = typer.Option(False, "--quick", help="smoke run in under a minute (docs/reproduce.md)"),
+    workers: Optional[int] = typer.Option(None, "--workers", help="processes (default: all cores)"),
+) -> None:
+    """The paper's comparison end to end: DEM vs new vs old -> figures, summary.json, report.html."""
+    from .compare.reproduce import reproduce
+
+    s = reproduce(out, repeats, quick, workers)
+    for v in s["verdicts"]:
+        typer.echo(f"{v['status']:>13}: {v['title']}")
+    typer.echo(f"wrote {out / 'summary.json'} and {out / 'report.html'}")
+
+
 def main() -> None:  # pragma: no cover - entry point helper
     app()
 

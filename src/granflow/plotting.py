@@ -168,3 +168,72 @@ def plot_file(path: str | Path, out_dir: str | Path | None = None) -> list[Path]
     if "nu" not in ds:
         raise InputError(f"file '{path}' has no variable 'nu': not a granflow run or fields file")
     return plot_run(ds, out, path.stem)
+
+
+# --------------------------------------------------------------------------- paper figures
+# Building blocks of the reproduce figures (granflow.compare.figures composes them).
+
+
+def mark_events(ax, takeoff: float, landing: float, color=None, ls: str = ":", label: str | None = None):
+    """Vertical lines at a take-off and a landing phase (skips NaN; landing wraps into [0, 1))."""
+    drawn = False
+    for x in (takeoff, landing):
+        if x is not None and np.isfinite(x):
+            ax.axvline(float(x) % 1.0 if x > 1.0 else float(x), color=color, ls=ls, lw=1.0,
+                       label=None if drawn else label)
+            drawn = True
+
+
+def one_cycle(ds):
+    """One drive cycle with ``phase`` in [0, 1]: a phase-binned particle field as it is, a
+    continuum run's last cycle with its phase measured from the start of that cycle."""
+    if ds.attrs.get("source") == "particles" and "phase" in ds.coords:
+        return ds
+    cyc = last_cycle(ds)
+    f = float(ds.attrs["frequency"])
+    t = cyc.time.values
+    return cyc.assign_coords(phase=("time", (t - np.floor(t[0] * f + 1e-9) / f) * f))
+
+
+def cycle_series(ds, name: str):
+    """(phase in [0, 1], values) of one cycle: a phase-binned particle field or the
+    continuum's last cycle (phase measured from the start of that cycle), sorted by phase."""
+    ds = one_cycle(ds)
+    x = ds.phase.values
+    y = ds[name].values
+    o = np.argsort(x, kind="stable")
+    return x[o], y[o]
+
+
+def plate_cycles(ax, traces, frequency: float, drive=None, diameter: float | None = None,
+                 max_cycles: int | None = None, skip_cycles: int = 0):
+    """Plate position of many cycles overlaid against the phase (the paper's plate figure).
+
+    ``traces``: (time [s], z_plate [mm]) per run; each is cut into drive cycles (the first
+    ``skip_cycles`` of each run left out). ``drive``: a PlateDrive whose true and sampled
+    positions are drawn over one cycle. ``diameter``: draws a horizontal line of one ball
+    diameter, at the height of one diameter. Returns the number of cycles drawn.
+    """
+    n = 0
+    for t, z in traces:
+        k = np.floor(t * frequency + 1e-9).astype(int)
+        for c in np.unique(k):
+            if c < skip_cycles:
+                continue
+            m = k == c
+            if m.sum() < 3:
+                continue
+            if max_cycles is not None and n >= max_cycles:
+                break
+            ax.plot(t[m] * frequency - c, z[m], color="0.3", lw=0.5, alpha=0.35,
+                    label="DEM plate, all cycles" if n == 0 else None)
+            n += 1
+    if drive is not None:
+        ph = np.linspace(0.0, 1.0, 801)
+        ax.plot(ph, drive.true_position(ph / frequency), color="C3", lw=1.2, ls="--", label="drive (true)")
+    if diameter is not None:
+        ax.hlines(diameter, 0.62, 0.98, color="C0", lw=2.5, label=f"one ball diameter ({diameter:g} mm)")
+    ax.set_xlabel("phase of the drive cycle")
+    ax.set_ylabel("plate position $z_p$ [mm]")
+    ax.set_xlim(0, 1)
+    return n

@@ -1,0 +1,166 @@
+"""The paper's figures from the reproduce datasets (PNG and PDF).
+
+(a) ``spacetime``: nu(z, t), rows free fall / vibrated (last cycle, plate frame), columns
+particles / new / old, one colour scale; (b) ``flux``: free-fall number flux, three sources;
+(c) ``a_b``: a_b for free fall and the vibrated cycle, full and expanded axis around zero,
+take-off and landing marked; (d) ``plate``: the plate trajectory of all vibrated DEM cycles
+overlaid, with the drive and one ball diameter.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .. import plotting as gp
+from .verdict import SOURCES
+
+TITLE = {"experiment": "particles (DEM stand-in)", "new": "continuum, new BC", "old": "continuum, old BC"}
+STYLE = {"experiment": dict(color="k", marker="o", ms=2.2, lw=0.8, ls="-"),
+         "new": dict(color="C0", lw=1.6, ls="-"),
+         "old": dict(color="C3", lw=1.6, ls="--")}
+EVENT_LS = {"experiment": ":", "new": "-.", "old": (0, (5, 3))}
+VMAX = 0.9  # one colour scale for all panels: up to hexagonal packing (0.907)
+EXPANDED = 0.6  # g, half-range of the expanded a_b axis
+
+
+def _save(fig, out: Path, stem: str) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext in ("png", "pdf"):
+        p = out / f"{stem}.{ext}"
+        fig.savefig(p, dpi=120)
+        paths.append(p)
+    return paths
+
+
+def _no_flux_line(ds):
+    ds = ds.copy()
+    ds.attrs.pop("flux_line_z", None)
+    return ds
+
+
+def _ff_window(runs) -> tuple[float, float]:
+    t_end = min(float(runs[s].time.values[-1]) for s in SOURCES if s in runs)
+    return -0.01, t_end
+
+
+def spacetime_figure(ff: dict, vib: dict, out: Path) -> list[Path]:
+    plt = gp._mpl()
+    fig, axes = plt.subplots(2, 3, figsize=(14, 7.5), sharey="row", constrained_layout=True)
+    lo, hi = _ff_window(ff)
+    m = None
+    for j, s in enumerate(SOURCES):
+        ax = axes[0, j]
+        if s in ff:
+            d = ff[s].sel(time=slice(lo, hi))
+            m = gp.spacetime(d, ax, vmax=VMAX, title=f"free fall: {TITLE[s]}")
+            m.set_rasterized(True)
+            ax.set_xlim(lo, hi)
+        ax = axes[1, j]
+        if s in vib:
+            mv = gp.spacetime(_no_flux_line(gp.one_cycle(vib[s])), ax, frame="boundary", use_phase=True,
+                              vmax=VMAX, title=f"vibrated (plate frame): {TITLE[s]}")
+            mv.set_rasterized(True)
+            ax.set_ylim(-0.5, 30.0)
+            ax.text(0.02, 0.5, "plate", color="w", fontsize=8, va="bottom")
+        if j > 0:
+            axes[0, j].set_ylabel("")
+            axes[1, j].set_ylabel("")
+    axes[0, 0].legend(loc="lower left", fontsize=8, framealpha=0.6)
+    if m is not None:
+        fig.colorbar(m, ax=axes.ravel().tolist(), label=r"volume fraction $\nu$", shrink=0.9)
+    paths = _save(fig, out, "spacetime")
+    plt.close(fig)
+    return paths
+
+
+def flux_figure(ff: dict, summary: dict, out: Path) -> list[Path]:
+    plt = gp._mpl()
+    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+    lo, hi = _ff_window(ff)
+    for s in SOURCES:
+        if s not in ff:
+            continue
+        d = ff[s].sel(time=slice(lo, hi))
+        sm = summary.get(s, {}).get("freefall", {})
+        lab = TITLE[s]
+        t50, t90 = sm.get("t50"), sm.get("t90")
+        if t50 is not None and t90 is not None:
+            lab += f"  (t50 {1e3 * t50:.1f} ms, t90 {1e3 * t90:.1f} ms)" if np.isfinite(t50) and np.isfinite(t90) else ""
+        gp.flux_series(d, ax, label=lab, **STYLE[s])
+    ax.set_xlim(lo, hi)
+    ax.set_title("free fall: number flux through the flux line (5 D below the lid)")
+    ax.legend(fontsize=8)
+    paths = _save(fig, out, "flux")
+    plt.close(fig)
+    return paths
+
+
+def ab_figure(ff: dict, vib: dict, summary: dict, out: Path) -> list[Path]:
+    plt = gp._mpl()
+    fig, axes = plt.subplots(2, 2, figsize=(13, 8), constrained_layout=True,
+                             gridspec_kw=dict(height_ratios=[3, 2]))
+    lo, hi = _ff_window(ff)
+    for s in SOURCES:
+        if s in ff:
+            d = ff[s].sel(time=slice(lo, hi))
+            y = d.a_b.values if "a_b" in d else d.a_b_cm.values
+            for ax in axes[:, 0]:
+                ax.plot(d.time.values, y, label=TITLE[s], **STYLE[s])
+        if s in vib:
+            x, y = gp.cycle_series(vib[s], "a_b" if "a_b" in vib[s] else "a_b_cm")
+            sm = summary.get(s, {}).get("vibrated", {})
+            for r, ax in enumerate(axes[:, 1]):
+                ax.plot(x, y, label=TITLE[s], **STYLE[s])
+                gp.mark_events(ax, sm.get("takeoff_phase"), sm.get("landing_phase"),
+                               color=STYLE[s]["color"], ls=EVENT_LS[s],
+                               label=f"take-off / landing, {s}" if r == 0 else None)
+    for ax in axes[:, 0]:
+        ax.set_xlim(lo, hi)
+        ax.set_xlabel("time since release [s]")
+        ax.set_ylabel("$a_b$ [g] (lid)")
+        ax.axhline(0.0, color="k", lw=0.5)
+    for ax in axes[:, 1]:
+        ax.set_xlim(0, 1)
+        ax.set_xlabel("phase of the drive cycle")
+        ax.set_ylabel("$a_b$ [g] (plate)")
+        ax.axhline(0.0, color="k", lw=0.5)
+    for ax in axes[1]:
+        ax.set_ylim(-EXPANDED, EXPANDED)
+        ax.axhspan(-EXPANDED, 0.0, color="C3", alpha=0.06)
+        ax.text(0.01, 0.04, "tension (a_b < 0)", transform=ax.transAxes, fontsize=8, color="C3")
+    axes[0, 0].set_title("free fall: lid force on the grains")
+    axes[0, 1].set_title("vibrated: plate force on the grains, last cycle")
+    axes[1, 0].set_title(f"free fall, expanded axis (±{EXPANDED:g} g)")
+    axes[1, 1].set_title(f"vibrated, expanded axis (±{EXPANDED:g} g)")
+    axes[0, 0].legend(fontsize=8)
+    axes[0, 1].legend(fontsize=7, ncol=2)
+    paths = _save(fig, out, "a_b")
+    plt.close(fig)
+    return paths
+
+
+def plate_figure(traces, frequency: float, drive, diameter: float, out: Path,
+                 skip_cycles: int = 0) -> tuple[list[Path], int]:
+    plt = gp._mpl()
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, constrained_layout=True,
+                                  gridspec_kw=dict(height_ratios=[3, 1.3]))
+    n = gp.plate_cycles(ax, traces, frequency, drive=drive, diameter=diameter, skip_cycles=skip_cycles)
+    ax.set_title(f"vibrated: plate position, {n} cycles overlaid (DEM frames at the camera rate)")
+    ax.legend(fontsize=8, loc="upper right")
+    dev_max = 0.0
+    for t, z in traces:
+        d = (z - drive.true_position(t)) * 1e3
+        ph = (t * frequency) % 1.0
+        o = np.argsort(ph)
+        ax2.plot(ph[o], d[o], ".", ms=1, color="0.3", alpha=0.3)
+        dev_max = max(dev_max, float(np.nanmax(np.abs(d))) if d.size else 0.0)
+    ax2.set_ylabel("DEM - drive [µm]")
+    ax2.set_xlabel("phase of the drive cycle")
+    ax2.set_title(f"deviation from the drive (max {dev_max:.2g} µm)", fontsize=9)
+    ax.set_xlabel("")
+    paths = _save(fig, out, "plate")
+    plt.close(fig)
+    return paths, n

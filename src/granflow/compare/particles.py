@@ -1,0 +1,132 @@
+"""Particle stage of ``granflow reproduce``: DEM repeats -> pooled fields + per-repeat summaries.
+
+The fields pipeline reduces each repeat to additive per-bin sums
+(:func:`granflow.fields.pipeline.repeat_sums`); the pooled field is the sum over all
+repeats (the central value of every particle figure), and each repeat's own sums give the
+per-repeat summaries whose spread is the standard error. Each repeat's sums are cached in
+``DIR/repeat-XXXX.sums.pkl`` with a key (config digest of the DEM run, analysis settings,
+transient cycles), so adding repeats to a finished folder only analyses the new ones.
+
+Vibrated repeats drop their first ``transient_cycles`` drive cycles before the analysis
+(docs/dem.md: the first impact on the settled layer throws it high).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import pickle
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from ..fields.io import load_repeat
+from ..fields.pipeline import Settings, combine, repeat_sums, with_velocities
+
+SUMS_VERSION = 1
+
+
+def trim_transient(rep, transient_cycles: int):
+    """Drop the frames of the first ``transient_cycles`` drive cycles of a vibrated repeat."""
+    if rep.meta.scenario != "vibrated" or transient_cycles <= 0:
+        return rep
+    t0 = transient_cycles / float(rep.meta.frequency)
+    keep = rep.frames.index[rep.frames["time"].to_numpy(float) >= t0 - 1e-9]
+    if len(keep) < 3:
+        from ..errors import InputError
+
+        raise InputError(f"{rep.source}: fewer than 3 frames after {transient_cycles} transient cycle(s)")
+    rep.frames = rep.frames.loc[keep]
+    rep.tracks = rep.tracks[rep.tracks["frame"].isin(keep)].reset_index(drop=True)
+    return rep
+
+
+def sums_key(dem_digest: str, settings: Settings, transient_cycles: int) -> str:
+    text = json.dumps({"v": SUMS_VERSION, "dem": dem_digest, "settings": asdict(settings),
+                       "transient": int(transient_cycles)}, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _sums_path(track_path: Path) -> Path:
+    return track_path.with_name(track_path.name.replace(".parquet", ".sums.pkl"))
+
+
+def _load_cached(track_path: Path, key: str):
+    p = _sums_path(track_path)
+    try:
+        with open(p, "rb") as fh:
+            obj = pickle.load(fh)
+    except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError, ValueError):
+        return None
+    if not isinstance(obj, dict) or obj.get("key") != key:
+        return None
+    return obj["part"], obj["meta"]
+
+
+def _one(path: str, settings: Settings, transient_cycles: int, key: str):
+    rep = trim_transient(load_repeat(path), transient_cycles)
+    rep = with_velocities(rep)
+    part = repeat_sums(rep, settings)
+    p = _sums_path(Path(path))
+    tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
+    with open(tmp, "wb") as fh:
+        pickle.dump({"key": key, "part": part, "meta": rep.meta}, fh)
+    os.replace(tmp, p)
+    return part, rep.meta
+
+
+def repeat_parts(paths: list[Path], settings: Settings, transient_cycles: int, key: str,
+                 workers: int = 1, update=None) -> tuple[list, list, int]:
+    """Per-repeat sums of ``paths`` (cached ones reused); returns (parts, metas, n_cached)."""
+    parts: list = [None] * len(paths)
+    metas: list = [None] * len(paths)
+    todo = []
+    for i, p in enumerate(paths):
+        c = _load_cached(Path(p), key)
+        if c is None:
+            todo.append(i)
+        else:
+            parts[i], metas[i] = c
+    done = len(paths) - len(todo)
+    if update:
+        update(done, len(paths))
+    workers = max(1, min(int(workers), len(todo) or 1))
+    if workers == 1:
+        for i in todo:
+            parts[i], metas[i] = _one(str(paths[i]), settings, transient_cycles, key)
+            done += 1
+            if update:
+                update(done, len(paths))
+    else:
+        with ProcessPoolExecutor(workers) as ex:
+            futs = {ex.submit(_one, str(paths[i]), settings, transient_cycles, key): i for i in todo}
+            for fu in as_completed(futs):
+                i = futs[fu]
+                parts[i], metas[i] = fu.result()
+                done += 1
+                if update:
+                    update(done, len(paths))
+    return parts, metas, len(paths) - len(todo)
+
+
+def pooled_and_per_repeat(parts: list, metas: list, settings: Settings):
+    """(pooled dataset, list of per-repeat datasets)."""
+    pooled = combine(parts, settings, metas[0])
+    singles = [combine([p], settings, m) for p, m in zip(parts, metas)]
+    return pooled, singles
+
+
+def plate_traces(paths: list[Path]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(time [s], z_plate [mm]) per vibrated repeat, from the DEM frames tables."""
+    import pandas as pd
+
+    out = []
+    for p in paths:
+        fp = Path(p).with_name(Path(p).name.replace(".parquet", ".frames.parquet"))
+        if fp.exists():
+            ft = pd.read_parquet(fp, columns=["time", "z_plate"])
+            out.append((ft["time"].to_numpy(float), ft["z_plate"].to_numpy(float)))
+    return out

@@ -1,0 +1,169 @@
+"""Self-contained ``report.html`` of a reproduce run: figures embedded as base64 PNG.
+
+No scripts, no external resources: readable from the file system in any browser.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import os
+from pathlib import Path
+
+from .verdict import SOURCE_LABEL
+
+ROWS = (("experiment", "freefall"), ("new", "freefall"), ("old", "freefall"),
+        ("experiment", "vibrated"), ("new", "vibrated"), ("old", "vibrated"), ("bouncing_ball", "vibrated"))
+COLS = (("takeoff_phase", "take-off phase", "{:.3f}", 1.0), ("landing_phase", "landing phase", "{:.3f}", 1.0),
+        ("flight_fraction", "flight fraction", "{:.3f}", 1.0), ("min_a_b", "min a_b [g]", "{:.3f}", 1.0),
+        ("t50", "t50 [ms]", "{:.1f}", 1e3), ("t90", "t90 [ms]", "{:.1f}", 1e3),
+        ("nu_plate_ratio", "ν at plate min/max", "{:.3f}", 1.0))
+CAPTIONS = {
+    "spacetime": "Space-time plots of the volume fraction ν(z, t): free fall (top; red: lid, dashed: flux "
+                 "line) and the last vibrated cycle in the plate frame (bottom; the plate is z = 0). Columns: "
+                 "particles, continuum with the new condition, continuum with the old condition. One colour scale.",
+    "flux": "Free fall: number flux through the flux line 5 D below the lid (particles: connected points; "
+            "new: solid; old: dashed).",
+    "a_b": "a_b, the reference wall's force on the grains per unit weight: free fall (lid, left) and the last "
+           "vibrated cycle (plate, right); bottom row: expanded axis around zero where tension (a_b < 0) shows. "
+           "Vertical lines: take-off and landing of each source.",
+    "plate": "Plate trajectory of the vibrated DEM runs, all cycles overlaid against the drive phase, with the "
+             "prescribed drive; the horizontal bar is one ball diameter. Bottom: deviation from the drive.",
+}
+CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Helvetica,Arial,sans-serif;max-width:1150px;margin:2em auto;
+padding:0 1em;color:#222;line-height:1.45}
+h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:1.8em}
+table{border-collapse:collapse;margin:.6em 0;font-size:.92em}td,th{border:1px solid #ccc;padding:.25em .55em;
+text-align:right}th{background:#f3f3f3}td.l,th.l{text-align:left}
+.confirmed{color:#11651b;font-weight:bold}.notconfirmed{color:#a11;font-weight:bold}
+.undetermined{color:#a60;font-weight:bold}figure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #ddd}
+figcaption{font-size:.9em;color:#444}pre{background:#f7f7f7;padding:.6em;overflow:auto;font-size:.8em;max-height:30em}
+.pass{color:#11651b}.fail{color:#a11}
+"""
+
+
+def _fmt(v, fmt: str, scale: float) -> str:
+    if v is None:
+        return "–"
+    try:
+        return fmt.format(float(v) * scale)
+    except (TypeError, ValueError):
+        return html.escape(str(v))
+
+
+def _table(summary: dict) -> str:
+    head = "".join(f"<th>{html.escape(c[1])}</th>" for c in COLS)
+    rows = [f"<tr><th class='l'>source</th><th class='l'>scenario</th>{head}</tr>"]
+    for src, scen in ROWS:
+        s = summary.get(src, {}).get(scen)
+        if s is None:
+            continue
+        se = s.get("stderr", {})
+        cells = []
+        for k, _, fmt, scale in COLS:
+            txt = _fmt(s.get(k), fmt, scale)
+            if se.get(k) is not None and s.get(k) is not None:
+                txt += f" ± {_fmt(se[k], fmt, scale)}"
+            cells.append(f"<td>{txt}</td>")
+        label = SOURCE_LABEL.get(src, src)
+        if src == "experiment":
+            label += f" ({s.get('n_repeats', '?')} repeats)"
+        rows.append(f"<tr><td class='l'>{html.escape(label)}</td><td class='l'>{scen}</td>{''.join(cells)}</tr>")
+    return "<table>" + "".join(rows) + "</table>"
+
+
+def _per_cycle(summary: dict) -> str:
+    pc = summary.get("experiment", {}).get("vibrated", {}).get("per_cycle")
+    if not pc:
+        return ""
+    parts = [f"{html.escape(k.replace('_', ' '))} {_fmt(v.get('mean'), '{:.3f}', 1)} ± "
+             f"{_fmt(v.get('sd'), '{:.3f}', 1)} (sd, n = {v.get('n')})" for k, v in pc.items()]
+    return ("<p>Particles, per analysed cycle and repeat (not pooled): " + "; ".join(parts) +
+            ". The table's particle row is the pooled (phase-binned, all repeats) field, the paper's method; "
+            "± is the standard error of the per-repeat values.</p>")
+
+
+def _verdicts(summary: dict) -> str:
+    out = []
+    for v in summary.get("verdicts", []):
+        cls = v["status"].replace(" ", "")
+        items = "".join(
+            f"<li class='{'pass' if c['passed'] else 'fail'}'>{'✔' if c['passed'] else ('✘' if c['passed'] is False else '?')} "
+            f"{html.escape(c['text'])}</li>" for c in v["checks"])
+        out.append(f"<li><span class='{cls}'>{html.escape(v['status'].upper())}</span> — "
+                   f"{html.escape(v['title'])}<ul>{items}</ul></li>")
+    th = summary.get("thresholds", {})
+    thr = ", ".join(f"{html.escape(k)} = {v}" for k, v in th.items())
+    return f"<ul>{''.join(out)}</ul><p><small>Thresholds: {thr} (docs/reproduce.md).</small></p>"
+
+
+def _img(path: Path) -> str:
+    data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+    return f"<img alt='{html.escape(Path(path).stem)}' src='data:image/png;base64,{data}'>"
+
+
+def _agreement(summary: dict) -> str:
+    ag = summary.get("agreement", {})
+    cl = summary.get("closer_to_particles", {})
+    rows = ["<tr><th class='l'>scenario</th><th class='l'>quantity</th><th>new − particles</th>"
+            "<th>old − particles</th><th class='l'>closer</th></tr>"]
+    for scen, ks in (("freefall", ("t50", "t90", "min_a_b")),
+                     ("vibrated", ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b"))):
+        for k in ks:
+            scale, fmt = (1e3, "{:+.1f} ms") if k in ("t50", "t90") else (1.0, "{:+.3f}")
+            n = ag.get("new_minus_experiment", {}).get(scen, {}).get(k)
+            o = ag.get("old_minus_experiment", {}).get(scen, {}).get(k)
+            rows.append(f"<tr><td class='l'>{scen}</td><td class='l'>{k}</td><td>{_fmt(n, fmt, scale)}</td>"
+                        f"<td>{_fmt(o, fmt, scale)}</td><td class='l'>{cl.get(scen, {}).get(k, '')}</td></tr>")
+    return "<table>" + "".join(rows) + "</table>"
+
+
+def _run_info(summary: dict) -> str:
+    m = summary.get("metadata", {})
+    v = m.get("versions", {})
+    ver = ", ".join(f"{html.escape(k)} {html.escape(str(x))}" for k, x in v.items() if x)
+    st = "".join(f"<tr><td class='l'>{html.escape(r['stage'])}</td><td class='l'>{r['status']}</td>"
+                 f"<td>{r['seconds']:.1f}</td><td class='l'>{html.escape(r.get('detail', ''))}</td></tr>"
+                 for r in m.get("stages", []))
+    cfgs = "".join(f"<details><summary>{html.escape(k)}</summary><pre>{html.escape(json.dumps(c, indent=1))}</pre>"
+                   f"</details>" for k, c in m.get("configs", {}).items())
+    quick = " <b>(--quick smoke run: not the paper's statistics)</b>" if m.get("quick") else ""
+    return (f"<p>Started {html.escape(str(m.get('started')))}; {m.get('repeats')} DEM repeats per scenario"
+            f"{quick}; {m.get('workers')} worker process(es) on {m.get('cpu_count')} cores; "
+            f"DEM master seed {m.get('dem_seed')} ({html.escape(str(m.get('seed_rule')))}); "
+            f"vibrated DEM: first {m.get('transient_cycles_dropped')} cycle(s) of each repeat dropped as transient. "
+            f"Wall time up to the report: {m.get('wall_seconds_before_report', float('nan')):.1f} s.</p>"
+            f"<p>Versions: {ver}.</p>"
+            f"<table><tr><th class='l'>stage</th><th class='l'>status</th><th>seconds</th><th class='l'>detail</th></tr>"
+            f"{st}</table><h3>Resolved configurations</h3>{cfgs}")
+
+
+def build_html(summary: dict, figures: dict) -> str:
+    figs = "".join(f"<figure>{_img(p)}<figcaption>({chr(97 + i)}) {html.escape(CAPTIONS.get(k, k))}"
+                   f"</figcaption></figure>" for i, (k, p) in enumerate(figures.items()))
+    return (
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+        "<title>granflow reproduce: new boundary conditions for granular fluids</title>"
+        f"<style>{CSS}</style></head><body>"
+        "<h1>granflow reproduce — “New boundary conditions for granular fluids”</h1>"
+        "<p>The paper's comparison, end to end: a DEM particle simulation of the experiment (the stand-in for the "
+        "lab), the continuum with the new (cavitation) wall condition and with the old one, for free fall from "
+        "the lid and for a layer on the vibrated plate.</p>"
+        f"<h2>Verdict per claim</h2>{_verdicts(summary)}"
+        f"<h2>Key figures</h2>{_table(summary)}{_per_cycle(summary)}"
+        f"<h3>Agreement with the particles</h3>{_agreement(summary)}"
+        f"<h2>Figures</h2>{figs}"
+        f"<h2>What was run</h2>{_run_info(summary)}"
+        "</body></html>")
+
+
+def write_report(path: Path, summary: dict, figures: dict) -> Path:
+    """Write report.html atomically; ``figures``: name -> PNG path (in display order)."""
+    path = Path(path)
+    text = build_html(summary, figures)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+    return path

@@ -1,0 +1,371 @@
+"""``granflow reproduce``: the paper's comparison end to end (docs/reproduce.md).
+
+Both scenarios x {particles (DEM -> fields), continuum new BC, continuum old BC}, then the
+figures, ``summary.json`` and a self-contained ``report.html``. Output folder::
+
+    OUT/continuum/{freefall,vibrated}-{new,old}.nc   continuum runs (attr reproduce_config_hash)
+    OUT/dem/{freefall,vibrated}/repeat-XXXX.*         DEM repeats (+ .sums.pkl: cached field sums)
+    OUT/fields/{freefall,vibrated}.nc                 pooled particle fields (attr reproduce_config_hash)
+    OUT/figures/{spacetime,flux,a_b,plate}.{png,pdf}
+    OUT/summary.json, OUT/report.html
+
+A rerun on the same folder reuses every finished piece whose stored hash matches.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import platform
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..config import RunConfig, load_config
+from ..errors import GranflowError
+from ..progress import progress_bar
+from .summary import summarize
+from .verdict import SOURCES, Thresholds, agreement, closer, plate_emptying, stderr, verdicts
+
+SCENARIOS = ("freefall", "vibrated")
+DEFAULT_REPEATS = 24
+QUICK_REPEATS = 2
+TRANSIENT_CYCLES = 2
+
+#: exactly what --quick changes (docs/reproduce.md)
+QUICK_DEM = ["dem.fall_time=0.08", "dem.cycles=3", "dem.settle_time=0.08"]
+QUICK_CONTINUUM = {"freefall": ["freefall.fall_time=0.1"], "vibrated": ["vibration.cycles=4"]}
+QUICK_ANALYSIS = ["analysis.pixels_per_diameter=10"]
+QUICK_TRANSIENT = 1
+
+
+@dataclass
+class Plan:
+    """What one reproduce run does (resolved from the command's options)."""
+
+    out: Path
+    repeats: int
+    workers: int
+    quick: bool = False
+    transient_cycles: int = TRANSIENT_CYCLES
+    dem_overrides: list[str] = field(default_factory=list)
+    continuum_overrides: dict = field(default_factory=lambda: {"freefall": [], "vibrated": []})
+    progress: bool = True
+
+    @classmethod
+    def make(cls, out, repeats: int | None = None, quick: bool = False, workers: int | None = None,
+             progress: bool = True, extra: list[str] | None = None) -> "Plan":
+        if repeats is not None and repeats < 1:
+            raise GranflowError(f"invalid value --repeats = {repeats}: allowed: >= 1")
+        if workers is not None and workers < 1:
+            raise GranflowError(f"invalid value --workers = {workers}: allowed: >= 1")
+        n = repeats or (QUICK_REPEATS if quick else DEFAULT_REPEATS)
+        p = cls(Path(out), n, workers or os.cpu_count() or 1, quick, progress=progress)
+        if quick:
+            p.transient_cycles = QUICK_TRANSIENT
+            p.dem_overrides = QUICK_DEM + QUICK_ANALYSIS
+            p.continuum_overrides = {k: v + QUICK_ANALYSIS for k, v in QUICK_CONTINUUM.items()}
+        if extra:  # programmatic overrides for both the DEM and the continuum (tests, studies)
+            p.dem_overrides = p.dem_overrides + list(extra)
+            p.continuum_overrides = {k: v + list(extra) for k, v in p.continuum_overrides.items()}
+        return p
+
+    def dem_config(self, scenario: str) -> RunConfig:
+        return load_config(scenario, self.dem_overrides)
+
+    def continuum_config(self, scenario: str, bc: str) -> RunConfig:
+        return load_config(scenario, self.continuum_overrides[scenario], bc=bc)
+
+
+def config_hash(*parts) -> str:
+    text = json.dumps(parts, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _cfg_hash(cfg: RunConfig, **extra) -> str:
+    return config_hash(cfg.model_dump(mode="json"), extra)
+
+
+def _open_matching(path: Path, want: str):
+    """The dataset at ``path`` if it opens and its reproduce_config_hash is ``want``."""
+    import xarray as xr
+
+    if not path.exists():
+        return None
+    try:
+        ds = xr.load_dataset(path, engine="h5netcdf")
+    except Exception:  # noqa: BLE001 - damaged or foreign file: recompute
+        return None
+    if ds.attrs.get("reproduce_config_hash") != want:
+        return None
+    return ds
+
+
+def _say(msg: str, enabled: bool) -> None:
+    if enabled:
+        print(msg, file=sys.stderr, flush=True)
+
+
+class Stages:
+    """Wall time and status of each stage (for summary.json and the report)."""
+
+    def __init__(self):
+        self.rows: list[dict] = []
+
+    def add(self, name: str, seconds: float, status: str, detail: str = ""):
+        self.rows.append({"stage": name, "seconds": round(seconds, 3), "status": status, "detail": detail})
+
+
+# --------------------------------------------------------------------------- stages
+
+
+def run_continuum(plan: Plan, scenario: str, bc: str, stages: Stages):
+    from ..scenarios.runner import prepare, run, write_run
+
+    cfg = plan.continuum_config(scenario, bc)
+    want = _cfg_hash(cfg)
+    path = plan.out / "continuum" / f"{scenario}-{bc}.nc"
+    t = time.perf_counter()
+    ds = _open_matching(path, want)
+    if ds is not None:
+        stages.add(f"continuum {scenario} {bc}", time.perf_counter() - t, "reused", str(path))
+        return ds, cfg
+    prepared = prepare(cfg)
+    with progress_bar(f"continuum {scenario} bc={bc}", unit="s simulated", enabled=plan.progress) as bar:
+        ds, _ = run(cfg, progress=bar, prepared=prepared)
+    ds.attrs["reproduce_config_hash"] = want
+    ds.attrs["config_json"] = cfg.model_dump_json()
+    write_run(ds, path)
+    stages.add(f"continuum {scenario} {bc}", time.perf_counter() - t, "ran",
+               f"{ds.attrs['steps']} steps, {ds.attrs['solver_wall_seconds']:.2f} s solver")
+    return ds, cfg
+
+
+def run_dem(plan: Plan, scenario: str, stages: Stages):
+    from ..particles import run_repeats
+
+    cfg = plan.dem_config(scenario)
+    out = plan.out / "dem" / scenario
+    t = time.perf_counter()
+    _say(f"DEM {scenario}: {plan.repeats} repeat(s) in '{out}'", plan.progress)
+    s = run_repeats(cfg, plan.repeats, out, plan.workers, progress=plan.progress)
+    stages.add(f"DEM {scenario}", time.perf_counter() - t, "ran" if s.ran else "reused",
+               f"{len(s.ran)} run, {len(s.skipped)} reused")
+    paths = [out / f"repeat-{k:04d}.parquet" for k in range(plan.repeats)]
+    return cfg, paths
+
+
+def run_fields(plan: Plan, scenario: str, cfg: RunConfig, paths: list[Path], stages: Stages):
+    """Pooled particle field (written) and per-repeat datasets."""
+    from ..fields.io import write_dataset
+    from ..fields.pipeline import Settings
+    from ..particles.output import config_digest
+    from .particles import pooled_and_per_repeat, repeat_parts, sums_key
+
+    settings = Settings.from_config(cfg)
+    key = sums_key(config_digest(cfg), settings, plan.transient_cycles)
+    t = time.perf_counter()
+    with progress_bar(f"fields {scenario}", unit="repeats", enabled=plan.progress) as bar:
+        parts, metas, cached = repeat_parts(paths, settings, plan.transient_cycles, key, plan.workers, bar)
+    pooled, singles = pooled_and_per_repeat(parts, metas, settings)
+    pooled.attrs["reproduce_config_hash"] = config_hash(key, [p.name for p in paths])
+    pooled.attrs["transient_cycles_dropped"] = int(plan.transient_cycles if scenario == "vibrated" else 0)
+    pooled.attrs["config_json"] = cfg.model_dump_json()
+    path = plan.out / "fields" / f"{scenario}.nc"
+    write_dataset(pooled, path)
+    stages.add(f"fields {scenario}", time.perf_counter() - t, "ran" if cached < len(paths) else "reused",
+               f"{len(paths) - cached} repeat(s) analysed, {cached} from cache")
+    return pooled, singles
+
+
+# --------------------------------------------------------------------------- summary
+
+
+def _clean(x):
+    """JSON-safe: NaN/inf -> None, numpy scalars -> Python."""
+    if isinstance(x, dict):
+        return {str(k): _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def _unclean(x):
+    """None -> NaN in the numeric leaves (for the verdict functions)."""
+    if isinstance(x, dict):
+        return {k: _unclean(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_unclean(v) for v in x]
+    return float("nan") if x is None else x
+
+
+def source_summary(ds, scenario: str, n_balls: float, layer: float = 1.0) -> dict:
+    """summarize() plus, for vibrated, the plate-emptying figure (one cycle)."""
+    s = summarize(ds, n_balls=n_balls)
+    if scenario == "vibrated":
+        from ..plotting import last_cycle
+
+        one = ds if ds.attrs.get("source") == "particles" else last_cycle(ds)
+        s.update(plate_emptying(one, layer))
+    return s
+
+
+def particle_summary(pooled, singles, scenario: str, n_balls: int, layer: float) -> dict:
+    s = source_summary(pooled, scenario, n_balls, layer)
+    per = [summarize(d, n_balls=n_balls) for d in singles]
+    keys = ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b") if scenario == "vibrated" \
+        else ("t50", "t90", "min_a_b")
+    s["stderr"], s["repeat_mean"], s["n_valid"] = {}, {}, {}
+    for k in keys:
+        m, e, n = stderr([p[k] for p in per])
+        s["stderr"][k], s["repeat_mean"][k], s["n_valid"][k] = e, m, n
+    s["per_repeat"] = {k: [p[k] for p in per] for k in keys}
+    s["n_repeats"] = len(singles)
+    if scenario == "vibrated" and "takeoff_phase" in pooled:
+        ev = {}
+        for k in ("takeoff_phase", "landing_phase", "flight_fraction"):
+            v = pooled[k].values
+            v = v[np.isfinite(v)]
+            ev[k] = {"mean": float(v.mean()) if v.size else float("nan"),
+                     "sd": float(v.std(ddof=1)) if v.size > 1 else float("nan"), "n": int(v.size)}
+        s["per_cycle"] = ev
+    return s
+
+
+def bouncing_ball(cfg: RunConfig) -> dict:
+    from ..observables import bouncing_ball_flight
+    from ..scenarios.plate import drive_from_config
+
+    bb = bouncing_ball_flight(cfg.vibration.gamma, drive=drive_from_config(cfg))
+    return {"vibrated": dict(bb, min_a_b=0.0)}
+
+
+def versions() -> dict:
+    from importlib import metadata
+
+    out = {"python": sys.version.split()[0], "platform": platform.platform()}
+    for d in ("granflow", "numpy", "scipy", "xarray", "numba", "matplotlib", "pandas", "h5netcdf",
+              "lammps", "mpich"):
+        try:
+            out[d] = metadata.version(d)
+        except metadata.PackageNotFoundError:
+            out[d] = None
+    return out
+
+
+def _lammps_engine(paths: list[Path]) -> str | None:
+    for p in paths:
+        side = p.with_suffix(".json")
+        try:
+            return json.loads(side.read_text())["extra"].get("engine")
+        except (OSError, ValueError, KeyError):
+            continue
+    return None
+
+
+# --------------------------------------------------------------------------- driver
+
+
+def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int | None = None,
+              progress: bool = True, extra: list[str] | None = None,
+              thresholds: Thresholds = Thresholds()) -> dict:
+    """Run everything; returns the summary dict (also written to OUT/summary.json)."""
+    plan = Plan.make(out, repeats, quick, workers, progress, extra)
+    try:
+        plan.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise GranflowError(f"cannot create output folder '{plan.out}': {exc.strerror}") from None
+    t_all = time.perf_counter()
+    started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+    stages = Stages()
+    # validate every config before any work
+    for scen in SCENARIOS:
+        plan.dem_config(scen)
+        for bc in ("new", "old"):
+            plan.continuum_config(scen, bc)
+
+    runs: dict = {s: {} for s in SCENARIOS}
+    cfgs: dict = {}
+    for scen in SCENARIOS:
+        for bc in ("new", "old"):
+            _say(f"continuum {scen} bc={bc}", progress)
+            runs[scen][bc], cfgs[f"continuum {scen} {bc}"] = run_continuum(plan, scen, bc, stages)
+    dem_paths: dict = {}
+    for scen in SCENARIOS:
+        cfgs[f"dem {scen}"], dem_paths[scen] = run_dem(plan, scen, stages)
+    singles: dict = {}
+    for scen in SCENARIOS:
+        runs[scen]["experiment"], singles[scen] = run_fields(plan, scen, cfgs[f"dem {scen}"],
+                                                            dem_paths[scen], stages)
+
+    # ----- summary
+    t = time.perf_counter()
+    summary: dict = {"schema": "granflow.reproduce/1", "experiment": {}, "new": {}, "old": {}}
+    for scen in SCENARIOS:
+        cfg = cfgs[f"dem {scen}"]
+        summary["experiment"][scen] = particle_summary(runs[scen]["experiment"], singles[scen], scen,
+                                                       cfg.cell.n_balls, thresholds.plate_layer)
+        for bc in ("new", "old"):
+            summary[bc][scen] = source_summary(runs[scen][bc], scen, cfgs[f"continuum {scen} {bc}"].cell.n_balls,
+                                               thresholds.plate_layer)
+    summary["bouncing_ball"] = bouncing_ball(cfgs["continuum vibrated new"])
+    summary["agreement"] = agreement(summary)
+    summary["closer_to_particles"] = closer(summary)
+    summary["verdicts"] = verdicts(summary, thresholds)
+    summary["thresholds"] = thresholds.as_dict()
+    stages.add("summary", time.perf_counter() - t, "ran")
+
+    # ----- figures
+    t = time.perf_counter()
+    from ..scenarios.plate import drive_from_config
+    from . import figures as F
+    from .particles import plate_traces
+
+    fig_dir = plan.out / "figures"
+    vcfg = cfgs["dem vibrated"]
+    figs = {
+        "spacetime": F.spacetime_figure(runs["freefall"], runs["vibrated"], fig_dir),
+        "flux": F.flux_figure(runs["freefall"], summary, fig_dir),
+        "a_b": F.ab_figure(runs["freefall"], runs["vibrated"], summary, fig_dir),
+    }
+    plate_paths, n_cycles = F.plate_figure(plate_traces(dem_paths["vibrated"]), vcfg.vibration.frequency,
+                                           drive_from_config(vcfg), vcfg.cell.diameter_mm, fig_dir)
+    figs["plate"] = plate_paths
+    stages.add("figures", time.perf_counter() - t, "ran", f"plate: {n_cycles} cycles overlaid")
+
+    # ----- metadata
+    summary["metadata"] = {
+        "started": started, "quick": plan.quick, "repeats": plan.repeats, "workers": plan.workers,
+        "cpu_count": os.cpu_count(), "transient_cycles_dropped": plan.transient_cycles,
+        "dem_seed": int(vcfg.dem.seed),
+        "seed_rule": "repeat k: numpy.random.SeedSequence(dem.seed, spawn_key=(k,))",
+        "continuum_overrides": plan.continuum_overrides, "dem_overrides": plan.dem_overrides,
+        "versions": dict(versions(), lammps_engine=_lammps_engine(dem_paths["vibrated"])),
+        "configs": {k: json.loads(c.model_dump_json()) for k, c in cfgs.items()},
+        "stages": stages.rows,
+        "figures": {k: [str(p.relative_to(plan.out)) for p in v] for k, v in figs.items()},
+    }
+    t = time.perf_counter()
+    from .report import write_report
+
+    summary["metadata"]["wall_seconds_before_report"] = round(time.perf_counter() - t_all, 3)
+    report = write_report(plan.out / "report.html", _clean(summary), {k: v[0] for k, v in figs.items()})
+    stages.add("report", time.perf_counter() - t, "ran", str(report.name))
+    summary["metadata"]["wall_seconds"] = round(time.perf_counter() - t_all, 3)
+    clean = _clean(summary)
+    p = plan.out / "summary.json"
+    tmp = p.with_name(f".{p.name}.tmp")
+    tmp.write_text(json.dumps(clean, indent=1, allow_nan=False))
+    os.replace(tmp, p)
+    _say(f"wrote '{p}' and '{report}' in {summary['metadata']['wall_seconds']:.1f} s", progress)
+    return clean

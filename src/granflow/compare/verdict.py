@@ -1,0 +1,216 @@
+"""Numbers -> claims: agreement figures and the automatic verdict per claim of the paper.
+
+Everything here is pure (dicts and numpy in, dicts out) so it is unit-tested on synthetic
+numbers. The thresholds are a dataclass whose defaults are documented in docs/reproduce.md.
+
+Claims (the paper's §Results):
+
+* ``freefall_new``: free fall, the new condition follows the particles (t50, t90 within the
+  time tolerance, no tension).
+* ``freefall_old``: free fall, the old condition holds the layer to the lid: it lags the
+  particles (t90 later by more than the tolerance) and pulls on the grains (min a_b below
+  minus the tension tolerance).
+* ``vibrated_new``: vibrated, the new condition leaves the plate like the particles
+  (take-off and landing phase within the phase tolerance of the particles, and the layer
+  really leaves: the volume fraction next to the plate empties).
+* ``vibrated_old``: vibrated, the old condition sticks: the layer never empties the region
+  next to the plate, and the plate pulls (min a_b below minus the tension tolerance).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+SOURCES = ("experiment", "new", "old")
+SOURCE_LABEL = {"experiment": "particles (experiment stand-in)", "new": "continuum, new BC",
+                "old": "continuum, old BC", "bouncing_ball": "inelastic bouncing ball"}
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Verdict thresholds (docs/reproduce.md, 'Verdict')."""
+
+    #: passage times agree within this [s]: the 5 ms top-hat that smooths a_b, i.e. the
+    #: time resolution the analysis claims (6 camera frames at 840 Hz)
+    time_tol: float = 5e-3
+    #: take-off / landing phases agree within this [cycles]: the same 5 ms at 10 Hz
+    phase_tol: float = 0.05
+    #: ... or within this many standard errors of the particles, whichever is larger
+    n_stderr: float = 2.0
+    #: a_b below -tension_tol [g] is tension (the take-off threshold of SPEC §7)
+    tension_tol: float = 0.05
+    #: the layer has left the plate if nu next to the plate (lowest plate_layer D) drops below
+    #: this fraction of its maximum over the cycle
+    release_ratio: float = 0.1
+    plate_layer: float = 1.0  # D
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def _f(x) -> float:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return float("nan")
+    return v
+
+
+def _fin(*xs) -> bool:
+    return all(math.isfinite(_f(x)) for x in xs)
+
+
+def plate_emptying(ds, layer_diameters: float = 1.0) -> dict:
+    """nu averaged over the lowest ``layer_diameters`` D above the plate, over one cycle.
+
+    ``ds`` is a vibrated dataset in the plate frame (one cycle: a particle field or the
+    continuum's last cycle). Returns min, max and their ratio (0: the plate region empties,
+    the layer has left; ~1: it stays packed).
+    """
+    D = float(ds.attrs.get("diameter_mm", 3.175))
+    z = ds.z.values
+    sel = z <= layer_diameters * D
+    if not sel.any():
+        sel = z <= z.min()
+    nu = np.asarray(ds.nu.values, float)[:, sel]
+    prof = np.nanmean(nu, axis=1)
+    lo, hi = float(np.nanmin(prof)), float(np.nanmax(prof))
+    return {"nu_plate_min": lo, "nu_plate_max": hi,
+            "nu_plate_ratio": lo / hi if hi > 0 else float("nan")}
+
+
+def stderr(values) -> tuple[float, float, int]:
+    """(mean, standard error, n) over the finite values (SE NaN for n < 2)."""
+    v = np.asarray([_f(x) for x in values], float)
+    v = v[np.isfinite(v)]
+    n = int(v.size)
+    if n == 0:
+        return float("nan"), float("nan"), 0
+    se = float(np.std(v, ddof=1) / math.sqrt(n)) if n > 1 else float("nan")
+    return float(v.mean()), se, n
+
+
+def agreement(summary: dict) -> dict:
+    """Differences (model - particles) per scenario and key, for new and old."""
+    keys = {"freefall": ("t50", "t90", "min_a_b"),
+            "vibrated": ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b")}
+    out: dict = {}
+    exp = summary.get("experiment", {})
+    for src in ("new", "old"):
+        d: dict = {}
+        for scen, ks in keys.items():
+            e = exp.get(scen, {})
+            m = summary.get(src, {}).get(scen, {})
+            d[scen] = {k: _f(m.get(k)) - _f(e.get(k)) for k in ks}
+        out[f"{src}_minus_experiment"] = d
+    return out
+
+
+def _verdict(claim: str, title: str, checks: list[tuple[str, bool | None]]) -> dict:
+    """checks: (text, passed); passed None = a number was missing."""
+    if any(p is None for _, p in checks):
+        status = "undetermined"
+    elif all(p for _, p in checks):
+        status = "confirmed"
+    else:
+        status = "not confirmed"
+    return {"claim": claim, "title": title, "status": status,
+            "checks": [{"text": t, "passed": p} for t, p in checks]}
+
+
+def _ms(x: float) -> str:
+    return "n/a" if not math.isfinite(x) else f"{1e3 * x:.1f} ms"
+
+
+def _ph(x: float) -> str:
+    return "n/a" if not math.isfinite(x) else f"{x:.3f}"
+
+
+def verdicts(summary: dict, th: Thresholds = Thresholds()) -> list[dict]:
+    """The automatic verdict per claim, computed from the summary numbers."""
+    g = lambda src, scen, k: _f(summary.get(src, {}).get(scen, {}).get(k))  # noqa: E731
+    se = lambda scen, k: _f(summary.get("experiment", {}).get(scen, {}).get("stderr", {}).get(k))  # noqa: E731
+    out = []
+
+    # --- free fall: new follows the particles
+    checks = []
+    for k in ("t50", "t90"):
+        e, n = g("experiment", "freefall", k), g("new", "freefall", k)
+        tol = max(th.time_tol, th.n_stderr * se("freefall", k)) if _fin(se("freefall", k)) else th.time_tol
+        ok = abs(n - e) <= tol if _fin(e, n) else None
+        checks.append((f"{k}: new {_ms(n)} vs particles {_ms(e)}, |difference| {_ms(abs(n - e))} "
+                       f"{'<=' if ok else '>'} tolerance {_ms(tol)}", ok))
+    mn, me = g("new", "freefall", "min_a_b"), g("experiment", "freefall", "min_a_b")
+    ok = mn >= -th.tension_tol if _fin(mn) else None
+    checks.append((f"no tension: min a_b new {mn:.3f} g (particles {me:.3f} g) "
+                   f"{'>=' if ok else '<'} -{th.tension_tol:g} g", ok))
+    out.append(_verdict("freefall_new", "Free fall: the new condition follows the particles", checks))
+
+    # --- free fall: old lags and pulls
+    checks = []
+    e, o, n = g("experiment", "freefall", "t90"), g("old", "freefall", "t90"), g("new", "freefall", "t90")
+    if _fin(e) and not _fin(o):
+        checks.append((f"t90: old never reaches 90 % in its record (particles {_ms(e)}): lags", True))
+    else:
+        lag = o - e
+        ok = (lag > th.time_tol) if _fin(e, o) else None
+        checks.append((f"t90 lag: old {_ms(o)} - particles {_ms(e)} = {_ms(lag)} "
+                       f"{'>' if ok else '<='} {_ms(th.time_tol)}", ok))
+    mo = g("old", "freefall", "min_a_b")
+    ok = mo < -th.tension_tol if _fin(mo) else None
+    checks.append((f"tension: min a_b old {mo:.3f} g {'<' if ok else '>='} -{th.tension_tol:g} g "
+                   f"(particles {me:.3f} g)", ok))
+    out.append(_verdict("freefall_old", "Free fall: the old condition holds the layer to the lid (lags, pulls)",
+                        checks))
+
+    # --- vibrated: new leaves the plate like the particles
+    checks = []
+    for k, name in (("takeoff_phase", "take-off"), ("landing_phase", "landing")):
+        e, n = g("experiment", "vibrated", k), g("new", "vibrated", k)
+        s = se("vibrated", k)
+        tol = max(th.phase_tol, th.n_stderr * s) if _fin(s) else th.phase_tol
+        ok = abs(n - e) <= tol if _fin(e, n) else None
+        checks.append((f"{name} phase: new {_ph(n)} vs particles {_ph(e)} (± {_ph(s)} s.e.), "
+                       f"|difference| {_ph(abs(n - e))} {'<=' if ok else '>'} tolerance {_ph(tol)}", ok))
+    rn, re_ = g("new", "vibrated", "nu_plate_ratio"), g("experiment", "vibrated", "nu_plate_ratio")
+    ok = rn < th.release_ratio if _fin(rn) else None
+    checks.append((f"the layer leaves the plate: min/max of nu within {th.plate_layer:g} D of the plate "
+                   f"new {rn:.3f} {'<' if ok else '>='} {th.release_ratio:g} (particles {re_:.3f})", ok))
+    out.append(_verdict("vibrated_new", "Vibrated: the new condition leaves the plate like the particles", checks))
+
+    # --- vibrated: old sticks
+    checks = []
+    ro = g("old", "vibrated", "nu_plate_ratio")
+    ok = ro >= th.release_ratio if _fin(ro) else None
+    checks.append((f"never releases: min/max of nu within {th.plate_layer:g} D of the plate old {ro:.3f} "
+                   f"{'>=' if ok else '<'} {th.release_ratio:g}", ok))
+    mo, me = g("old", "vibrated", "min_a_b"), g("experiment", "vibrated", "min_a_b")
+    ok = mo < -th.tension_tol if _fin(mo) else None
+    checks.append((f"tension: min a_b old {mo:.3f} g {'<' if ok else '>='} -{th.tension_tol:g} g "
+                   f"(particles {me:.3f} g)", ok))
+    out.append(_verdict("vibrated_old", "Vibrated: the old condition sticks to the plate (no release, tension)",
+                        checks))
+    return out
+
+
+def closer(summary: dict) -> dict:
+    """Which model is closer to the particles, per scenario and key (informational)."""
+    ag = agreement(summary)
+    out: dict = {}
+    for scen, ks in (("freefall", ("t50", "t90")), ("vibrated", ("takeoff_phase", "landing_phase"))):
+        out[scen] = {}
+        for k in ks:
+            dn = abs(ag["new_minus_experiment"][scen][k])
+            do = abs(ag["old_minus_experiment"][scen][k])
+            if not (math.isfinite(dn) or math.isfinite(do)):
+                out[scen][k] = "n/a"
+            elif not math.isfinite(do) or (math.isfinite(dn) and dn < do):
+                out[scen][k] = "new"
+            elif dn == do:
+                out[scen][k] = "tie"
+            else:
+                out[scen][k] = "old"
+    return out
