@@ -28,14 +28,12 @@ def user_errors(fn):
         except GranflowError as exc:
             typer.echo(f"granflow: error: {exc}", err=True)
             raise typer.Exit(2) from None
-        except PermissionError as exc:
-            typer.echo(f"granflow: error: cannot write '{exc.filename}': permission denied", err=True)
+        except OSError as exc:  # files and folders the user named: unwritable, missing, full
+            where = f" '{exc.filename}'" if exc.filename else ""
+            what = exc.strerror or type(exc).__name__
+            msg = f"granflow: error: cannot access{where}: {what}".replace("\n", "\\n")
+            typer.echo(msg, err=True)
             raise typer.Exit(2) from None
-        except OSError as exc:
-            if exc.errno == 28:  # ENOSPC
-                typer.echo(f"granflow: error: no space left on device writing '{exc.filename}'", err=True)
-                raise typer.Exit(2) from None
-            raise
 
     return wrapper
 

@@ -120,7 +120,8 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     fluid along its inward normal, per unit wall length [m g / sigma]; con_bot/top = 1 in
     contact, 0 released. info (float64[16]) receives: [status, i, k, max|dw/dt| over faces,
     limiter activations (mass), floor activations (T), energy added by the T floor,
-    next stable dt, total wall forces bottom/top (sum S dx), contact fractions bottom/top].
+    next stable dt, total wall forces bottom/top (sum S dx), contact fractions bottom/top,
+    dense-cap activations].
     Returns the status code.
     """
     nx, nz = rho.shape
@@ -379,6 +380,7 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                                   u_n[i, k], True, True) * u_n[i, k]
     # positivity: scale each cell's outgoing fluxes so it keeps >= 0 (donor-based)
     lim_count = 0.0
+    cap_count = 0.0
     sc = np.ones((nx, nz))
     for i in range(nx):
         ip = (i + 1) % nx
@@ -411,7 +413,7 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
             room = rho_max - rho[i, k] + out
             if inn > room and inn > 0.0:
                 sc[i, k] = max(room, 0.0) / inn
-                lim_count += 1.0
+                cap_count += 1.0
     for i in range(nx):
         im = (i - 1) % nx
         for k in range(1, nz):
@@ -584,6 +586,7 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     info[9] = st * dx
     info[10] = cb / nx
     info[11] = ct / nx
+    info[12] = cap_count
     return OK
 
 

@@ -89,7 +89,8 @@ class StepReport:
     contact_bot: np.ndarray
     contact_top: np.ndarray
     amax: float = 0.0
-    limiter: float = 0.0
+    limiter: float = 0.0  # positivity-limiter activations (cells)
+    cap: float = 0.0  # dense-cap activations (cells)
     floor_count: float = 0.0
     floor_energy: float = 0.0
     force_bot: float = 0.0  # sum over columns of S dx [m g]
@@ -186,6 +187,7 @@ class ContinuumSolver:
         r = self.report
         r.amax, r.limiter, r.floor_count, r.floor_energy = info[3], info[4], info[5], info[6]
         r.force_bot, r.force_top, r.frac_bot, r.frac_top = info[8], info[9], info[10], info[11]
+        r.cap = info[12]
         if dt < dt_cap * 0.999999 or dt_cap == math.inf:
             self.dt_last = dt
         self.steps += 1

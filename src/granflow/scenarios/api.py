@@ -13,6 +13,21 @@ def default_output(cfg: RunConfig) -> Path:
     return Path(f"{cfg.scenario}-{cfg.bc}.nc")
 
 
+def check_writable(path: Path) -> None:
+    """Fail early (before a long run) if ``path`` cannot be written: a one-line error."""
+    import os
+
+    from ..errors import GranflowError
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        probe = path.with_name(f".{path.name}.{os.getpid()}.probe")
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise GranflowError(f"--out '{path}' is not writable: {exc.strerror or exc}") from None
+
+
 def run_to_file(preset_or_config: str, bc: str | None = None, overrides: list[str] | None = None,
                 out: Path | None = None, resume: bool = False, progress: bool = True,
                 cfg: RunConfig | None = None):
@@ -23,7 +38,7 @@ def run_to_file(preset_or_config: str, bc: str | None = None, overrides: list[st
         from ..errors import GranflowError
 
         raise GranflowError(f"--out '{out}' is a folder; give a file name ending in .nc")
-    out.parent.mkdir(parents=True, exist_ok=True)
+    check_writable(out)
     ckpt = out.with_name(out.name + ".ckpt.npz")
     prepared = prepare(cfg)  # validates before any output or progress bar appears
     with progress_bar(f"{cfg.scenario} bc={cfg.bc}", unit="s simulated", enabled=progress) as bar:

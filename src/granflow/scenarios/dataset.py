@@ -71,7 +71,8 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
         "mass": _var(("time",), ser["mass"], "1", "total mass relative to the start"),
         "z_cm": _var(("time",), ser["z_cm"] * D, "mm", "centre-of-mass height in the solver frame"),
         "g_eff": _var(("time",), gz, "g", "vertical body force per unit mass in the solver frame (frame-interval average)"),
-        "limiter_count": _var(("time",), ser["limiter"], "1", "mass-flux limiter activations per frame"),
+        "limiter_count": _var(("time",), ser["limiter"], "1", "positivity-limiter activations (cells) per frame"),
+        "cap_count": _var(("time",), ser["cap"], "1", "dense-cap (nu <= nu_max) activations (cells) per frame"),
         "floor_energy": _var(("time",), ser["floor_energy"], "m*g*D",
                              "cumulative energy added by the temperature floor"),
     }

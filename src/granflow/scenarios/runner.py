@@ -28,7 +28,7 @@ from .setups import Setup, make_setup, output_times
 Progress = Callable[[float, float], None]  # (simulated seconds done, total)
 
 _SERIES = ("force_bottom", "force_top", "contact_bottom", "contact_top", "g_eff", "mass", "z_cm",
-           "mass_above", "limiter", "floor_energy")
+           "mass_above", "limiter", "cap", "floor_energy")
 
 
 class Recorder:
@@ -43,7 +43,7 @@ class Recorder:
         self.T = np.zeros((n_frames, g.nz))
         self.series = {k: np.zeros(n_frames) for k in _SERIES}
         self.n = 0
-        self._acc = np.zeros(7)  # impulse bottom, top, contact b, contact t, time, limiter, g_eff
+        self._acc = np.zeros(8)  # impulse bottom, top, contact b, contact t, time, limiter, g_eff, cap
         self._floor = 0.0
         self.mass0 = solver.mass(setup.initial)
 
@@ -55,6 +55,7 @@ class Recorder:
         a[3] += r.frac_top * dt
         a[4] += dt
         a[5] += r.limiter
+        a[7] += r.cap
         a[6] += self.setup.body_force(state.t)[1] * dt  # the step used g_eff(t_new)
         self._floor += r.floor_energy
 
@@ -86,6 +87,7 @@ class Recorder:
             ser["contact_top"][j] = r.contact_top.mean()
             ser["g_eff"][j] = self.setup.body_force(state.t)[1]
         ser["limiter"][j] = a[5]
+        ser["cap"][j] = a[7]
         ser["floor_energy"][j] = self._floor
         ser["mass"][j] = M / self.mass0
         ser["z_cm"][j] = s.centre_of_mass(state)
