@@ -58,6 +58,9 @@ def run_command(
 
     path, ds = run_to_file(preset_or_config, bc, set_, out, resume=resume, progress=not quiet)
     typer.echo(f"wrote {path} ({ds.attrs['steps']} steps, {ds.attrs['solver_wall_seconds']:.2f} s solver time)")
+    if "periodicity_change" in ds.attrs:
+        typer.echo(f"cycle-to-cycle change of nu over the last two cycles: "
+                   f"{100 * ds.attrs['periodicity_change']:.1f} % of its range")
 
 
 @app.command("plot")
