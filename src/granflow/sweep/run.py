@@ -32,9 +32,9 @@ from ..errors import GranflowError
 from .spec import Point, SweepSpec, load_sweep
 
 SUMMARY_KEYS = ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b", "t50", "t90")
-COST_KEYS = ("solver_wall_seconds", "steps")
+COST_KEYS = ("solver_wall_seconds", "steps", "point_wall_seconds")
 UNITS = {"takeoff_phase": "1", "landing_phase": "1", "flight_fraction": "1", "min_a_b": "g",
-         "t50": "s", "t90": "s", "solver_wall_seconds": "s", "steps": "1"}
+         "t50": "s", "t90": "s", "solver_wall_seconds": "s", "steps": "1", "point_wall_seconds": "s"}
 LONG_NAMES = {"takeoff_phase": "take-off phase of the last cycle",
               "landing_phase": "landing phase of the last cycle",
               "flight_fraction": "fraction of the cycle in flight",
@@ -42,7 +42,8 @@ LONG_NAMES = {"takeoff_phase": "take-off phase of the last cycle",
               "t50": "time at which 50 % of the mass has passed the flux line",
               "t90": "time at which 90 % of the mass has passed the flux line",
               "solver_wall_seconds": "wall time spent stepping the solver",
-              "steps": "solver steps"}
+              "steps": "solver steps",
+              "point_wall_seconds": "wall time of the point's task (set-up, run, writing)"}
 
 
 # --------------------------------------------------------------------------- files
@@ -102,7 +103,9 @@ def check_point(path: Path, config_hash: str, cfg) -> dict | None:
             if ds.attrs.get("config_hash") != config_hash:
                 return None
             ds = ds.load()
-        return _summary_of(ds, cfg)
+        out = _summary_of(ds, cfg)
+        out["point_wall_seconds"] = float((rec.get("summary") or {}).get("point_wall_seconds", math.nan))
+        return out
     except Exception:  # noqa: BLE001 - any failure to read means: recompute
         return None
 
@@ -118,6 +121,7 @@ def run_point(cfg_json: str, path: str, config_hash: str, values: dict) -> dict:
     from ..config import RunConfig
     from ..scenarios.runner import run, write_run
 
+    t_start = time.perf_counter()
     cfg = RunConfig.model_validate_json(cfg_json)
     p = Path(path)
     ckpt = p.with_name(p.name + ".ckpt.npz")
@@ -132,6 +136,7 @@ def run_point(cfg_json: str, path: str, config_hash: str, values: dict) -> dict:
         ds.attrs["sweep_resumed"] = int(resumed)
         write_run(ds, p)
         summary = _summary_of(ds, cfg)
+        summary["point_wall_seconds"] = time.perf_counter() - t_start
         _write_json_atomic(p.with_suffix(".json"), {"config_hash": config_hash, "sha256": _sha256(p),
                                                     "values": values, "summary": summary,
                                                     "resumed": resumed})
