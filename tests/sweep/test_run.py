@@ -1,0 +1,93 @@
+"""A small sweep end to end, in process: files, combined dataset, resume, plot."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from granflow.errors import GranflowError
+from granflow.sweep import parse_sweep, run_sweep
+from granflow.sweep.run import combine
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    spec = parse_sweep({"base": "vibrated", "set": {"vibration.cycles": 1},
+                        "grid": {"vibration.gamma": [2.0, 3.0], "bc": ["new"]}})
+    out = tmp_path_factory.mktemp("sweep") / "out"
+    path, ds, counts = run_sweep(spec, out, workers=1, progress=False, echo=lambda s: None)
+    return spec, out, path, ds, counts
+
+
+def test_files_and_combined_dataset(small):
+    spec, out, path, ds, counts = small
+    assert counts == {"points": 2, "skipped": 0, "ran": 2, "failed": 0}
+    assert path == out / "sweep.nc"
+    for p in spec.points:
+        f = out / "points" / p.file_name
+        rec = json.loads(f.with_suffix(".json").read_text())
+        assert rec["config_hash"] == p.config_hash and rec["values"] == p.values
+        with xr.open_dataset(f, engine="h5netcdf") as run:
+            assert run.attrs["config_hash"] == p.config_hash
+            assert float(run.attrs["gamma"]) == p.values["vibration.gamma"]
+    back = xr.load_dataset(path, engine="h5netcdf")
+    assert back.attrs["kind"] == "sweep"
+    assert back.flight_fraction.dims == ("vibration.gamma", "bc")
+    assert list(back["bc"].values) == ["new"]
+    np.testing.assert_array_equal(back["vibration.gamma"].values, [2.0, 3.0])
+    for v in ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b", "t50", "t90",
+              "solver_wall_seconds", "steps", "point_wall_seconds"):
+        assert v in back and "units" in back[v].attrs
+    assert np.isfinite(back.flight_fraction.values).all()
+    assert np.isnan(back.t50.values).all()  # free-fall figures are undefined for vibrated runs
+    assert (back.steps.values > 0).all()
+    idx = json.loads((out / "index.json").read_text())
+    assert [r["status"] for r in idx["points"]] == ["done", "done"]
+
+
+def test_rerun_skips_finished_points(small):
+    spec, out, _, ds, _ = small
+    _, ds2, counts = run_sweep(spec, out, workers=1, progress=False, echo=lambda s: None)
+    assert counts["skipped"] == 2 and counts["ran"] == 0
+    for v in ("flight_fraction", "takeoff_phase", "steps"):
+        np.testing.assert_array_equal(ds[v].values, ds2[v].values)
+
+
+def test_plot(small, tmp_path):
+    from granflow.plotting import plot_file
+
+    _, _, path, _, _ = small
+    pngs = plot_file(path, tmp_path)
+    assert len(pngs) == 1 and pngs[0].suffix == ".png" and pngs[0].stat().st_size > 10_000
+
+
+def test_combine_marks_failed_points_nan():
+    spec = parse_sweep({"base": "vibrated", "grid": {"vibration.gamma": [2.0, 3.0]}})
+    r = {k: 1.0 for k in ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b", "t50", "t90",
+                          "solver_wall_seconds", "steps", "point_wall_seconds")}
+    ds = combine(spec, {(0,): r}, {(1,): "boom"}, None)
+    assert list(ds.status.values) == ["done", "failed"]
+    assert ds.flight_fraction.values[0] == 1.0 and math.isnan(ds.flight_fraction.values[1])
+    assert ds.attrs["n_failed"] == 1
+
+
+def test_failed_point_is_reported_and_others_kept(tmp_path):
+    """A point whose set-up fails on the worker (its plate trajectory file is missing) fails
+    alone; the other point is kept and the combined file says which failed."""
+    from granflow.scenarios.plate import amplitude_mm, half_sine, write_trajectory_csv
+
+    t = np.arange(0.0, 0.6, 1.0 / 840.0)
+    good = tmp_path / "traj.csv"
+    write_trajectory_csv(good, t, half_sine(t, amplitude_mm(3.0, 10.0), 10.0))
+    spec = parse_sweep({"base": "vibrated", "set": {"vibration.cycles": 1},
+                        "grid": {"vibration.trajectory_csv": [str(good), str(tmp_path / "gone.csv")]}})
+    with pytest.raises(GranflowError, match=r"1 of 2 sweep point\(s\) failed.*gone.csv") as e:
+        run_sweep(spec, tmp_path / "o", workers=1, progress=False, echo=lambda s: None)
+    assert "\n" not in str(e.value)
+    ds = xr.load_dataset(tmp_path / "o" / "sweep.nc", engine="h5netcdf")
+    assert list(ds.status.values) == ["done", "failed"]
+    assert np.isfinite(ds.flight_fraction.values[0]) and np.isnan(ds.flight_fraction.values[1])
