@@ -155,7 +155,7 @@ def sweep_command(
 @user_errors
 def reproduce_command(
     out: Path = typer.Option(Path("reproduce"), "--out", help="output folder (reused pieces are skipped)"),
-    repeats: Optional[int] = typer.Option(None, "--repeats", help="DEM repeats per scenario (default 24; paper: 100)"),
+    repeats: Optional[int] = typer.Option(None, "--repeats", help="DEM repeats per scenario (default 20; paper: 100)"),
     quick: bool = typer.Option(False, "--quick", help="smoke run in under a minute (docs/reproduce.md)"),
     workers: Optional[int] = typer.Option(None, "--workers", help="processes (default: all cores)"),
 ) -> None:

@@ -40,7 +40,7 @@ text-align:right}th{background:#f3f3f3}td.l,th.l{text-align:left}
 .confirmed{color:#11651b;font-weight:bold}.notconfirmed{color:#a11;font-weight:bold}
 .undetermined{color:#a60;font-weight:bold}figure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #ddd}
 figcaption{font-size:.9em;color:#444}pre{background:#f7f7f7;padding:.6em;overflow:auto;font-size:.8em;max-height:30em}
-.pass{color:#11651b}.fail{color:#a11}
+.pass{color:#11651b}.fail{color:#a11}.unk{color:#a60}
 """
 
 
@@ -90,7 +90,7 @@ def _verdicts(summary: dict) -> str:
     for v in summary.get("verdicts", []):
         cls = v["status"].replace(" ", "")
         items = "".join(
-            f"<li class='{'pass' if c['passed'] else 'fail'}'>{'✔' if c['passed'] else ('✘' if c['passed'] is False else '?')} "
+            f"<li class='{ {True: 'pass', False: 'fail'}.get(c['passed'], 'unk')}'>{'✔' if c['passed'] else ('✘' if c['passed'] is False else '?')} "
             f"{html.escape(c['text'])}</li>" for c in v["checks"])
         out.append(f"<li><span class='{cls}'>{html.escape(v['status'].upper())}</span> — "
                    f"{html.escape(v['title'])}<ul>{items}</ul></li>")

@@ -33,13 +33,13 @@ from .summary import summarize
 from .verdict import SOURCES, Thresholds, agreement, closer, plate_emptying, stderr, verdicts
 
 SCENARIOS = ("freefall", "vibrated")
-DEFAULT_REPEATS = 24
+DEFAULT_REPEATS = 20
 QUICK_REPEATS = 2
 TRANSIENT_CYCLES = 2
 
 #: exactly what --quick changes (docs/reproduce.md)
-QUICK_DEM = ["dem.fall_time=0.08", "dem.cycles=3", "dem.settle_time=0.08"]
-QUICK_CONTINUUM = {"freefall": ["freefall.fall_time=0.1"], "vibrated": ["vibration.cycles=4"]}
+QUICK_DEM = ["dem.fall_time=0.07", "dem.cycles=2", "dem.settle_time=0.05"]
+QUICK_CONTINUUM = {"freefall": ["freefall.fall_time=0.1"], "vibrated": ["vibration.cycles=3"]}
 QUICK_ANALYSIS = ["analysis.pixels_per_diameter=10"]
 QUICK_TRANSIENT = 1
 

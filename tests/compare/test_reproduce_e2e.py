@@ -1,0 +1,71 @@
+"""End to end: ``granflow reproduce --quick`` writes everything, and a rerun reuses it."""
+
+import json
+import time
+
+import pytest
+
+from granflow.compare.verdict import Thresholds, verdicts
+
+KEYS = ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b", "t50", "t90")
+
+
+def _stages(out):
+    s = json.loads((out / "summary.json").read_text())
+    return {r["stage"]: r["status"] for r in s["metadata"]["stages"]}, s
+
+
+@pytest.mark.slow
+@pytest.mark.dem
+def test_quick_run_writes_everything_and_rerun_reuses(quick_run, run_reproduce):
+    out, r = quick_run
+    text = (out / "summary.json").read_text()
+    s = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
+    for src in ("experiment", "new", "old"):
+        for scen in ("freefall", "vibrated"):
+            assert set(KEYS) <= set(s[src][scen]), (src, scen)
+    assert {"takeoff_phase", "landing_phase", "flight_fraction"} <= set(s["bouncing_ball"]["vibrated"])
+    for scen, k in (("freefall", "t90"), ("vibrated", "takeoff_phase")):
+        assert k in s["experiment"][scen]["stderr"]
+        assert s["experiment"][scen]["n_repeats"] == 2
+    m = s["metadata"]
+    assert m["quick"] is True and m["repeats"] == 2 and m["dem_seed"] == 12345
+    assert m["versions"]["lammps_engine"].startswith("LAMMPS")
+    # the verdicts are those of the numbers in the file
+    again = verdicts(json.loads(text, parse_constant=float), Thresholds(**s["thresholds"]))
+    assert [v["status"] for v in again] == [v["status"] for v in s["verdicts"]]
+    for v in s["verdicts"]:
+        assert v["status"] in r.stdout
+    for stem in ("spacetime", "flux", "a_b", "plate"):
+        for ext in ("png", "pdf"):
+            assert (out / "figures" / f"{stem}.{ext}").stat().st_size > 5000, (stem, ext)
+    html = (out / "report.html").read_text()
+    assert html.count("src='data:image/png;base64,") == 4
+    for scen in ("freefall", "vibrated"):
+        assert len(list((out / "dem" / scen).glob("repeat-*.parquet"))) == 2
+        for bc in ("new", "old"):
+            assert (out / "continuum" / f"{scen}-{bc}.nc").exists()
+        assert (out / "fields" / f"{scen}.nc").exists()
+
+    # rerun: a damaged continuum file is recomputed, everything else is reused
+    (out / "continuum" / "vibrated-old.nc").write_bytes(b"not a netcdf file")
+    t = time.perf_counter()
+    r2 = run_reproduce(out, "--quick")
+    assert r2.returncode == 0, r2.stderr[-3000:]
+    st, s2 = _stages(out)
+    assert st["continuum vibrated old"] == "ran"
+    for k in ("continuum freefall new", "continuum freefall old", "continuum vibrated new",
+              "DEM freefall", "DEM vibrated", "fields freefall", "fields vibrated"):
+        assert st[k] == "reused", k
+    for src in ("experiment", "new", "old"):
+        for scen in ("freefall", "vibrated"):
+            for k in KEYS:
+                assert s2[src][scen][k] == pytest.approx(s[src][scen][k], nan_ok=True, rel=1e-9), (src, scen, k)
+    assert time.perf_counter() - t < m["wall_seconds"]
+
+
+def test_bad_options_are_one_line_errors(tmp_path, run_reproduce):
+    r = run_reproduce(tmp_path / "x", "--repeats", "0")
+    assert r.returncode == 2
+    assert r.stderr.strip().startswith("granflow: error:") and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists()
