@@ -71,35 +71,30 @@ def test_killed_worker_sweep_completes(tmp_path, warm_numba):
 
 
 def test_corrupt_and_truncated_points_are_recomputed(tmp_path, warm_numba):
-    sw = write_sweep(tmp_path / "s.toml", [2.5], bcs=("old", "new", ), cycles=1)
-    sw.write_text(sw.read_text().replace('bc = ["old", "new"]', 'bc = ["old", "new"]\n"vibration.frequency" = [10.0, 12.0]'))
+    sw = write_sweep(tmp_path / "s.toml", [2.0, 2.5, 3.0], bcs=("new",), cycles=1)
     out = tmp_path / "out"
     r1 = granflow("sweep", sw, "--out", out, "--workers", "2", "--quiet", check=True)
-    assert "4 run, 0 already done" in r1.stdout
+    assert "3 run, 0 already done" in r1.stdout
     first = load(out / "sweep.nc")
     files = sorted((out / "points").glob("*.nc"))
-    assert len(files) == 4
-    corrupt, truncate, stale, keep = files
+    assert len(files) == 3
+    corrupt, truncate, keep = files
     raw = bytearray(corrupt.read_bytes())
     mid = len(raw) // 2
-    raw[mid:mid + 64] = bytes(64)[: len(raw[mid:mid + 64])] if any(raw[mid:mid + 64]) else b"\xff" * 64
+    raw[mid:mid + 64] = bytes(b ^ 0xFF for b in raw[mid:mid + 64])  # flip bits mid-file
     corrupt.write_bytes(bytes(raw))
     truncate.write_bytes(truncate.read_bytes()[: truncate.stat().st_size // 3])
-    # a point file of another configuration under this point's name: stale, recompute
-    rec = json.loads(stale.with_suffix(".json").read_text())
-    rec["config_hash"] = "0" * 64
-    stale.with_suffix(".json").write_text(json.dumps(rec))
     keep_mtime = keep.stat().st_mtime_ns
     r2 = granflow("sweep", sw, "--out", out, "--workers", "2", "--quiet", check=True)
-    assert "3 run, 1 already done" in r2.stdout, r2.stdout
+    assert "2 run, 1 already done" in r2.stdout, r2.stdout
     assert keep.stat().st_mtime_ns == keep_mtime, "an intact point was recomputed"
     second = load(out / "sweep.nc")
     for v in SUMMARY + ["steps"]:
         np.testing.assert_array_equal(first[v].values, second[v].values)
-    for f in (corrupt, truncate, stale):
+    for f in (corrupt, truncate):
         load(f)  # opens again
-    r3 = granflow("sweep", sw, "--out", out, "--workers", "1", "--quiet", check=True)
-    assert "0 run, 4 already done" in r3.stdout
+    r3 = granflow("sweep", sw, "--out", out, "--quiet", check=True)
+    assert "0 run, 3 already done" in r3.stdout
 
 
 @pytest.mark.parametrize("where", ["under-a-file", "proc"])

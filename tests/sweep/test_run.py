@@ -91,3 +91,27 @@ def test_failed_point_is_reported_and_others_kept(tmp_path):
     ds = xr.load_dataset(tmp_path / "o" / "sweep.nc", engine="h5netcdf")
     assert list(ds.status.values) == ["done", "failed"]
     assert np.isfinite(ds.flight_fraction.values[0]) and np.isnan(ds.flight_fraction.values[1])
+
+
+def test_check_point_rejects_stale_damaged_and_missing(small, tmp_path):
+    """What counts as finished: receipt + matching sha256 + opens + matching config hash."""
+    import shutil
+
+    from granflow.sweep.run import check_point
+
+    spec, out, _, _, _ = small
+    p = spec.points[0]
+    src = out / "points" / p.file_name
+    f = tmp_path / p.file_name
+    shutil.copy(src, f)
+    shutil.copy(src.with_suffix(".json"), f.with_suffix(".json"))
+    assert check_point(f, p.config_hash, p.cfg) is not None
+    assert check_point(f, spec.points[1].config_hash, p.cfg) is None  # another config
+    rec = json.loads(f.with_suffix(".json").read_text())
+    f.with_suffix(".json").write_text(json.dumps({**rec, "config_hash": "0" * 64}))
+    assert check_point(f, p.config_hash, p.cfg) is None  # stale receipt
+    f.with_suffix(".json").write_text(json.dumps(rec))
+    f.write_bytes(f.read_bytes() + b"\0")
+    assert check_point(f, p.config_hash, p.cfg) is None  # one byte more
+    f.with_suffix(".json").unlink()
+    assert check_point(f, p.config_hash, p.cfg) is None  # no receipt
