@@ -25,7 +25,7 @@ def check_writable(path: Path) -> None:
         probe.write_bytes(b"")
         probe.unlink()
     except OSError as exc:
-        raise GranflowError(f"--out '{path}' is not writable: {exc.strerror or exc}") from None
+        raise GranflowError(f"cannot write --out '{path}': {exc.strerror or exc}") from None
 
 
 def run_to_file(preset_or_config: str, bc: str | None = None, overrides: list[str] | None = None,
