@@ -25,6 +25,18 @@ BodyForce = Callable[[float], tuple[float, float]]
 _CAUSES = {1: "negative density", 2: "negative temperature", 3: "non-finite value"}
 
 
+def _first_bad_cell(state: State) -> tuple[int, int, str] | None:
+    """(column, cell, cause) of the first non-finite or non-positive value of the state."""
+    checks = (("non-finite value", ~np.isfinite(state.rho) | ~np.isfinite(state.T)
+               | ~np.isfinite(state.w[:, :-1]) | ~np.isfinite(state.u)),
+              ("negative density", state.rho < 0), ("negative temperature", state.T <= 0))
+    for cause, mask in checks:
+        if mask.any():
+            i, k = np.argwhere(mask)[0]
+            return int(i), int(k), cause
+    return None
+
+
 @dataclass
 class Numerics:
     """Numerical parameters in internal units."""
@@ -170,9 +182,13 @@ class ContinuumSolver:
             self.retries += 1
             if dt <= self.num.dt_min * 1.0000001:
                 info = self._info
+                i, k, cause = int(info[1]), int(info[2]), _CAUSES.get(status, "unknown")
+                bad = _first_bad_cell(state)  # a bad input cell is the real origin
+                if bad is not None:
+                    i, k, cause = bad
                 raise SolverError(
-                    f"step failed at t = {state.t:.6g} t0, column {int(info[1])}, cell {int(info[2])}: "
-                    f"{_CAUSES.get(status, 'unknown')} even at dt = {dt:.3g} t0 (solver.dt_min)"
+                    f"step failed at t = {state.t:.6g} t0, column {i}, cell {k}: "
+                    f"{cause} even at dt = {dt:.3g} t0 (solver.dt_min)"
                 )
             dt = max(0.5 * dt, self.num.dt_min)
         b = self._buf
