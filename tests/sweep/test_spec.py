@@ -74,7 +74,7 @@ def test_point_names_are_safe_file_names():
     ({"base": "vibrated", "grid": {"bc": ["old", "mid"]}}, "bc"),
     ({"base": "vibrated", "set": {"bc": "old"}, "grid": {"bc": ["old"]}}, "both fixed"),
     ({"base": "vibrated", "bc": "old", "set": {"bc": "new"}, "grid": {"cell.n_balls": [5]}}, "top level"),
-    ({"base": "vibrated", "engine": "dem", "grid": {"bc": ["old"]}}, "engine"),
+    ({"base": "vibrated", "engine": "lammps", "grid": {"bc": ["old"]}}, "engine"),
     ({"base": "vibrated", "nmae": 1, "grid": {"bc": ["old"]}}, "unknown sweep key 'nmae'"),
     ({"base": "vibrated", "grid": {"vibration.gamma": [2, 2.0]}}, "same configuration"),
     ({"base": "vibrated", "grid": {"vibration.gamma": [2.0], "cell.n_balls": list(range(1, 20001))}},

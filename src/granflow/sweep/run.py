@@ -113,27 +113,37 @@ def check_point(path: Path, config_hash: str, cfg) -> dict | None:
 # --------------------------------------------------------------------------- the task
 
 
-def run_point(cfg_json: str, path: str, config_hash: str, values: dict) -> dict:
-    """One sweep point (runs on a dask worker): continuum run -> ``path`` + receipt.
+def run_point(cfg_json: str, path: str, config_hash: str, values: dict, engine: str = "continuum",
+              repeats: int = 1) -> dict:
+    """One sweep point (runs on a dask worker) -> ``path`` + receipt; returns its summary.
 
-    Resumes from the point's checkpoint if an earlier attempt (e.g. on a worker that was
-    killed) left one. Returns the summary dict (and ``resumed``)."""
+    continuum: one run; resumes from the point's checkpoint if an earlier attempt (e.g. on a
+    worker that was killed) left one. dem: ``repeats`` seeded particle runs into
+    ``NAME.tracks-<hash>/`` (finished repeats are kept across attempts), then their fields.
+    """
     from ..config import RunConfig
-    from ..scenarios.runner import run, write_run
+    from ..scenarios.runner import write_run
 
     t_start = time.perf_counter()
     cfg = RunConfig.model_validate_json(cfg_json)
     p = Path(path)
     ckpt = p.with_name(p.name + ".ckpt.npz")
+    tdir = p.with_name(f"{p.stem}.tracks-{config_hash[:16]}")
     marker = p.with_name(p.name + ".worker")
-    resumed = ckpt.exists()
+    resumed = ckpt.exists() if engine == "continuum" else tdir.exists() and any(tdir.glob("repeat-[0-9][0-9][0-9][0-9].parquet"))
     _write_json_atomic(marker, {"pid": os.getpid(), "host": socket.gethostname(),
                                 "started": time.time(), "resumed": resumed})
     try:
-        ds, _ = run(cfg, progress=None, checkpoint=ckpt, resume=True)
+        if engine == "dem":
+            ds = _dem_fields(cfg, tdir, repeats)
+        else:
+            from ..scenarios.runner import run
+
+            ds, _ = run(cfg, progress=None, checkpoint=ckpt, resume=True)
         ds.attrs["config_hash"] = config_hash
         ds.attrs["sweep_point"] = json.dumps(values, sort_keys=True)
         ds.attrs["sweep_resumed"] = int(resumed)
+        ds.attrs["sweep_engine"] = engine
         write_run(ds, p)
         summary = _summary_of(ds, cfg)
         summary["point_wall_seconds"] = time.perf_counter() - t_start
@@ -147,6 +157,30 @@ def run_point(cfg_json: str, path: str, config_hash: str, values: dict) -> dict:
             marker.unlink()
     summary["resumed"] = resumed
     return summary
+
+
+def _dem_fields(cfg, tdir: Path, repeats: int):
+    """Particle repeats 0..repeats-1 (skipping finished ones) -> fields dataset."""
+    from ..fields.pipeline import Settings
+    from ..fields.run import compute_fields
+    from ..particles.repeats import repeat_path, run_one
+
+    tdir.mkdir(parents=True, exist_ok=True)
+    paths = [repeat_path(tdir, k) for k in range(repeats)]
+    for k, rp in enumerate(paths):
+        if not rp.exists():  # write_tracks writes the main file last: present = finished
+            run_one(cfg, k, tdir)
+    ds = compute_fields(paths, Settings.from_config(cfg), workers=1, report=lambda s: None)
+    wall = 0.0
+    for rp in paths:  # the particle solver's cost, from each repeat's metadata
+        try:
+            meta = json.loads(rp.with_suffix(".json").read_text())
+            wall += float((meta.get("extra") or {}).get("solver_wall_seconds", math.nan))
+        except (OSError, ValueError, TypeError):
+            wall = math.nan
+    ds.attrs.setdefault("solver_wall_seconds", wall)
+    ds.attrs["n_repeats"] = repeats
+    return ds
 
 
 # --------------------------------------------------------------------------- the cluster
@@ -172,9 +206,9 @@ def _client(scheduler: str | None, workers: int | None):
     import dask
     import distributed
 
-    dask.config.set({"distributed.scheduler.allowed-failures": 3,
-                     "distributed.worker.daemon": False,
-                     "distributed.admin.tick.limit": "30s"})
+    # a task whose worker dies is retried on another (or the restarted) worker; after the
+    # 4th death it is reported as failed (KilledWorker)
+    dask.config.set({"distributed.scheduler.allowed-failures": 3})
     if scheduler:
         try:
             return distributed.Client(scheduler, timeout="20s"), None
@@ -236,7 +270,7 @@ def combine(spec: SweepSpec, results: dict[tuple, dict], errors: dict[tuple, str
     dvars["status"] = xr.Variable(dims, status.astype(str), {"long_name": "done or failed"})
     base_cfg = spec.base_config()
     attrs = {"kind": "sweep", "title": "granflow parameter sweep: per-point summaries",
-             "engine": spec.engine, "base": spec.base, "swept_keys": json.dumps(dims),
+             "engine": spec.engine, "repeats": spec.repeats, "base": spec.base, "swept_keys": json.dumps(dims),
              "fixed": json.dumps(spec.fixed, sort_keys=True),
              "grid": json.dumps(spec.grid), "base_config": base_cfg.model_dump_json(),
              "scenario": base_cfg.scenario, "frequency": base_cfg.vibration.frequency,
@@ -291,8 +325,8 @@ def run_sweep(spec_or_path: SweepSpec | str | Path, out: str | Path | None = Non
             futs = {}
             for p in todo:
                 f = client.submit(run_point, p.cfg.model_dump_json(), str(pdir / p.file_name),
-                                  p.config_hash, p.values, key=f"point-{p.config_hash[:20]}",
-                                  pure=False, retries=0)
+                                  p.config_hash, p.values, spec.engine, spec.repeats,
+                                  key=f"point-{p.config_hash[:20]}", pure=False, retries=0)
                 futs[f] = p
             done = n_skip
             with progress_bar("sweep", unit="points", enabled=progress) as bar:

@@ -3,7 +3,8 @@
 A sweep is a TOML file::
 
     base = "vibrated"            # preset name or config path (relative to the sweep file)
-    engine = "continuum"         # optional; only "continuum" is implemented
+    engine = "continuum"         # optional: "continuum" (default) or "dem" (particles)
+    repeats = 1                  # dem only: seeded repeats per point
     bc = "new"                   # optional fixed top-level key (or sweep it in [grid])
 
     [set]                        # optional fixed overrides, dotted keys or nested tables
@@ -31,8 +32,9 @@ from typing import Any
 
 from ..config import PRESETS, ConfigError, RunConfig, load_config, read_toml
 
-TOP_KEYS = ("base", "engine", "set", "grid", "bc", "scenario")
-ENGINES = ("continuum",)
+TOP_KEYS = ("base", "engine", "repeats", "set", "grid", "bc", "scenario")
+ENGINES = ("continuum", "dem")
+MAX_REPEATS = 1000
 MAX_POINTS = 10000
 #: bump when the point file layout changes, so old point files are recomputed
 POINT_SCHEMA = 1
@@ -65,6 +67,7 @@ class SweepSpec:
     fixed: dict[str, Any]  # flat dotted key -> value (from [set] and top-level bc/scenario)
     grid: dict[str, list]  # ordered dotted key -> values
     points: list[Point] = field(default_factory=list)
+    repeats: int = 1  # dem: seeded repeats per point
 
     @property
     def dims(self) -> list[str]:
@@ -144,11 +147,13 @@ def point_name(values: dict[str, Any], config_hash: str) -> str:
     return name
 
 
-def config_hash(cfg: RunConfig, engine: str = "continuum") -> str:
-    """sha256 of the resolved configuration (and engine, point schema): what a point file
-    must match to count as finished."""
-    blob = json.dumps({"engine": engine, "schema": POINT_SCHEMA, "config": cfg.model_dump(mode="json")},
-                      sort_keys=True, separators=(",", ":"))
+def config_hash(cfg: RunConfig, engine: str = "continuum", repeats: int = 1) -> str:
+    """sha256 of the resolved configuration (and engine, repeats for dem, point schema):
+    what a point file must match to count as finished."""
+    d = {"engine": engine, "schema": POINT_SCHEMA, "config": cfg.model_dump(mode="json")}
+    if engine == "dem":
+        d["repeats"] = repeats
+    blob = json.dumps(d, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
@@ -179,6 +184,11 @@ def parse_sweep(data: dict, path: Path | None = None) -> SweepSpec:
     engine = data.get("engine", "continuum")
     if engine not in ENGINES:
         raise SweepError(f"invalid value engine = {engine!r}: allowed: {', '.join(ENGINES)}")
+    repeats = data.get("repeats", 1)
+    if "repeats" in data and engine != "dem":
+        raise SweepError("'repeats' applies only to engine = \"dem\"")
+    if isinstance(repeats, bool) or not isinstance(repeats, int) or not 1 <= repeats <= MAX_REPEATS:
+        raise SweepError(f"invalid value repeats = {repeats!r}: allowed: integers >= 1 and <= {MAX_REPEATS}")
     fixed: dict[str, Any] = {}
     s = data.get("set", {})
     if not isinstance(s, dict):
@@ -210,13 +220,13 @@ def parse_sweep(data: dict, path: Path | None = None) -> SweepSpec:
             raise SweepError(f"invalid value grid.{k} = {vals!r}: mixes numbers and strings")
         if k in fixed:
             raise SweepError(f"key '{k}' is both fixed ([set]/top level) and swept ([grid])")
-        if k in ("base", "engine"):
+        if k in ("base", "engine", "repeats"):
             raise SweepError(f"'{k}' cannot be swept")
         grid[k] = vals
     n = math.prod(len(v) for v in grid.values())
     if n > MAX_POINTS:
         raise SweepError(f"sweep has {n} points: allowed: at most {MAX_POINTS}")
-    spec = SweepSpec(path, base, engine, fixed, grid)
+    spec = SweepSpec(path, base, engine, fixed, grid, repeats=repeats)
     spec.base_config()  # fixed overrides alone must be valid
     names: dict[str, tuple] = {}
     keys = list(grid)
@@ -229,7 +239,7 @@ def parse_sweep(data: dict, path: Path | None = None) -> SweepSpec:
         except ConfigError as exc:
             where = ", ".join(f"{k}={_value_text(v)}" for k, v in values.items())
             raise SweepError(f"sweep point ({where}): {exc}") from None
-        h = config_hash(cfg, engine)
+        h = config_hash(cfg, engine, repeats)
         name = point_name(values, h)
         if name in names:  # distinct values that sanitise to the same name
             name = "point-" + h[:16]
