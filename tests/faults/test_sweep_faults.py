@@ -128,11 +128,12 @@ def test_run_disk_full_is_one_line(tmp_path, small_tmpfs, warm_numba):
     assert list(d.iterdir()) == []
 
 
-@pytest.mark.xfail(strict=True, reason="granflow.cli.user_errors lets FileExistsError/ENOENT "
-                   "tracebacks through (reported to the lead; fix in cli.py)")
 @pytest.mark.parametrize("where", ["under-a-file", "proc"])
 def test_run_unwritable_output_is_one_line(tmp_path, where, warm_numba):
+    """(Found by this test: FileExistsError/FileNotFoundError tracebacks; fixed in cli.py and
+    scenarios/api.py, which now check --out before the run.)"""
     (tmp_path / "plainfile").write_text("x")
     out = tmp_path / "plainfile" / "x.nc" if where == "under-a-file" else Path("/proc/granflow-test.nc")
     p = granflow("run", "vibrated", "--set", "vibration.cycles=1", "--quiet", "--out", out)
-    assert_one_line_error(p, "cannot write")
+    assert_one_line_error(p, "cannot write", str(out))
+    assert not out.exists()
