@@ -202,22 +202,23 @@ def _worker_env() -> dict[str, str]:
     return env
 
 
-def _client(scheduler: str | None, workers: int | None):
+def _client(scheduler: str | None, workers: int | None, n_tasks: int):
+    """A client of the given scheduler, or of a new local cluster (then also returned)."""
     import dask
     import distributed
 
-    # a task whose worker dies is retried on another (or the restarted) worker; after the
-    # 4th death it is reported as failed (KilledWorker)
-    dask.config.set({"distributed.scheduler.allowed-failures": 3})
     if scheduler:
         try:
             return distributed.Client(scheduler, timeout="20s"), None
         except (OSError, TimeoutError) as exc:
             raise GranflowError(f"cannot connect to dask scheduler '{scheduler}': {exc}") from None
-    n = workers or max(1, min(os.cpu_count() or 1, 8))
-    cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       dashboard_address=":0", env=_worker_env(),
-                                       silence_logs=50)  # task errors are reported by the sweep itself
+    n = workers or max(1, min(os.cpu_count() or 1, 8, n_tasks))
+    # a task whose worker dies is retried on another (or the restarted) worker; after the
+    # 4th death it is reported as failed (KilledWorker). Read when the scheduler starts.
+    with dask.config.set({"distributed.scheduler.allowed-failures": 3}):
+        cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                           dashboard_address=":0", env=_worker_env(),
+                                           silence_logs=50)  # task errors: reported by the sweep
     return distributed.Client(cluster), cluster
 
 
@@ -306,13 +307,13 @@ def run_sweep(spec_or_path: SweepSpec | str | Path, out: str | Path | None = Non
     n_skip = len(results)
     errors: dict[tuple, str] = {}
     try:
-        _write_index(out, spec, results, errors, todo)
+        _write_index(out, spec, results, errors)
     except OSError as exc:
         raise GranflowError(f"cannot write the sweep index: {_os_text(exc, out / 'index.json')}") from None
     echo(f"sweep: {len(spec.points)} point(s), {n_skip} already finished, {len(todo)} to run")
     t0 = time.perf_counter()
     if todo:
-        client, cluster = _client(scheduler, workers)
+        client, cluster = _client(scheduler, workers, len(todo))
         try:
             import distributed
 
@@ -346,7 +347,7 @@ def run_sweep(spec_or_path: SweepSpec | str | Path, out: str | Path | None = Non
                     done += 1
                     bar(done, len(spec.points))
                     try:  # best effort while running; the final index below must succeed
-                        _write_index(out, spec, results, errors, [])
+                        _write_index(out, spec, results, errors)
                     except OSError:
                         pass
         finally:
@@ -357,7 +358,7 @@ def run_sweep(spec_or_path: SweepSpec | str | Path, out: str | Path | None = Non
     ds.attrs["sweep_wall_seconds"] = time.perf_counter() - t0
     try:
         path = write_run(ds, out / "sweep.nc")
-        _write_index(out, spec, results, errors, [])
+        _write_index(out, spec, results, errors)
     except OSError as exc:
         raise GranflowError(f"cannot write the combined file: {_os_text(exc, out / 'sweep.nc')}") from None
     counts = {"points": len(spec.points), "skipped": n_skip, "ran": len(todo) - len(errors),
@@ -382,12 +383,11 @@ def _flat_index(spec: SweepSpec, idx: tuple) -> int:
     return int(np.ravel_multi_index(idx, spec.shape))
 
 
-def _write_index(out: Path, spec: SweepSpec, results, errors, pending) -> None:
-    pend = {p.index for p in pending}
+def _write_index(out: Path, spec: SweepSpec, results, errors) -> None:
     rows = []
     for p in spec.points:
-        st = ("done" if p.index in results else "failed" if p.index in errors
-              else "pending" if p.index in pend else "pending")
+        st = "done" if p.index in results else "failed" if p.index in errors else "pending"
         rows.append({"values": p.values, "file": f"points/{p.file_name}", "config_hash": p.config_hash,
                      "status": st, "error": errors.get(p.index), "summary": results.get(p.index)})
-    _write_json_atomic(out / "index.json", {"dims": spec.dims, "grid": spec.grid, "points": rows})
+    _write_json_atomic(out / "index.json", {"dims": spec.dims, "grid": spec.grid, "engine": spec.engine,
+                                            "points": rows})
