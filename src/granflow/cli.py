@@ -138,7 +138,7 @@ def track_command(
 @app.command("sweep")
 @user_errors
 def sweep_command(
-    sweep_file: Path = typer.Argument(..., help="sweep TOML: base, [set], [grid] (docs/sweeps.md)"),
+    sweep_file: Path = typer.Argument(..., help="sweep TOML: base, set and grid tables (docs/sweeps.md)"),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="dask scheduler address (default: local cluster)"),
     workers: Optional[int] = typer.Option(None, "--workers", min=1, help="local cluster worker processes (default: all cores)"),
     out: Optional[Path] = typer.Option(None, "--out", help="output folder (default: the sweep file's stem)"),
