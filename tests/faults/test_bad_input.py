@@ -283,7 +283,7 @@ numbers_any = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integ
 #: (a string or list where a number belongs) raises TypeError/ValueError. Until it is fixed,
 #: the property test gives the numeric metadata keys numbers (any value, NaN, inf, huge,
 #: negative) or null, and the wrong-type cases are pinned by strict xfail tests.
-TYPED_SIDECAR = True
+TYPED_SIDECAR = False  # fixed: wrong JSON types are now one-line errors
 
 
 @st.composite
@@ -404,9 +404,8 @@ def test_trajectory_reader_through_config(tmp_path):
     assert isinstance(e, GranflowError)
 
 
-# ----------------------------------------------------------------------------- known bugs, pinned
-# Strict xfail: when the owning module is fixed these XPASS and fail, as a reminder to drop
-# the mark and the narrowing of the strategy above (TYPED_SIDECAR).
+# ----------------------------------------------------------------------------- found bugs, fixed
+# Metadata of the wrong JSON type used to raise TypeError/ValueError from fields/io.py.
 
 WRONG_TYPE_SIDECARS = [
     {"frame_rate": []},                                # TypeError  fields/io.py resolve_meta float(v)
@@ -418,9 +417,6 @@ WRONG_TYPE_SIDECARS = [
 ]
 
 
-@pytest.mark.xfail(strict=True, raises=(TypeError, ValueError),
-                   reason="fields/io.py: sidecar metadata of the wrong JSON type is not validated "
-                          "(reported to the lead)")
 @pytest.mark.parametrize("meta", WRONG_TYPE_SIDECARS, ids=lambda m: ",".join(f"{k}={v!r}" for k, v in m.items()))
 def test_tracks_sidecar_wrong_types(tmp_path, meta):
     from granflow.fields.io import load_repeat
@@ -429,7 +425,7 @@ def test_tracks_sidecar_wrong_types(tmp_path, meta):
     (tmp_path / "t.json").write_text(json.dumps(meta))
     try:
         load_repeat(tmp_path / "t.csv")
-    except GranflowError as exc:
+    except GranflowError as exc:  # works or a one-line error; nothing else escapes
         assert "\n" not in str(exc)
 
 

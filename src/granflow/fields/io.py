@@ -42,10 +42,32 @@ def _fmt(v) -> str:
     return f"{v:.6g}" if isinstance(v, (float, np.floating)) else str(v)
 
 
+def _as_number(name: str, v, integer: bool = False):
+    """A metadata value as float (or int); a one-line InputError for any other type."""
+    if v is None:
+        return None
+    try:
+        if isinstance(v, bool) or not isinstance(v, (int, float, str, np.number)):
+            raise TypeError
+        x = float(v)
+    except (TypeError, ValueError):
+        raise InputError(f"metadata {name} = {v!r}: must be a number") from None
+    if integer:
+        if not math.isfinite(x) or x != round(x):
+            raise InputError(f"metadata {name} = {v!r}: must be a whole number")
+        return int(x)
+    return x
+
+
+_NUMERIC_META = ("frame_rate", "diameter", "cell_width", "cell_height", "frequency", "gamma")
+
+
 def resolve_meta(meta: TracksMeta, **overrides) -> TracksMeta:
     """Apply non-None overrides (CLI flags win over metadata) and check the values."""
     upd = {k: v for k, v in overrides.items() if v is not None}
     m = replace(meta, **upd)
+    m = replace(m, **{k: _as_number(k, getattr(m, k)) for k in _NUMERIC_META},
+                release_frame=_as_number("release_frame", m.release_frame, integer=True))
     for name, lo in (("frame_rate", 0.0), ("diameter", 0.0), ("cell_width", 0.0), ("cell_height", 0.0)):
         v = getattr(m, name)
         if v is None or not math.isfinite(float(v)) or float(v) <= lo:
