@@ -155,14 +155,15 @@ def sweep_command(
 @user_errors
 def reproduce_command(
     out: Path = typer.Option(Path("reproduce"), "--out", help="output folder (reused pieces are skipped)"),
-    repeats: Optional[int] = typer.Option(None, "--repeats", help="DEM repeats per scenario (default 20; paper: 100)"),
+    repeats: Optional[int] = typer.Option(None, "--repeats", help="DEM repeats per scenario (default 30; paper: 100)"),
     quick: bool = typer.Option(False, "--quick", help="smoke run in under a minute (docs/reproduce.md)"),
     workers: Optional[int] = typer.Option(None, "--workers", help="processes (default: all cores)"),
+    set_: Optional[List[str]] = typer.Option(None, "--set", help="override for DEM and continuum, e.g. dem.restitution=0.7"),
 ) -> None:
     """The paper's comparison end to end: DEM vs new vs old -> figures, summary.json, report.html."""
     from .compare.reproduce import reproduce
 
-    s = reproduce(out, repeats, quick, workers)
+    s = reproduce(out, repeats, quick, workers, extra=set_)
     for v in s["verdicts"]:
         typer.echo(f"{v['status']:>13}: {v['title']}")
     typer.echo(f"wrote {out / 'summary.json'} and {out / 'report.html'}")

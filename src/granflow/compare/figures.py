@@ -77,8 +77,10 @@ def spacetime_figure(ff: dict, vib: dict, out: Path) -> list[Path]:
 
 
 def flux_figure(ff: dict, summary: dict, out: Path) -> list[Path]:
+    """Flux through the flux line (top) and the fraction of the balls that has passed (bottom)."""
     plt = gp._mpl()
-    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, constrained_layout=True,
+                                  gridspec_kw=dict(height_ratios=[3, 2]))
     lo, hi = _ff_window(ff)
     for s in SOURCES:
         if s not in ff:
@@ -87,9 +89,22 @@ def flux_figure(ff: dict, summary: dict, out: Path) -> list[Path]:
         sm = summary.get(s, {}).get("freefall", {})
         lab = TITLE[s]
         t50, t90 = sm.get("t50"), sm.get("t90")
-        if t50 is not None and t90 is not None:
-            lab += f"  (t50 {1e3 * t50:.1f} ms, t90 {1e3 * t90:.1f} ms)" if np.isfinite(t50) and np.isfinite(t90) else ""
+        if t50 is not None and t90 is not None and np.isfinite(t50) and np.isfinite(t90):
+            lab += f"  (t50 {1e3 * t50:.1f} ms, t90 {1e3 * t90:.1f} ms)"
         gp.flux_series(d, ax, label=lab, **STYLE[s])
+        n = float(d.attrs.get("N", d.attrs.get("n_particles", np.nan)))
+        t = d.time.values
+        j = np.nan_to_num(d.flux.values)
+        after = t >= 0.0
+        cum = np.concatenate([[0.0], np.cumsum(0.5 * (j[after][1:] + j[after][:-1]) * np.diff(t[after]))])
+        if np.isfinite(n) and n > 0 and after.sum() > 1:
+            ax2.plot(t[after], cum / n, color=STYLE[s]["color"], ls=STYLE[s]["ls"], lw=1.4)
+    for lv in (0.5, 0.9):
+        ax2.axhline(lv, color="0.5", lw=0.7, ls=":")
+    ax2.set_ylabel("fraction passed")
+    ax2.set_xlabel("time since release [s]")
+    ax2.set_ylim(0, 1.05)
+    ax.set_xlabel("")
     ax.set_xlim(lo, hi)
     ax.set_title("free fall: number flux through the flux line (5 D below the lid)")
     ax.legend(fontsize=8)

@@ -33,7 +33,7 @@ from .summary import summarize
 from .verdict import SOURCES, Thresholds, agreement, closer, plate_emptying, stderr, verdicts
 
 SCENARIOS = ("freefall", "vibrated")
-DEFAULT_REPEATS = 20
+DEFAULT_REPEATS = 30
 QUICK_REPEATS = 2
 TRANSIENT_CYCLES = 2
 
