@@ -21,7 +21,7 @@ def run_reproduce_fixture():
 
 @pytest.fixture(scope="session")
 def quick_run(tmp_path_factory):
-    """One ``granflow reproduce --quick`` into a fresh folder (shared by the slow tests)."""
+    """One ``granflow reproduce --quick`` into a fresh folder (shared by the end-to-end and browser tests)."""
     pytest.importorskip("lammps")
     out = tmp_path_factory.mktemp("reproduce") / "quick"
     r = run_reproduce(out, "--quick")

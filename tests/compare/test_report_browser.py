@@ -92,7 +92,6 @@ def test_synthetic_report_renders(tmp_path):
     assert check_renders(report, tmp_path) == 2
 
 
-@pytest.mark.slow
 def test_reproduce_report_renders(quick_run, tmp_path):
     out, _ = quick_run
     assert check_renders(out / "report.html", tmp_path) == 4

@@ -15,7 +15,6 @@ def _stages(out):
     return {r["stage"]: r["status"] for r in s["metadata"]["stages"]}, s
 
 
-@pytest.mark.slow
 @pytest.mark.dem
 def test_quick_run_writes_everything_and_rerun_reuses(quick_run, run_reproduce):
     out, r = quick_run
@@ -42,7 +41,7 @@ def test_quick_run_writes_everything_and_rerun_reuses(quick_run, run_reproduce):
     html = (out / "report.html").read_text()
     assert html.count("src='data:image/png;base64,") == 4
     for scen in ("freefall", "vibrated"):
-        assert len(list((out / "dem" / scen).glob("repeat-*.parquet"))) == 2
+        assert len(list((out / "dem" / scen).glob("repeat-????.parquet"))) == 2
         for bc in ("new", "old"):
             assert (out / "continuum" / f"{scen}-{bc}.nc").exists()
         assert (out / "fields" / f"{scen}.nc").exists()
@@ -60,7 +59,8 @@ def test_quick_run_writes_everything_and_rerun_reuses(quick_run, run_reproduce):
     for src in ("experiment", "new", "old"):
         for scen in ("freefall", "vibrated"):
             for k in KEYS:
-                assert s2[src][scen][k] == pytest.approx(s[src][scen][k], nan_ok=True, rel=1e-9), (src, scen, k)
+                a, b = s2[src][scen][k], s[src][scen][k]
+                assert (a is None and b is None) or a == pytest.approx(b, rel=1e-9), (src, scen, k, a, b)
     assert time.perf_counter() - t < m["wall_seconds"]
 
 
