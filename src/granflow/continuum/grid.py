@@ -76,6 +76,3 @@ class State:
         rho = np.tile(col, (grid.nx, 1))
         return cls(rho, np.zeros((grid.nx, grid.nz)), np.zeros((grid.nx, grid.nz + 1)),
                    np.full((grid.nx, grid.nz), float(T)))
-
-    def column_mass(self, grid: Grid) -> float:
-        return float(self.rho.sum() * grid.dz / grid.nx)

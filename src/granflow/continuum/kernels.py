@@ -97,19 +97,6 @@ def thomas(a, b, c, d, x, n):
         x[k] = d[k] - c[k] * x[k + 1]
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
-def _upwind2(vel, fm2, fm1, f0, fp1, fp2, h, has_m2, has_p2):
-    """vel * df/dz by second-order upwinding (first order where a stencil point is missing)."""
-    if vel > 0.0:
-        if has_m2:
-            return vel * (3.0 * f0 - 4.0 * fm1 + fm2) / (2.0 * h)
-        return vel * (f0 - fm1) / h
-    else:
-        if has_p2:
-            return vel * (-3.0 * f0 + 4.0 * fp1 - fp2) / (2.0 * h)
-        return vel * (fp1 - f0) / h
-
-
 @njit(cache=True, fastmath=FASTMATH)
 def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
               rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info):
@@ -629,7 +616,3 @@ def stable_dt(rho, u, w, T, par, cfl):
                     if d < dt:
                         dt = d
     return dt
-
-
-def check_params(par: np.ndarray) -> None:
-    assert par.shape == (N_PARAMS,)

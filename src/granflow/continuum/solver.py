@@ -216,7 +216,8 @@ class ContinuumSolver:
             dt = self.step(state, body_force, dt_cap=t_end - state.t)
             if on_step is not None:
                 on_step(state, dt, self.report)
-        state.t = max(state.t, t_end) if abs(state.t - t_end) < 1e-9 else state.t
+        if abs(state.t - t_end) < 1e-9:
+            state.t = t_end
 
     # ------------------------------------------------------------------ diagnostics
     def mass(self, state: State) -> float:
@@ -227,8 +228,3 @@ class ContinuumSolver:
         """Height of the centre of mass [sigma]."""
         zc = self.grid.z_cells
         return float((state.rho * zc[None, :]).sum() / state.rho.sum())
-
-    def momentum_z(self, state: State) -> float:
-        """Total z momentum carried by the mass fluxes [m sigma / t0] = M dZ_cm/dt."""
-        rf = 0.5 * (state.rho[:, 1:] + state.rho[:, :-1])
-        return float((rf * state.w[:, 1:-1]).sum() * self.grid.cell_area)

@@ -29,13 +29,6 @@ def half_sine(t: np.ndarray, amplitude: float, frequency: float) -> np.ndarray:
     return amplitude * np.maximum(0.0, np.sin(2.0 * math.pi * frequency * np.asarray(t, float)))
 
 
-def half_sine_velocity(t: np.ndarray, amplitude: float, frequency: float) -> np.ndarray:
-    """Exact velocity of the half-sine [amplitude units / s] (zero while under the floor)."""
-    w = 2.0 * math.pi * frequency
-    s = np.sin(w * np.asarray(t, float))
-    return np.where(s > 0.0, amplitude * w * np.cos(w * np.asarray(t, float)), 0.0)
-
-
 def tophat(signal: np.ndarray, dt: float, width: float, periodic: bool) -> np.ndarray:
     """Convolve a uniformly sampled signal with a centred top-hat of ``width`` seconds.
 
