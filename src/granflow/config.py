@@ -302,15 +302,20 @@ def parse_overrides(items: list[str] | None) -> dict:
     return out
 
 
+def read_user_text(path: str | Path, label: str) -> str:
+    """Text of a file the user named, with one-line errors that start with ``label``."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{label} not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{label} cannot be read: {exc}") from None
+
+
 def read_toml(path: str | Path) -> dict:
     """Read a TOML file into a dict, with one-line errors."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"config file '{p}' not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"config file '{p}' cannot be read: {exc}") from None
+    text = read_user_text(p, f"config file '{p}'")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import ConfigError, RunConfig
+from ..config import ConfigError, RunConfig, read_user_text
 
 
 def amplitude_mm(gamma: float, frequency: float, g: float = 9.81) -> float:
@@ -72,12 +72,7 @@ def read_trajectory_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     A header line is allowed. Times must be finite and strictly increasing, at least 8 rows.
     """
     p = Path(path)
-    try:
-        raw = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"vibration.trajectory_csv = '{p}': file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"vibration.trajectory_csv = '{p}': cannot be read ({exc})") from None
+    raw = read_user_text(p, f"vibration.trajectory_csv = '{p}': file")
     rows = []
     for lineno, line in enumerate(raw.splitlines(), 1):
         s = line.strip()
