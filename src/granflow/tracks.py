@@ -12,11 +12,12 @@ CSV works the same way (``NAME.csv``, ``NAME.frames.csv``).
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import pandas as pd
+
+from .atomic import atomic_write
 
 REQUIRED_COLUMNS = ("frame", "particle", "x", "z")
 
@@ -55,16 +56,6 @@ def _stem(path: Path) -> Path:
     return path
 
 
-def _atomic_write(path: Path, writer) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        writer(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
 def write_tracks(path: str | Path, tracks: pd.DataFrame, meta: TracksMeta,
                  frames: pd.DataFrame | None = None) -> Path:
     """Write tracks (+ per-frame table, + JSON sidecar) atomically; format from the suffix."""
@@ -78,7 +69,7 @@ def write_tracks(path: str | Path, tracks: pd.DataFrame, meta: TracksMeta,
 
     def put(df: pd.DataFrame, target: Path) -> None:
         if csv:
-            _atomic_write(target, lambda p: df.to_csv(p, index=False))
+            atomic_write(target, lambda p: df.to_csv(p, index=False))
         else:
             import pyarrow as pa
             import pyarrow.parquet as pq
@@ -86,11 +77,11 @@ def write_tracks(path: str | Path, tracks: pd.DataFrame, meta: TracksMeta,
             table = pa.Table.from_pandas(df, preserve_index=False)
             table = table.replace_schema_metadata({**(table.schema.metadata or {}),
                                                    b"granflow": mj.encode()})
-            _atomic_write(target, lambda p: pq.write_table(table, p))
+            atomic_write(target, lambda p: pq.write_table(table, p))
 
     if frames is not None:
         put(frames.reset_index(drop=True), stem.with_name(stem.name + ".frames" + suffix))
-    _atomic_write(stem.with_name(stem.name + ".json"), lambda p: Path(p).write_text(mj))
+    atomic_write(stem.with_name(stem.name + ".json"), lambda p: Path(p).write_text(mj))
     put(tracks, main)  # last: its presence marks a complete write
     return main
 

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import pickle
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict
@@ -23,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import write_bytes
 from ..fields.io import load_repeat
 from ..fields.pipeline import Settings, combine, repeat_sums, with_velocities
 
@@ -70,11 +70,7 @@ def _one(path: str, settings: Settings, transient_cycles: int, key: str):
     rep = trim_transient(load_repeat(path), transient_cycles)
     rep = with_velocities(rep)
     part = repeat_sums(rep, settings)
-    p = _sums_path(Path(path))
-    tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
-    with open(tmp, "wb") as fh:
-        pickle.dump({"key": key, "part": part, "meta": rep.meta}, fh)
-    os.replace(tmp, p)
+    write_bytes(_sums_path(Path(path)), pickle.dumps({"key": key, "part": part, "meta": rep.meta}))
     return part, rep.meta
 
 

@@ -8,9 +8,9 @@ from __future__ import annotations
 import base64
 import html
 import json
-import os
 from pathlib import Path
 
+from ..atomic import write_text
 from .verdict import SOURCE_LABEL
 
 ROWS = (("experiment", "freefall"), ("new", "freefall"), ("old", "freefall"),
@@ -162,8 +162,4 @@ def build_html(summary: dict, figures: dict) -> str:
 def write_report(path: Path, summary: dict, figures: dict) -> Path:
     """Write report.html atomically; ``figures``: name -> PNG path (in display order)."""
     path = Path(path)
-    text = build_html(summary, figures)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    return write_text(path, build_html(summary, figures))

@@ -26,11 +26,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import write_text
 from ..config import RunConfig, load_config
 from ..errors import GranflowError
 from ..progress import progress_bar
 from .summary import summarize
-from .verdict import SOURCES, Thresholds, agreement, closer, plate_emptying, stderr, verdicts
+from .verdict import Thresholds, agreement, closer, plate_emptying, stderr, verdicts
 
 SCENARIOS = ("freefall", "vibrated")
 DEFAULT_REPEATS = 30
@@ -363,9 +364,6 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
     stages.add("report", time.perf_counter() - t, "ran", str(report.name))
     summary["metadata"]["wall_seconds"] = round(time.perf_counter() - t_all, 3)
     clean = _clean(summary)
-    p = plan.out / "summary.json"
-    tmp = p.with_name(f".{p.name}.tmp")
-    tmp.write_text(json.dumps(clean, indent=1, allow_nan=False))
-    os.replace(tmp, p)
+    p = write_text(plan.out / "summary.json", json.dumps(clean, indent=1, allow_nan=False))
     _say(f"wrote '{p}' and '{report}' in {summary['metadata']['wall_seconds']:.1f} s", progress)
     return clean

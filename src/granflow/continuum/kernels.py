@@ -31,7 +31,7 @@ import numpy as np
 from numba import njit
 
 from .closures import (
-    FASTMATH, N_PARAMS, P_CFL, P_CW, P_DX, P_DZ, P_EW, P_MUW, P_NUMAX, P_NUV, P_RHOFLOOR, P_TFLOOR,
+    FASTMATH, P_CFL, P_CW, P_DX, P_DZ, P_EW, P_MUW, P_NUMAX, P_NUV, P_RHOFLOOR, P_TFLOOR,
     cell_closures,
 )
 

@@ -8,13 +8,13 @@ and records how many and why in :attr:`Repeat.dropped`.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from ..atomic import write_netcdf as write_dataset  # noqa: F401 - fields' NetCDF writer
 from ..errors import InputError
 from ..tracks import REQUIRED_COLUMNS, TracksMeta, read_tracks
 
@@ -216,17 +216,3 @@ def load_repeat(path: str | Path, drop_bad: bool = False, **overrides) -> Repeat
                          f"{str(exc).splitlines()[0] if str(exc) else ''}") from None
     meta = resolve_meta(meta, **overrides)
     return validate(tracks, frames, meta, str(p), drop_bad)
-
-
-def write_dataset(ds, path: str | Path) -> Path:
-    """Write an xarray Dataset to NetCDF (h5netcdf) via a temp file and an atomic rename."""
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
-    try:
-        ds.to_netcdf(tmp, engine="h5netcdf")
-        os.replace(tmp, p)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return p

@@ -14,7 +14,6 @@ vibrated in the plate frame (z from the boundary max(0, z_plate), ``frame="bound
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 from typing import Callable
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import write_text
 from ..config import ConfigError, RunConfig, read_user_text
 
 
@@ -102,13 +103,8 @@ def read_trajectory_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 
 def write_trajectory_csv(path: str | Path, t: np.ndarray, z: np.ndarray) -> None:
     """Write a plate trajectory CSV (time [s], position [mm]) atomically."""
-    p = Path(path)
-    tmp = p.with_name(p.name + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write("time_s,position_mm\n")
-        for ti, zi in zip(t, z):
-            fh.write(f"{ti:.9g},{zi:.9g}\n")
-    tmp.replace(p)
+    rows = "".join(f"{ti:.9g},{zi:.9g}\n" for ti, zi in zip(t, z))
+    write_text(path, "time_s,position_mm\n" + rows)
 
 
 @dataclass

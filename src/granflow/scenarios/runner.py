@@ -11,7 +11,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import zipfile
 import time
 from pathlib import Path
@@ -22,6 +21,8 @@ import numpy as np
 from ..config import RunConfig
 from ..continuum.grid import State
 from ..continuum.solver import ContinuumSolver, StepReport
+from ..atomic import atomic_write
+from ..atomic import write_netcdf as write_run  # noqa: F401 - the run's NetCDF writer
 from ..errors import GranflowError, SolverError
 from .setups import Setup, make_setup, output_times
 
@@ -124,16 +125,14 @@ def _config_key(cfg: RunConfig) -> str:
 
 def _save_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Recorder,
                      frame: int, config_key: str = "") -> None:
-    tmp = path.with_name(path.name + ".tmp.npz")
-    try:
-        np.savez(tmp, rho=state.rho, u=state.u, w=state.w, T=state.T, t=np.array([state.t]),
-                 solver=np.array([solver.dt_last, solver.amax, solver.steps, solver.retries,
-                                  np.nan if solver._dt_stable is None else solver._dt_stable]),
-                 frame=np.array([frame]), config=np.array(config_key), **rec.arrays())
-        os.replace(tmp, path)
-    finally:  # no half-written checkpoint left behind (e.g. disk full)
-        if tmp.exists():
-            tmp.unlink()
+    def put(tmp: Path) -> None:  # to a file object: savez would append .npz to a name
+        with open(tmp, "wb") as fh:
+            np.savez(fh, rho=state.rho, u=state.u, w=state.w, T=state.T, t=np.array([state.t]),
+                     solver=np.array([solver.dt_last, solver.amax, solver.steps, solver.retries,
+                                      np.nan if solver._dt_stable is None else solver._dt_stable]),
+                     frame=np.array([frame]), config=np.array(config_key), **rec.arrays())
+
+    atomic_write(path, put)  # no half-written checkpoint left behind (e.g. disk full)
 
 
 def _load_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Recorder,
@@ -205,40 +204,3 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
             "solver_wall_seconds": wall_elapsed, "total_wall_seconds": time.perf_counter() - t_sim0}
     ds = build_dataset(cfg, setup, solver, rec, times, cost)
     return ds, cost
-
-
-def _netcdf_bytes(ds) -> memoryview:
-    """The NetCDF file as bytes. Inside a dask worker xarray would take a distributed lock
-    named after the in-memory buffer (which fails): use the local scheduler's locks."""
-    try:
-        import dask
-    except ImportError:
-        return ds.to_netcdf(engine="h5netcdf")
-    with dask.config.set(scheduler="synchronous"):
-        return ds.to_netcdf(engine="h5netcdf")
-
-
-def write_run(ds, path: str | Path) -> Path:
-    """Write a dataset to NetCDF (h5netcdf) atomically: temporary file, then rename."""
-    path = Path(path)
-    if path.parent and not path.parent.exists():
-        path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    # serialise in memory, then write plain bytes: a failed disk write (e.g. disk full) is then
-    # an ordinary OSError naming the file; HDF5 writing to a full disk itself segfaults later
-    # when it tears down the file it could not flush (exit -11 instead of a one-line error)
-    data = _netcdf_bytes(ds)
-    try:
-        with open(tmp, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except OSError as exc:
-        if exc.filename is None:
-            exc.filename = str(path)
-        raise
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path

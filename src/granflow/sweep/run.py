@@ -28,6 +28,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..atomic import write_text
 from ..errors import GranflowError
 from .spec import Point, SweepSpec, load_sweep
 
@@ -58,16 +59,7 @@ def _sha256(path: Path) -> str:
 
 
 def _write_json_atomic(path: Path, obj: Any) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w", encoding="utf-8") as fh:
-            json.dump(obj, fh, indent=1, sort_keys=True, default=_json_default)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    write_text(path, json.dumps(obj, indent=1, sort_keys=True, default=_json_default))
 
 
 def _json_default(o):

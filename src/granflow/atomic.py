@@ -1,0 +1,70 @@
+"""Writing files so that nothing is half-written: a temporary file beside the target, then an
+atomic rename. One implementation for every file granflow writes (NetCDF, tracks, CSV,
+JSON, HTML, checkpoints).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Callable
+
+
+def atomic_write(path: str | Path, writer: Callable[[Path], None]) -> Path:
+    """Call ``writer(tmp)`` to write a temporary file beside ``path``, then rename it to
+    ``path``; the temporary file is removed whatever happens."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        writer(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def write_bytes(path: str | Path, data: bytes | memoryview) -> Path:
+    """Write ``data`` atomically (flushed to disk before the rename)."""
+
+    def put(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+
+    return atomic_write(path, put)
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write UTF-8 ``text`` atomically."""
+    return write_bytes(path, text.encode("utf-8"))
+
+
+def _netcdf_bytes(ds) -> memoryview:
+    """The NetCDF file as bytes. Inside a dask worker xarray would take a distributed lock
+    named after the in-memory buffer (which fails): use the local scheduler's locks."""
+    try:
+        import dask
+    except ImportError:
+        return ds.to_netcdf(engine="h5netcdf")
+    with dask.config.set(scheduler="synchronous"):
+        return ds.to_netcdf(engine="h5netcdf")
+
+
+def write_netcdf(ds, path: str | Path) -> Path:
+    """Write an xarray Dataset to NetCDF (h5netcdf) atomically, creating the folder.
+
+    The file is serialised in memory first and written as plain bytes: a failed disk write
+    (e.g. disk full) is then an ordinary OSError naming the file, whereas HDF5 writing to a
+    full disk itself segfaults when it tears down the file it could not flush.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = _netcdf_bytes(ds)
+    try:
+        return write_bytes(path, data)
+    except OSError as exc:
+        if exc.filename is None:
+            exc.filename = str(path)
+        raise
