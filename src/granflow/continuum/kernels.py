@@ -79,6 +79,37 @@ def _vl(a, b):
     return 2.0 * a * b / (a + b) if a * b > 0.0 else 0.0
 
 
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x):
+    """Mass per unit area a cell receives and gives in a step through its faces."""
+    nx = Fx.shape[0]
+    inn = dt * (max(-Fz[i, k + 1], 0.0) + max(Fz[i, k], 0.0)) / dz
+    out = dt * (max(Fz[i, k + 1], 0.0) + max(-Fz[i, k], 0.0)) / dz
+    if has_x:
+        ip = (i + 1) % nx
+        inn += dt * (max(-Fx[ip, k], 0.0) + max(Fx[i, k], 0.0)) / dx
+        out += dt * (max(Fx[ip, k], 0.0) + max(-Fx[i, k], 0.0)) / dx
+    return inn, out
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _scale_faces(Fz, Fx, sc, by_donor, has_x):
+    """Scale every interior face flux by the factor of its donor (upwind) cell, or of its
+    receiver: a shared face keeps one flux, so mass stays exactly conserved."""
+    nx, nz = sc.shape
+    for i in range(nx):
+        im = (i - 1) % nx
+        for k in range(1, nz):
+            f = Fz[i, k]
+            below_gives = f > 0.0
+            Fz[i, k] = f * (sc[i, k - 1] if below_gives == by_donor else sc[i, k])
+        if has_x:
+            for k in range(nz):
+                f = Fx[i, k]
+                left_gives = f > 0.0
+                Fx[i, k] = f * (sc[im, k] if left_gives == by_donor else sc[i, k])
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def thomas(a, b, c, d, x, n):
     """Solve a tridiagonal system (sub a, diag b, super c, rhs d) of size n into x.
@@ -370,46 +401,22 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     cap_count = 0.0
     sc = np.ones((nx, nz))
     for i in range(nx):
-        ip = (i + 1) % nx
         for k in range(nz):
-            out = dt * (max(Fz[i, k + 1], 0.0) + max(-Fz[i, k], 0.0)) / dz
-            if has_x:
-                out += dt * (max(Fx[ip, k], 0.0) + max(-Fx[i, k], 0.0)) / dx
+            inn, out = _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x)
             if out > rho[i, k]:
                 sc[i, k] = rho[i, k] / out
                 lim_count += 1.0
-    for i in range(nx):
-        im = (i - 1) % nx
-        for k in range(1, nz):
-            f = Fz[i, k]
-            Fz[i, k] = f * (sc[i, k - 1] if f > 0.0 else sc[i, k])
-        if has_x:
-            for k in range(nz):
-                f = Fx[i, k]
-                Fx[i, k] = f * (sc[im, k] if f > 0.0 else sc[i, k])
+    _scale_faces(Fz, Fx, sc, True, has_x)
     # dense cap: scale each cell's incoming fluxes so nu <= nu_max (receiver-based)
     for i in range(nx):
-        ip = (i + 1) % nx
         for k in range(nz):
-            inn = dt * (max(-Fz[i, k + 1], 0.0) + max(Fz[i, k], 0.0)) / dz
-            out = dt * (max(Fz[i, k + 1], 0.0) + max(-Fz[i, k], 0.0)) / dz
-            if has_x:
-                inn += dt * (max(-Fx[ip, k], 0.0) + max(Fx[i, k], 0.0)) / dx
-                out += dt * (max(Fx[ip, k], 0.0) + max(-Fx[i, k], 0.0)) / dx
+            inn, out = _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x)
             sc[i, k] = 1.0
             room = rho_max - rho[i, k] + out
             if inn > room and inn > 0.0:
                 sc[i, k] = max(room, 0.0) / inn
                 cap_count += 1.0
-    for i in range(nx):
-        im = (i - 1) % nx
-        for k in range(1, nz):
-            f = Fz[i, k]
-            Fz[i, k] = f * (sc[i, k] if f > 0.0 else sc[i, k - 1])
-        if has_x:
-            for k in range(nz):
-                f = Fx[i, k]
-                Fx[i, k] = f * (sc[i, k] if f > 0.0 else sc[im, k])
+    _scale_faces(Fz, Fx, sc, False, has_x)
     for i in range(nx):
         ip = (i + 1) % nx
         for k in range(nz):
