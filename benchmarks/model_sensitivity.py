@@ -11,7 +11,7 @@ default, for each decision varied, and for the grid halved/doubled and dt_max ha
 
 from __future__ import annotations
 
-from granflow.compare.summary import summarize
+from granflow.analysis import summarize
 from granflow.config import load_config
 from granflow.scenarios.runner import run
 

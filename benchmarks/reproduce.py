@@ -22,10 +22,10 @@ DEM_CASES = {"restitution-0.7": ["dem.restitution=0.7", "dem.wall_restitution=0.
 
 
 def continuum() -> None:
-    from granflow.compare.summary import summarize
+    from granflow.analysis import summarize
     from granflow.compare.verdict import plate_emptying
     from granflow.config import load_config
-    from granflow.plotting import last_cycle
+    from granflow.observables import last_cycle
     from granflow.scenarios.runner import run
 
     print(f"{'change':28s} bc   take-off landing  min a_b  nu-plate ratio | t50 [ms] t90 [ms]")

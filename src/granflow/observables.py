@@ -1,6 +1,7 @@
 """Observables shared by continuum and particles (SPEC §7): one definition for both.
 
-Plain numpy functions over uniformly sampled time series.
+Plain numpy functions over uniformly sampled time series, and ``last_cycle``, the one
+selection of a run dataset's last drive cycle.
 """
 
 from __future__ import annotations
@@ -133,3 +134,16 @@ def bouncing_ball_flight(gamma: float, drive=None, frequency: float = 10.0, cycl
     c = math.floor(t_off / period)
     return {"takeoff_phase": t_off / period - c, "landing_phase": t_on / period - c,
             "flight_fraction": (t_on - t_off) / period}
+
+
+def last_cycle(ds):
+    """The last full drive cycle [1/frequency s] of a vibrated run dataset; a phase-binned
+    particle field (or a run without a drive frequency) is returned as it is."""
+    if "frequency" not in ds.attrs or ds.attrs.get("source") == "particles":
+        return ds
+    f = float(ds.attrs["frequency"])
+    t = ds.time.values
+    t_end = t[-1]
+    start = np.floor(t_end * f + 1e-9) / f - 1.0 / f
+    sel = (t >= start - 1e-9) & (t <= start + 1.0 / f + 1e-9)
+    return ds.isel(time=np.nonzero(sel)[0])

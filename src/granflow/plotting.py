@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .observables import last_cycle
+
 NU_MAX = 0.85
 
 
@@ -20,18 +22,6 @@ def _mpl():
     import matplotlib.pyplot as plt
 
     return plt
-
-
-def last_cycle(ds):
-    """The last full drive cycle of a vibrated run (all of a phase-binned dataset)."""
-    if "frequency" not in ds.attrs or ds.attrs.get("source") == "particles":
-        return ds
-    f = float(ds.attrs["frequency"])
-    t = ds.time.values
-    t_end = t[-1]
-    start = np.floor(t_end * f + 1e-9) / f - 1.0 / f
-    sel = (t >= start - 1e-9) & (t <= start + 1.0 / f + 1e-9)
-    return ds.isel(time=np.nonzero(sel)[0])
 
 
 def spacetime(ds, ax, frame: str | None = None, vmax: float = NU_MAX, title: str | None = None,

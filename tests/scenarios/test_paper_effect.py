@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from granflow.compare.summary import summarize
+from granflow.analysis import summarize
 from granflow.observables import tophat
 
 

@@ -81,7 +81,7 @@ def test_bad_csv_is_one_line_error(tmp_path, text, msg):
 
 def test_run_driven_by_measured_csv_matches_synthesised(tmp_path, runs):
     """A user CSV of the same half-sine (1 um noise) drives the continuum like the synthesis."""
-    from granflow.compare.summary import summarize
+    from granflow.analysis import summarize
     from granflow.config import load_config
     from granflow.errors import GranflowError
     from granflow.scenarios.runner import run

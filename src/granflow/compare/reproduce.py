@@ -30,7 +30,8 @@ from ..atomic import write_text
 from ..config import RunConfig, load_config
 from ..errors import GranflowError
 from ..progress import progress_bar
-from .summary import summarize
+from ..analysis import summarize
+from ..observables import last_cycle
 from .verdict import Thresholds, agreement, closer, plate_emptying, stderr, verdicts
 
 SCENARIOS = ("freefall", "vibrated")
@@ -214,8 +215,6 @@ def source_summary(ds, scenario: str, n_balls: float, layer: float = 1.0) -> dic
     """summarize() plus, for vibrated, the plate-emptying figure (one cycle)."""
     s = summarize(ds, n_balls=n_balls)
     if scenario == "vibrated":
-        from ..plotting import last_cycle
-
         one = ds if ds.attrs.get("source") == "particles" else last_cycle(ds)
         s.update(plate_emptying(one, layer))
     return s

@@ -69,11 +69,9 @@ def _json_default(o):
 
 
 def _summary_of(ds, cfg) -> dict[str, float]:
-    from ..compare.summary import summarize
+    from ..analysis import summarize_run
 
-    a = cfg.analysis
-    s = summarize(ds, smoothing=a.smoothing, takeoff=a.takeoff_threshold, landing=a.landing_threshold,
-                  n_balls=cfg.cell.n_balls)
+    s = summarize_run(ds, cfg)
     out = {k: float(s[k]) for k in SUMMARY_KEYS}
     out["solver_wall_seconds"] = float(ds.attrs.get("solver_wall_seconds", math.nan))
     out["steps"] = float(ds.attrs.get("steps", math.nan))

@@ -1,8 +1,9 @@
 """Key figures of a run or fields dataset (SPEC §10 ``summary.json`` keys).
 
-One definition for continuum runs, particle fields and sweep points:
-take-off and landing phase, flight fraction, minimum a_b, and the times at which 50 % and
-90 % of the mass has passed the flux line.
+One definition for continuum runs, particle fields, sweep points and ``granflow reproduce``:
+take-off and landing phase [cycles], flight fraction [1], minimum a_b [g], and the times [s]
+at which 50 % and 90 % of the mass has passed the flux line. ``summarize_run(ds, cfg)``
+takes the event thresholds and smoothing from the run's ``analysis`` section.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import math
 
 import numpy as np
 
-from ..observables import flight_events, passage_times
+from .observables import flight_events, passage_times
 
 KEYS = ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b", "t50", "t90")
 
@@ -32,7 +33,12 @@ def _events_periodic(phase: np.ndarray, a_b: np.ndarray, frequency: float, smoot
 
 def summarize(ds, smoothing: float = 5e-3, takeoff: float = 0.05, landing: float = 0.25,
               n_balls: float | None = None) -> dict:
-    """Summary dict of a dataset (continuum run, particle fields): NaN where undefined."""
+    """Summary dict of a dataset (continuum run, particle fields): NaN where undefined.
+
+    ``smoothing`` [s]: top-hat width for a_b before timing; ``takeoff`` / ``landing`` [g]:
+    the a_b thresholds of the flight events; ``n_balls``: the total for the passage times
+    (default: the dataset's ``N`` or ``n_balls`` attribute).
+    """
     out = {k: _nan() for k in KEYS}
     scen = ds.attrs.get("scenario")
     a_name = "a_b" if "a_b" in ds else "a_b_cm"
@@ -68,3 +74,15 @@ def summarize(ds, smoothing: float = 5e-3, takeoff: float = 0.05, landing: float
             pt = passage_times(t, ds.flux.values, total, (0.5, 0.9), t_start=0.0)
             out["t50"], out["t90"] = pt[0.5], pt[0.9]
     return out
+
+
+def event_settings(analysis) -> dict[str, float]:
+    """``summarize`` keywords from a config ``analysis`` section: ``smoothing`` [s],
+    ``takeoff`` and ``landing`` thresholds [g]."""
+    return {"smoothing": analysis.smoothing, "takeoff": analysis.takeoff_threshold,
+            "landing": analysis.landing_threshold}
+
+
+def summarize_run(ds, cfg) -> dict:
+    """``summarize`` with the event settings of ``cfg.analysis`` and ``cfg.cell.n_balls``."""
+    return summarize(ds, n_balls=cfg.cell.n_balls, **event_settings(cfg.analysis))
