@@ -1,11 +1,15 @@
 """Figures from run datasets (continuum and particles alike: same names, dims, units).
 
 Plain functions: each takes datasets and a matplotlib Axes (or makes a figure) and draws.
-``plot_run(ds, out_dir)`` writes the standard PNGs of one run (``granflow plot``).
+``plot_run(ds, out_dir)`` writes the standard PNGs of one run, ``plot_sweep(ds, out_dir,
+stem)`` the figure of a sweep's combined file; ``plot_file`` picks one (``granflow plot``).
+``pyplot()`` is matplotlib's pyplot on the file-only Agg backend, for every figure.
 """
 
 from __future__ import annotations
 
+import itertools
+import json
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +19,8 @@ from .observables import last_cycle
 NU_MAX = 0.85
 
 
-def _mpl():
+def pyplot():
+    """``matplotlib.pyplot`` on the non-interactive Agg backend (figures go to files)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -91,7 +96,7 @@ def flux_series(ds, ax, label: str | None = None, **kw):
 
 def plot_run(ds, out_dir: str | Path, stem: str = "run") -> list[Path]:
     """The standard figures of one run: space-time nu, a_b, and flux (free fall)."""
-    plt = _mpl()
+    plt = pyplot()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -152,12 +157,78 @@ def plot_file(path: str | Path, out_dir: str | Path | None = None) -> list[Path]
         raise InputError(f"file '{path}' is not a readable NetCDF file ({exc})") from None
     out = Path(out_dir) if out_dir is not None else path.parent
     if ds.attrs.get("kind") == "sweep":
-        from .sweep.plots import plot_sweep
-
         return plot_sweep(ds, out, path.stem)
     if "nu" not in ds:
         raise InputError(f"file '{path}' has no variable 'nu': not a granflow run or fields file")
     return plot_run(ds, out, path.stem)
+
+
+# --------------------------------------------------------------------------- sweeps
+# Figures of a sweep's combined file (``granflow plot DIR/sweep.nc``).
+
+SWEEP_GAMMA = "vibration.gamma"
+
+
+def _sweep_reference(ds, gammas: np.ndarray) -> np.ndarray | None:
+    """Completely inelastic bouncing-ball flight fraction for the sweep's drive (the base
+    config's frequency, sampling and smoothing; Gamma from the axis)."""
+    from .config import RunConfig
+    from .observables import bouncing_ball_flight
+    from .scenarios.plate import drive_from_config
+
+    try:
+        base = RunConfig.model_validate_json(ds.attrs["base_config"])
+    except Exception:  # noqa: BLE001 - no base config: no reference curve
+        return None
+    if base.scenario != "vibrated" or base.vibration.trajectory_csv:
+        return None
+    out = []
+    for g in gammas:
+        cfg = base.model_copy(deep=True)
+        cfg.vibration.gamma = float(g)
+        drive = drive_from_config(cfg)
+        out.append(bouncing_ball_flight(float(g), drive, cfg.vibration.frequency,
+                                        g=cfg.cell.g)["flight_fraction"])
+    return np.asarray(out)
+
+
+def plot_sweep(ds, out_dir: str | Path, stem: str) -> list[Path]:
+    """Flight fraction vs Gamma per combination of the other swept keys (+ the completely
+    inelastic bouncing ball); without a Gamma axis, each summary vs the first swept key."""
+    plt = pyplot()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    dims = json.loads(ds.attrs.get("swept_keys", "[]")) or list(ds.flight_fraction.dims)
+    x = SWEEP_GAMMA if SWEEP_GAMMA in dims else next((d for d in dims if ds[d].dtype.kind in "iuf"), dims[0])
+    others = [d for d in dims if d != x]
+    var = "flight_fraction"
+    fig, ax = plt.subplots(figsize=(6.0, 4.2))
+    xs = ds[x].values
+    combos = list(itertools.product(*(range(ds.sizes[d]) for d in others))) if others else [()]
+    styles = itertools.cycle(["o-", "s--", "^-.", "v:", "D-", "x--"])
+    for c in combos[:12]:
+        sel = {d: i for d, i in zip(others, c)}
+        y = ds[var].isel(sel).values
+        label = ", ".join(f"{d.split('.')[-1]}={ds[d].values[i]}" for d, i in sel.items()) or var
+        ax.plot(xs, y, next(styles), label=label)
+    if x == SWEEP_GAMMA:
+        gg = np.linspace(float(np.min(xs)), float(np.max(xs)), 25) if len(xs) > 1 else xs
+        ref = _sweep_reference(ds, gg)
+        if ref is not None:
+            ax.plot(gg, ref, "k-", lw=1.0, alpha=0.7, label="inelastic bouncing ball")
+        ax.set_xlabel(r"$\Gamma$")
+    else:
+        ax.set_xlabel(x)
+    ax.set_ylabel("flight fraction of the cycle")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"sweep: flight fraction vs {'Γ' if x == SWEEP_GAMMA else x}")
+    fig.tight_layout()
+    path = out_dir / f"{stem}-flight-fraction.png"
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return [path]
 
 
 # --------------------------------------------------------------------------- paper figures

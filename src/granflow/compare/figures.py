@@ -47,7 +47,7 @@ def _ff_window(runs) -> tuple[float, float]:
 
 
 def spacetime_figure(ff: dict, vib: dict, out: Path) -> list[Path]:
-    plt = gp._mpl()
+    plt = gp.pyplot()
     fig, axes = plt.subplots(2, 3, figsize=(14, 7.5), sharey="row", constrained_layout=True)
     lo, hi = _ff_window(ff)
     m = None
@@ -78,7 +78,7 @@ def spacetime_figure(ff: dict, vib: dict, out: Path) -> list[Path]:
 
 def flux_figure(ff: dict, summary: dict, out: Path) -> list[Path]:
     """Flux through the flux line (top) and the fraction of the balls that has passed (bottom)."""
-    plt = gp._mpl()
+    plt = gp.pyplot()
     fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, constrained_layout=True,
                                   gridspec_kw=dict(height_ratios=[3, 2]))
     lo, hi = _ff_window(ff)
@@ -114,7 +114,7 @@ def flux_figure(ff: dict, summary: dict, out: Path) -> list[Path]:
 
 
 def ab_figure(ff: dict, vib: dict, summary: dict, out: Path) -> list[Path]:
-    plt = gp._mpl()
+    plt = gp.pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(13, 8), constrained_layout=True,
                              gridspec_kw=dict(height_ratios=[3, 2]))
     lo, hi = _ff_window(ff)
@@ -159,7 +159,7 @@ def ab_figure(ff: dict, vib: dict, summary: dict, out: Path) -> list[Path]:
 
 def plate_figure(traces, frequency: float, drive, diameter: float, out: Path,
                  skip_cycles: int = 0) -> tuple[list[Path], int]:
-    plt = gp._mpl()
+    plt = gp.pyplot()
     fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, constrained_layout=True,
                                   gridspec_kw=dict(height_ratios=[3, 1.3]))
     n = gp.plate_cycles(ax, traces, frequency, drive=drive, diameter=diameter, skip_cycles=skip_cycles)
