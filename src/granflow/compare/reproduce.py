@@ -30,7 +30,7 @@ from ..atomic import write_text
 from ..config import RunConfig, load_config
 from ..errors import GranflowError
 from ..progress import progress_bar
-from ..analysis import summarize
+from ..analysis import event_settings, summarize
 from ..observables import last_cycle
 from .verdict import Thresholds, agreement, closer, plate_emptying, stderr, verdicts
 
@@ -211,18 +211,25 @@ def _unclean(x):
     return float("nan") if x is None else x
 
 
-def source_summary(ds, scenario: str, n_balls: float, layer: float = 1.0) -> dict:
-    """summarize() plus, for vibrated, the plate-emptying figure (one cycle)."""
-    s = summarize(ds, n_balls=n_balls)
+def source_summary(ds, scenario: str, n_balls: float, layer: float = 1.0, events: dict | None = None) -> dict:
+    """summarize() plus, for vibrated, the plate-emptying figure (one cycle).
+
+    ``events``: the ``summarize`` keywords ``smoothing`` [s], ``takeoff``, ``landing`` [g]
+    (``analysis.event_settings(cfg.analysis)``); None: summarize's defaults.
+    """
+    s = summarize(ds, n_balls=n_balls, **(events or {}))
     if scenario == "vibrated":
         one = ds if ds.attrs.get("source") == "particles" else last_cycle(ds)
         s.update(plate_emptying(one, layer))
     return s
 
 
-def particle_summary(pooled, singles, scenario: str, n_balls: int, layer: float) -> dict:
-    s = source_summary(pooled, scenario, n_balls, layer)
-    per = [summarize(d, n_balls=n_balls) for d in singles]
+def particle_summary(pooled, singles, scenario: str, n_balls: int, layer: float,
+                     events: dict | None = None) -> dict:
+    """source_summary() of the pooled field plus the spread over the repeats (``singles``);
+    ``events`` as in source_summary."""
+    s = source_summary(pooled, scenario, n_balls, layer, events)
+    per = [summarize(d, n_balls=n_balls, **(events or {})) for d in singles]
     keys = ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b") if scenario == "vibrated" \
         else ("t50", "t90", "min_a_b")
     s["stderr"], s["repeat_mean"], s["n_valid"] = {}, {}, {}
@@ -314,10 +321,12 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
     for scen in SCENARIOS:
         cfg = cfgs[f"dem {scen}"]
         summary["experiment"][scen] = particle_summary(runs[scen]["experiment"], singles[scen], scen,
-                                                       cfg.cell.n_balls, thresholds.plate_layer)
+                                                       cfg.cell.n_balls, thresholds.plate_layer,
+                                                       event_settings(cfg.analysis))
         for bc in ("new", "old"):
-            summary[bc][scen] = source_summary(runs[scen][bc], scen, cfgs[f"continuum {scen} {bc}"].cell.n_balls,
-                                               thresholds.plate_layer)
+            ccfg = cfgs[f"continuum {scen} {bc}"]
+            summary[bc][scen] = source_summary(runs[scen][bc], scen, ccfg.cell.n_balls, thresholds.plate_layer,
+                                               event_settings(ccfg.analysis))
     summary["bouncing_ball"] = bouncing_ball(cfgs["continuum vibrated new"])
     summary["agreement"] = agreement(summary)
     summary["closer_to_particles"] = closer(summary)
