@@ -12,7 +12,7 @@ import xarray as xr
 
 from granflow.compare.reproduce import _clean, particle_summary, source_summary
 from granflow.compare.report import build_html
-from granflow.compare.verdict import Thresholds, agreement, closer, plate_emptying, stderr, verdicts
+from granflow.compare.verdict import Thresholds, agreement, closer, mean_sem_n, plate_emptying, verdicts
 
 D = 3.175
 F = 10.0
@@ -106,11 +106,11 @@ def test_agreement_and_closer():
     assert closer(s)["vibrated"]["landing_phase"] == "old"
 
 
-def test_stderr():
-    m, se, n = stderr([1.0, 2.0, 3.0, float("nan"), None])
+def test_mean_sem_n():
+    m, se, n = mean_sem_n([1.0, 2.0, 3.0, float("nan"), None])
     assert (m, n) == (2.0, 3)
     assert se == pytest.approx(1.0 / math.sqrt(3))
-    assert math.isnan(stderr([4.0])[1]) and stderr([])[2] == 0
+    assert math.isnan(mean_sem_n([4.0])[1]) and mean_sem_n([])[2] == 0
 
 
 def test_clean_makes_strict_json():

@@ -32,7 +32,7 @@ from ..errors import GranflowError
 from ..progress import progress_bar
 from ..analysis import event_settings, summarize
 from ..observables import last_cycle
-from .verdict import Thresholds, agreement, closer, plate_emptying, stderr, verdicts
+from .verdict import Thresholds, agreement, closer, mean_sem_n, plate_emptying, verdicts
 
 SCENARIOS = ("freefall", "vibrated")
 DEFAULT_REPEATS = 30
@@ -234,8 +234,8 @@ def particle_summary(pooled, singles, scenario: str, n_balls: int, layer: float,
         else ("t50", "t90", "min_a_b")
     s["stderr"], s["repeat_mean"], s["n_valid"] = {}, {}, {}
     for k in keys:
-        m, e, n = stderr([p[k] for p in per])
-        s["stderr"][k], s["repeat_mean"][k], s["n_valid"][k] = e, m, n
+        mean, sem, n = mean_sem_n([p[k] for p in per])
+        s["stderr"][k], s["repeat_mean"][k], s["n_valid"][k] = sem, mean, n
     s["per_repeat"] = {k: [p[k] for p in per] for k in keys}
     s["n_repeats"] = len(singles)
     if scenario == "vibrated" and "takeoff_phase" in pooled:

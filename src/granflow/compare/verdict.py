@@ -51,7 +51,8 @@ class Thresholds:
         return asdict(self)
 
 
-def _f(x) -> float:
+def _as_float(x) -> float:
+    """``float(x)``, NaN for None or anything not a number."""
     try:
         v = float(x)
     except (TypeError, ValueError):
@@ -59,8 +60,8 @@ def _f(x) -> float:
     return v
 
 
-def _fin(*xs) -> bool:
-    return all(math.isfinite(_f(x)) for x in xs)
+def _all_finite(*xs) -> bool:
+    return all(math.isfinite(_as_float(x)) for x in xs)
 
 
 def plate_emptying(ds, layer_diameters: float = 1.0) -> dict:
@@ -82,9 +83,9 @@ def plate_emptying(ds, layer_diameters: float = 1.0) -> dict:
             "nu_plate_ratio": lo / hi if hi > 0 else float("nan")}
 
 
-def stderr(values) -> tuple[float, float, int]:
-    """(mean, standard error, n) over the finite values (SE NaN for n < 2)."""
-    v = np.asarray([_f(x) for x in values], float)
+def mean_sem_n(values) -> tuple[float, float, int]:
+    """(mean, standard error of the mean, n) over the finite values (SE NaN for n < 2)."""
+    v = np.asarray([_as_float(x) for x in values], float)
     v = v[np.isfinite(v)]
     n = int(v.size)
     if n == 0:
@@ -104,7 +105,7 @@ def agreement(summary: dict) -> dict:
         for scen, ks in keys.items():
             e = exp.get(scen, {})
             m = summary.get(src, {}).get(scen, {})
-            d[scen] = {k: _f(m.get(k)) - _f(e.get(k)) for k in ks}
+            d[scen] = {k: _as_float(m.get(k)) - _as_float(e.get(k)) for k in ks}
         out[f"{src}_minus_experiment"] = d
     return out
 
@@ -121,46 +122,54 @@ def _verdict(claim: str, title: str, checks: list[tuple[str, bool | None]]) -> d
             "checks": [{"text": t, "passed": p} for t, p in checks]}
 
 
-def _ms(x: float) -> str:
+def _ms_text(x: float) -> str:
+    """A time [s] as text in ms."""
     return "n/a" if not math.isfinite(x) else f"{1e3 * x:.1f} ms"
 
 
-def _ph(x: float) -> str:
+def _phase_text(x: float) -> str:
+    """A phase [cycles] as text."""
     return "n/a" if not math.isfinite(x) else f"{x:.3f}"
 
 
 def verdicts(summary: dict, th: Thresholds = Thresholds()) -> list[dict]:
     """The automatic verdict per claim, computed from the summary numbers."""
-    g = lambda src, scen, k: _f(summary.get(src, {}).get(scen, {}).get(k))  # noqa: E731
-    se = lambda scen, k: _f(summary.get("experiment", {}).get(scen, {}).get("stderr", {}).get(k))  # noqa: E731
+
+    def value(src, scen, k):
+        return _as_float(summary.get(src, {}).get(scen, {}).get(k))
+
+    def particle_sem(scen, k):
+        return _as_float(summary.get("experiment", {}).get(scen, {}).get("stderr", {}).get(k))
+
     out = []
 
     # --- free fall: new follows the particles
     checks = []
     for k in ("t50", "t90"):
-        e, n = g("experiment", "freefall", k), g("new", "freefall", k)
-        tol = max(th.time_tol, th.n_stderr * se("freefall", k)) if _fin(se("freefall", k)) else th.time_tol
-        ok = abs(n - e) <= tol if _fin(e, n) else None
-        checks.append((f"{k}: new {_ms(n)} vs particles {_ms(e)}, |difference| {_ms(abs(n - e))} "
-                       f"{'<=' if ok else '>'} tolerance {_ms(tol)}", ok))
-    mn, me = g("new", "freefall", "min_a_b"), g("experiment", "freefall", "min_a_b")
-    ok = mn >= -th.tension_tol if _fin(mn) else None
+        e, n = value("experiment", "freefall", k), value("new", "freefall", k)
+        sem = particle_sem("freefall", k)
+        tol = max(th.time_tol, th.n_stderr * sem) if _all_finite(sem) else th.time_tol
+        ok = abs(n - e) <= tol if _all_finite(e, n) else None
+        checks.append((f"{k}: new {_ms_text(n)} vs particles {_ms_text(e)}, "
+                       f"|difference| {_ms_text(abs(n - e))} {'<=' if ok else '>'} tolerance {_ms_text(tol)}", ok))
+    mn, me = value("new", "freefall", "min_a_b"), value("experiment", "freefall", "min_a_b")
+    ok = mn >= -th.tension_tol if _all_finite(mn) else None
     checks.append((f"no tension: min a_b new {mn:.3f} g (particles {me:.3f} g) "
                    f"{'>=' if ok else '<'} -{th.tension_tol:g} g", ok))
     out.append(_verdict("freefall_new", "Free fall: the new condition follows the particles", checks))
 
     # --- free fall: old lags and pulls
     checks = []
-    e, o, n = g("experiment", "freefall", "t90"), g("old", "freefall", "t90"), g("new", "freefall", "t90")
-    if _fin(e) and not _fin(o):
-        checks.append((f"t90: old never reaches 90 % in its record (particles {_ms(e)}): lags", True))
+    e, o = value("experiment", "freefall", "t90"), value("old", "freefall", "t90")
+    if _all_finite(e) and not _all_finite(o):
+        checks.append((f"t90: old never reaches 90 % in its record (particles {_ms_text(e)}): lags", True))
     else:
         lag = o - e
-        ok = (lag > th.time_tol) if _fin(e, o) else None
-        checks.append((f"t90 lag: old {_ms(o)} - particles {_ms(e)} = {_ms(lag)} "
-                       f"{'>' if ok else '<='} {_ms(th.time_tol)}", ok))
-    mo = g("old", "freefall", "min_a_b")
-    ok = mo < -th.tension_tol if _fin(mo) else None
+        ok = (lag > th.time_tol) if _all_finite(e, o) else None
+        checks.append((f"t90 lag: old {_ms_text(o)} - particles {_ms_text(e)} = {_ms_text(lag)} "
+                       f"{'>' if ok else '<='} {_ms_text(th.time_tol)}", ok))
+    mo = value("old", "freefall", "min_a_b")
+    ok = mo < -th.tension_tol if _all_finite(mo) else None
     checks.append((f"tension: min a_b old {mo:.3f} g {'<' if ok else '>='} -{th.tension_tol:g} g "
                    f"(particles {me:.3f} g)", ok))
     out.append(_verdict("freefall_old", "Free fall: the old condition holds the layer to the lid (lags, pulls)",
@@ -169,26 +178,27 @@ def verdicts(summary: dict, th: Thresholds = Thresholds()) -> list[dict]:
     # --- vibrated: new leaves the plate like the particles
     checks = []
     for k, name in (("takeoff_phase", "take-off"), ("landing_phase", "landing")):
-        e, n = g("experiment", "vibrated", k), g("new", "vibrated", k)
-        s = se("vibrated", k)
-        tol = max(th.phase_tol, th.n_stderr * s) if _fin(s) else th.phase_tol
-        ok = abs(n - e) <= tol if _fin(e, n) else None
-        checks.append((f"{name} phase: new {_ph(n)} vs particles {_ph(e)} (± {_ph(s)} s.e.), "
-                       f"|difference| {_ph(abs(n - e))} {'<=' if ok else '>'} tolerance {_ph(tol)}", ok))
-    rn, re_ = g("new", "vibrated", "nu_plate_ratio"), g("experiment", "vibrated", "nu_plate_ratio")
-    ok = rn < th.release_ratio if _fin(rn) else None
+        e, n = value("experiment", "vibrated", k), value("new", "vibrated", k)
+        sem = particle_sem("vibrated", k)
+        tol = max(th.phase_tol, th.n_stderr * sem) if _all_finite(sem) else th.phase_tol
+        ok = abs(n - e) <= tol if _all_finite(e, n) else None
+        checks.append((f"{name} phase: new {_phase_text(n)} vs particles {_phase_text(e)} "
+                       f"(± {_phase_text(sem)} s.e.), |difference| {_phase_text(abs(n - e))} "
+                       f"{'<=' if ok else '>'} tolerance {_phase_text(tol)}", ok))
+    rn, re_ = value("new", "vibrated", "nu_plate_ratio"), value("experiment", "vibrated", "nu_plate_ratio")
+    ok = rn < th.release_ratio if _all_finite(rn) else None
     checks.append((f"the layer leaves the plate: min/max of nu within {th.plate_layer:g} D of the plate "
                    f"new {rn:.3f} {'<' if ok else '>='} {th.release_ratio:g} (particles {re_:.3f})", ok))
     out.append(_verdict("vibrated_new", "Vibrated: the new condition leaves the plate like the particles", checks))
 
     # --- vibrated: old sticks
     checks = []
-    ro = g("old", "vibrated", "nu_plate_ratio")
-    ok = ro >= th.release_ratio if _fin(ro) else None
+    ro = value("old", "vibrated", "nu_plate_ratio")
+    ok = ro >= th.release_ratio if _all_finite(ro) else None
     checks.append((f"never releases: min/max of nu within {th.plate_layer:g} D of the plate old {ro:.3f} "
                    f"{'>=' if ok else '<'} {th.release_ratio:g}", ok))
-    mo, me = g("old", "vibrated", "min_a_b"), g("experiment", "vibrated", "min_a_b")
-    ok = mo < -th.tension_tol if _fin(mo) else None
+    mo, me = value("old", "vibrated", "min_a_b"), value("experiment", "vibrated", "min_a_b")
+    ok = mo < -th.tension_tol if _all_finite(mo) else None
     checks.append((f"tension: min a_b old {mo:.3f} g {'<' if ok else '>='} -{th.tension_tol:g} g "
                    f"(particles {me:.3f} g)", ok))
     out.append(_verdict("vibrated_old", "Vibrated: the old condition sticks to the plate (no release, tension)",
