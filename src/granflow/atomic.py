@@ -9,6 +9,9 @@ import os
 from pathlib import Path
 from typing import Callable
 
+#: the CF conventions version that every granflow NetCDF file declares (attribute ``Conventions``)
+CF_CONVENTIONS = "CF-1.10"
+
 
 def atomic_write(path: str | Path, writer: Callable[[Path], None]) -> Path:
     """Call ``writer(tmp)`` to write a temporary file beside ``path``, then rename it to

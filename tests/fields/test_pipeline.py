@@ -27,6 +27,7 @@ def test_freefall_dataset_contract_and_physics(freefall):
         assert "units" in ds[name].attrs, name
     assert ds.attrs["frame"] == "lab" and ds.attrs["source"] == "particles"
     assert ds.attrs["scenario"] == "freefall" and ds.attrs["n_repeats"] == 1
+    assert ds.attrs["Conventions"] == "CF-1.10"  # the one CF version (granflow.atomic.CF_CONVENTIONS)
     assert ds.nu.dims == ("time", "z") and ds.time.attrs["units"] == "s"
     assert abs(float(ds.time[np.argmin(np.abs(ds.time.values))])) < 1e-12  # t = 0 at release
     prof = (ds.nu * ds.attrs["cell_width_mm"]).integrate("z") / (math.pi * D**2 / 4)

@@ -115,3 +115,11 @@ def test_check_point_rejects_stale_damaged_and_missing(small, tmp_path):
     assert check_point(f, p.config_hash, p.cfg) is None  # one byte more
     f.with_suffix(".json").unlink()
     assert check_point(f, p.config_hash, p.cfg) is None  # no receipt
+
+
+def test_sweep_file_declares_the_one_cf_version(small):
+    from granflow.atomic import CF_CONVENTIONS
+
+    _, _, path, _, _ = small
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        assert ds.attrs["Conventions"] == CF_CONVENTIONS == "CF-1.10"

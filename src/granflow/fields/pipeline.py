@@ -20,6 +20,7 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
+from ..atomic import CF_CONVENTIONS
 from ..observables import flight_events
 from . import average as avg
 from .io import Repeat
@@ -261,7 +262,7 @@ def combine(parts: list[dict], s: Settings, meta) -> "xarray.Dataset":  # noqa: 
         pixel_size_mm=float(grid.h), average_kernel=f"square top-hat {s.average_diameters:g} D",
         frame_rate=float(meta.frame_rate), granflow_version=str(version),
         dropped_rows=", ".join(f"{k}: {v}" for k, v in dropped.items()) or "none",
-        Conventions="CF-1.8",
+        Conventions=CF_CONVENTIONS,
     )
     if vib:
         ds.attrs.update(frequency=float(meta.frequency), phase_bins=int(nb))

@@ -8,10 +8,11 @@ import numpy as np
 import xarray as xr
 
 from .. import __version__
+from ..atomic import CF_CONVENTIONS
 from ..config import RunConfig
 from ..observables import flight_events
 
-_CF = {"Conventions": "CF-1.10"}
+_CF = {"Conventions": CF_CONVENTIONS}
 
 
 def _var(dims, data, units, long_name, **extra):

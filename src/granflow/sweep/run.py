@@ -28,7 +28,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..atomic import write_text
+from ..atomic import CF_CONVENTIONS, write_text
 from ..errors import GranflowError
 from .spec import Point, SweepSpec, load_sweep
 
@@ -267,7 +267,7 @@ def combine(spec: SweepSpec, results: dict[tuple, dict], errors: dict[tuple, str
              "scenario": base_cfg.scenario, "frequency": base_cfg.vibration.frequency,
              "n_points": len(spec.points), "n_failed": len(errors),
              "errors": json.dumps({",".join(map(str, k)): v for k, v in errors.items()}),
-             "granflow_version": __version__, "Conventions": "CF-1.8"}
+             "granflow_version": __version__, "Conventions": CF_CONVENTIONS}
     return xr.Dataset(dvars, coords=coords, attrs=attrs)
 
 
