@@ -19,8 +19,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .errors import GranflowError
-
-G_SI = 9.81  # m/s^2, standard gravity used for unit conversion
+from .units import G_SI, STEEL_DENSITY, time_unit
 
 
 class ConfigError(GranflowError, ValueError):
@@ -48,7 +47,7 @@ class Cell(_Section):
     @property
     def t0(self) -> float:
         """Time unit sqrt(D/g) [s]."""
-        return math.sqrt(self.diameter_mm * 1e-3 / self.g)
+        return time_unit(self.diameter_mm, self.g)
 
 
 class Material(_Section):
@@ -150,7 +149,7 @@ class DEM(_Section):
     youngs_modulus: float = q(20e9, "Pa", "Young's modulus of the balls (softened; steel 193e9)",
                               gt=1e3, le=1e13)
     poisson: float = q(0.29, "1", "Poisson ratio", ge=0.0, lt=0.5)
-    density: float = q(7900.0, "kg/m^3", "ball material density", gt=1.0, le=1e5)
+    density: float = q(STEEL_DENSITY, "kg/m^3", "ball material density", gt=1.0, le=1e5)
     restitution: float = q(0.9, "1", "ball-ball restitution", gt=0.0, le=1.0)
     friction: float = q(0.15, "1", "ball-ball friction", ge=0.0, le=10.0)
     wall_restitution: float = q(0.9, "1", "ball-wall restitution", gt=0.0, le=1.0)

@@ -10,12 +10,8 @@ import math
 import numpy as np
 import pandas as pd
 
-from .scenarios.plate import tophat as _tophat_signal
-
-
-def tophat(y: np.ndarray, dt: float, width: float) -> np.ndarray:
-    """Centred, normalised top-hat of ``width`` seconds over samples ``dt`` apart (edges held)."""
-    return _tophat_signal(np.asarray(y, float), dt, width, periodic=False)
+from .signal import tophat
+from .units import G_SI
 
 
 def flight_events(time: np.ndarray, a_b: np.ndarray, period: float, smoothing: float = 5e-3,
@@ -86,8 +82,37 @@ def passage_times(time: np.ndarray, flux: np.ndarray, total: float,
     return out
 
 
+def inelastic_ball(t: np.ndarray, zp: np.ndarray, vp: np.ndarray, ap: np.ndarray,
+                   g: float) -> tuple[np.ndarray, list[tuple[float, float]]]:
+    """A completely inelastic ball on a plate sampled at times ``t``.
+
+    ``zp``, ``vp``, ``ap`` are the plate's position, velocity and acceleration at ``t``, ``g``
+    gravity, all in one unit system (e.g. mm, s). The ball starts on the plate and moves
+    with it; it takes off at the first sample where the plate decelerates faster than g
+    (ap < -g), flies ballistically (exactly: z = z_off + v_off tau - g tau^2 / 2) and lands,
+    sticking, at the first sample where it is at or below the plate. Returns the ball height
+    per sample and the (take-off, landing) times of every completed flight.
+    """
+    z = np.empty_like(np.asarray(t, float))
+    on, t_off, z_off, v_off = True, 0.0, zp[0], vp[0]
+    events: list[tuple[float, float]] = []
+    for i in range(z.size):
+        if on:
+            zl = zp[i]
+            if ap[i] < -g:
+                on, t_off, z_off, v_off = False, t[i], zp[i], vp[i]
+        else:
+            tau = t[i] - t_off
+            zl = z_off + v_off * tau - 0.5 * g * tau * tau
+            if zl <= zp[i]:
+                on, zl = True, zp[i]
+                events.append((t_off, t[i]))
+        z[i] = zl
+    return z, events
+
+
 def bouncing_ball_flight(gamma: float, drive=None, frequency: float = 10.0, cycles: int = 60,
-                         g: float = 9.81) -> dict[str, float]:
+                         g: float = G_SI) -> dict[str, float]:
     """Completely inelastic bouncing ball on the drive: take-off, landing, flight fraction.
 
     The ball sticks to the plate on landing and leaves when the plate's acceleration drops
@@ -95,7 +120,7 @@ def bouncing_ball_flight(gamma: float, drive=None, frequency: float = 10.0, cycl
     continuum uses it); without it the ideal half-sine of ``gamma`` is used. Integrated
     until periodic; returns the last cycle's phases.
     """
-    from .scenarios.plate import synthesised_drive
+    from .drive import synthesised_drive
 
     if drive is None:
         drive = synthesised_drive(gamma, frequency, sample_rate=frequency * 2000, smoothing=0.0, g=g)
@@ -108,25 +133,7 @@ def bouncing_ball_flight(gamma: float, drive=None, frequency: float = 10.0, cycl
     vp = np.cumsum(ap) * dt
     vp -= vp[:n].mean()
     zp = np.cumsum(vp) * dt
-    gg = g
-    on = True
-    zb = vb = 0.0
-    t_off = t_on = float("nan")
-    events: list[tuple[float, float]] = []
-    for i in range(ts.size):
-        if on:
-            zb, vb = zp[i], vp[i]
-            if ap[i] < -gg:
-                on = False
-                t_off = ts[i]
-        else:
-            vb -= gg * dt
-            zb += vb * dt
-            if zb <= zp[i]:
-                on = True
-                t_on = ts[i]
-                events.append((t_off, t_on))
-                zb, vb = zp[i], vp[i]
+    _, events = inelastic_ball(ts, zp, vp, ap, g)
     if not events:
         return {"takeoff_phase": float("nan"), "landing_phase": float("nan"), "flight_fraction": 0.0}
     t_off, t_on = events[-1]

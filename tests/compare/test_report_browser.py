@@ -72,7 +72,7 @@ def test_synthetic_report_renders(tmp_path):
     from granflow.compare.reproduce import _clean
     from granflow.compare.verdict import verdicts
     from granflow.config import load_config
-    from granflow.scenarios.plate import drive_from_config
+    from granflow.drive import drive_from_config
 
     t = np.arange(-0.01, 0.15, 1 / 840)
     ff = {}

@@ -3,7 +3,7 @@ a one-line message -- never another exception, a hang, or a file left behind.
 
 Readers: the config loader (TOML files, override strings), the sweep loader, the tracks
 reader (``granflow.fields.io.load_repeat``: CSV + JSON sidecar + per-frame table) and the
-plate-trajectory CSV reader (``granflow.scenarios.plate.read_trajectory_csv``).
+plate-trajectory CSV reader (``granflow.drive.read_trajectory_csv``).
 """
 
 from __future__ import annotations
@@ -373,7 +373,7 @@ def trajectory_csv(draw):
 def test_trajectory_reader_random(text):
     import numpy as np
 
-    from granflow.scenarios.plate import read_trajectory_csv
+    from granflow.drive import read_trajectory_csv
 
     with Scratch() as s:
         r = check_outcome(read_trajectory_csv, s.write("traj.csv", text))
@@ -387,7 +387,7 @@ def test_trajectory_reader_random(text):
 @SETTINGS
 @given(raw=st.binary(max_size=200))
 def test_trajectory_reader_random_bytes(raw):
-    from granflow.scenarios.plate import read_trajectory_csv
+    from granflow.drive import read_trajectory_csv
 
     with Scratch() as s:
         check_outcome(read_trajectory_csv, s.write("traj.csv", raw))
@@ -395,7 +395,7 @@ def test_trajectory_reader_random_bytes(raw):
 
 def test_trajectory_reader_through_config(tmp_path):
     """A bad trajectory named in a config fails as a one-line error where the drive is built."""
-    from granflow.scenarios.plate import drive_from_config
+    from granflow.drive import drive_from_config
 
     bad = tmp_path / "traj.csv"
     bad.write_text("time,position\n0,0\n1,x\n")

@@ -11,7 +11,7 @@ from granflow.particles.geometry import Cell
 from granflow.particles.plunger import WithdrawingPlunger
 from granflow.particles.protocols import run_protocol
 from granflow.particles.simulation import CellSimulation, frame_plan, record
-from granflow.scenarios.plate import drive_from_config
+from granflow.drive import drive_from_config
 
 pytestmark = pytest.mark.dem
 

@@ -8,7 +8,7 @@ from granflow.particles.contact import ContactModel, contact_time, effective_mod
 from granflow.particles.geometry import Cell, check_positions, hex_packing_against_lid
 from granflow.particles.plunger import DrivenPlate, WithdrawingPlunger, hermite_coefficients
 from granflow.particles.simulation import frame_plan
-from granflow.scenarios.plate import drive_from_config
+from granflow.drive import drive_from_config
 
 
 @pytest.mark.parametrize("n", [1, 17, 85, 117])

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from granflow.compare.summary import summarize
-from granflow.observables import tophat
+from granflow.signal import tophat
 
 
 def smooth(ds, name):

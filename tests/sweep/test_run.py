@@ -78,7 +78,8 @@ def test_combine_marks_failed_points_nan():
 def test_failed_point_is_reported_and_others_kept(tmp_path):
     """A point whose set-up fails on the worker (its plate trajectory file is missing) fails
     alone; the other point is kept and the combined file says which failed."""
-    from granflow.scenarios.plate import amplitude_mm, half_sine, write_trajectory_csv
+    from granflow.drive import half_sine, write_trajectory_csv
+    from granflow.units import amplitude_mm
 
     t = np.arange(0.0, 0.6, 1.0 / 840.0)
     good = tmp_path / "traj.csv"

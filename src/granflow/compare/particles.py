@@ -13,8 +13,6 @@ Vibrated repeats drop their first ``transient_cycles`` drive cycles before the a
 
 from __future__ import annotations
 
-import hashlib
-import json
 import pickle
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict
@@ -23,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import write_bytes
+from ..hashing import config_hash
 from ..fields.io import load_repeat
 from ..fields.pipeline import Settings, combine, repeat_sums, with_velocities
 
@@ -45,9 +44,9 @@ def trim_transient(rep, transient_cycles: int):
 
 
 def sums_key(dem_digest: str, settings: Settings, transient_cycles: int) -> str:
-    text = json.dumps({"v": SUMS_VERSION, "dem": dem_digest, "settings": asdict(settings),
-                       "transient": int(transient_cycles)}, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    """16-character key of a repeat's cached sums."""
+    return config_hash({"v": SUMS_VERSION, "dem": dem_digest, "settings": asdict(settings),
+                        "transient": int(transient_cycles)}, length=16)
 
 
 def _sums_path(track_path: Path) -> Path:

@@ -14,7 +14,6 @@ A rerun on the same folder reuses every finished piece whose stored hash matches
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import os
@@ -29,6 +28,7 @@ import numpy as np
 from ..atomic import write_text
 from ..config import RunConfig, load_config
 from ..errors import GranflowError
+from ..hashing import config_hash as _hash
 from ..progress import progress_bar
 from .summary import summarize
 from .verdict import Thresholds, agreement, closer, plate_emptying, stderr, verdicts
@@ -84,8 +84,8 @@ class Plan:
 
 
 def config_hash(*parts) -> str:
-    text = json.dumps(parts, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    """16-character hash of ``parts`` (what a reused output must match)."""
+    return _hash(parts, length=16)
 
 
 def _cfg_hash(cfg: RunConfig, **extra) -> str:
@@ -245,7 +245,7 @@ def particle_summary(pooled, singles, scenario: str, n_balls: int, layer: float)
 
 def bouncing_ball(cfg: RunConfig) -> dict:
     from ..observables import bouncing_ball_flight
-    from ..scenarios.plate import drive_from_config
+    from ..drive import drive_from_config
 
     bb = bouncing_ball_flight(cfg.vibration.gamma, drive=drive_from_config(cfg))
     return {"vibrated": dict(bb, min_a_b=0.0)}
@@ -328,7 +328,7 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
 
     # ----- figures
     t = time.perf_counter()
-    from ..scenarios.plate import drive_from_config
+    from ..drive import drive_from_config
     from . import figures as F
     from .particles import plate_traces
 

@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..observables import tophat
+from .. import signal
+from ..units import G_SI
 
 
 def track_velocities(tracks: pd.DataFrame, time_of_frame: pd.Series) -> pd.DataFrame:
@@ -34,31 +35,21 @@ def track_velocities(tracks: pd.DataFrame, time_of_frame: pd.Series) -> pd.DataF
     return df.sort_values(["frame", "particle"]).reset_index(drop=True)
 
 
-def second_derivative(y: np.ndarray, dt: float) -> np.ndarray:
-    """Central second difference of a uniformly sampled series, ends copied from neighbours."""
-    y = np.asarray(y, float)
-    a = np.full_like(y, np.nan)
-    if y.size >= 3:
-        a[1:-1] = (y[2:] - 2.0 * y[1:-1] + y[:-2]) / dt**2
-        a[0], a[-1] = a[1], a[-2]
-    return a
-
-
 def a_b_from_cm(z_cm_mm: np.ndarray, dt: float, normal_z: float, smoothing: float = 5e-3,
-                g: float = 9.81) -> np.ndarray:
+                g: float = G_SI) -> np.ndarray:
     """a_b_cm = (a_CM,z + g)/g (n.z) [g] from the lab-frame centre of mass [mm].
 
     a_CM,z is the central second difference of z_cm, then a centred top-hat of
     ``smoothing`` s (the lab's recipe for the plate, SPEC §6). ``normal_z`` is n.z of the
     reference wall's inward normal (-1 lid, +1 plate).
     """
-    a = second_derivative(z_cm_mm, dt) * 1e-3  # m/s^2
-    a = tophat(a, dt, smoothing) if smoothing > 0 else a
+    a = signal.second_difference(z_cm_mm, dt) * 1e-3  # m/s^2
+    a = signal.tophat(a, dt, smoothing) if smoothing > 0 else a
     return (a + g) / g * normal_z
 
 
 def a_b_from_forces(force_z: np.ndarray, total_mass: float, normal_z: float,
-                    g: float = 9.81) -> np.ndarray:
+                    g: float = G_SI) -> np.ndarray:
     """a_b = F_z (n.z) / (M g) [g] from the reference wall's force on the grains [N]."""
     return np.asarray(force_z, float) * normal_z / (total_mass * g)
 
@@ -72,14 +63,5 @@ def line_crossings(tracks: pd.DataFrame, time_of_frame: pd.Series, z_line: float
     across the gap (a particle does not cross unseen and come back in the same gap).
     """
     df = tracks.sort_values(["particle", "frame"])
-    p = df["particle"].to_numpy()
-    z = df[z_column].to_numpy(float) - z_line
     t = df["frame"].map(time_of_frame).to_numpy(float)
-    same = p[1:] == p[:-1]
-    za, zb = z[:-1], z[1:]
-    down = same & (za >= 0) & (zb < 0)
-    up = same & (za < 0) & (zb >= 0)
-    hit = down | up
-    f = za[hit] / (za[hit] - zb[hit])
-    tc = t[:-1][hit] + f * (t[1:][hit] - t[:-1][hit])
-    return tc, np.where(down[hit], 1.0, -1.0)
+    return signal.line_crossings(df["particle"].to_numpy(), t, df[z_column].to_numpy(float), z_line)

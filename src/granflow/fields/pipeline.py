@@ -21,12 +21,11 @@ import numpy as np
 import pandas as pd
 
 from ..observables import flight_events
+from ..units import G_SI
 from . import average as avg
 from .io import Repeat
 from .kinematics import a_b_from_cm, a_b_from_forces, line_crossings, track_velocities
 from .voronoi import Grid, close_pairs, raster_frame
-
-G_SI = 9.81
 
 
 @dataclass

@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from ..config import ConfigError, RunConfig
-
-ROW_SPACING = math.sqrt(3.0) / 2.0  # hexagonal row spacing [D]
+from ..packing import ROW_SPACING, balls_per_hex_row, hex_lattice
+from ..units import ball_mass
 LOOSE_SPACING = 1.05  # lattice spacing of the pre-settling layer [D]
 OVERLAP_TOLERANCE = 1e-6  # allowed overlap in a user-given initial state [D]
 
@@ -35,17 +35,12 @@ class Cell:
         d = cfg.cell.diameter_mm * 1e-3
         if cfg.cell.width < 1.0 or cfg.cell.height < 1.0:
             raise ConfigError("cell.width and cell.height must exceed one ball diameter")
-        mass = cfg.dem.density * math.pi / 6.0 * d**3  # a real (3D) steel sphere
+        mass = ball_mass(d, cfg.dem.density)  # a real (3D) steel sphere
         return cls(d, cfg.cell.width * d, cfg.cell.height * d, cfg.cell.n_balls, mass, cfg.cell.g)
 
     @property
     def radius(self) -> float:
         return 0.5 * self.diameter
-
-
-def balls_per_hex_row(width_d: float) -> int:
-    """Balls in each row of a hexagonal packing whose rows alternate by D/2 (17 for 17.5 D)."""
-    return int(math.floor(width_d - 0.5 + 1e-9))
 
 
 def hex_packing_against_lid(cell: Cell, jitter: float, rng: np.random.Generator) -> np.ndarray:
@@ -69,13 +64,8 @@ def hex_packing_against_lid(cell: Cell, jitter: float, rng: np.random.Generator)
             f"invalid value cell.n_balls = {n}: a hexagonal packing of {rows} rows does not fit "
             f"a {h_d:g} D tall cell; allowed: <= {n_max}"
         )
-    pts = []
-    for r in range(rows):
-        k = min(per_row, n - r * per_row)
-        z = h_d - 0.5 - 1.5 * jitter - r * spacing
-        x0 = 0.5 + (0.5 if r % 2 else 0.0) + 0.5 * (per_row - k)
-        pts.extend((x0 + i, z) for i in range(k))
-    xz = np.asarray(pts, float)
+    xz = hex_lattice(n, per_row, spacing, centre_partial=True)
+    xz[:, 1] = h_d - 0.5 - 1.5 * jitter - xz[:, 1]  # row 0 at the top
     if jitter > 0:
         xz[:, 1] += np.clip(rng.normal(0.0, jitter, len(xz)), -1.5 * jitter, 1.5 * jitter)
     return xz * d

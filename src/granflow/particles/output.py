@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import hashlib
-import json
-
 import numpy as np
 import pandas as pd
 
 from ..config import RunConfig
+from ..hashing import config_hash
 from ..tracks import TracksMeta
 from .protocols import RunInfo
 from .simulation import FORCE_COLUMNS, Recording
@@ -16,8 +14,7 @@ from .simulation import FORCE_COLUMNS, Recording
 
 def config_digest(cfg: RunConfig) -> str:
     """Short hash of the resolved config without ``dem.seed``-independent noise (for resume checks)."""
-    text = json.dumps(cfg.model_dump(mode="json"), sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    return config_hash(cfg.model_dump(mode="json"), length=16)
 
 
 def tracks_table(rec: Recording) -> pd.DataFrame:

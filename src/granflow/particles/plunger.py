@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..scenarios.plate import PlateDrive
+from ..drive import PlateDrive
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import ConfigError, RunConfig
-from ..scenarios.plate import drive_from_config
+from ..drive import drive_from_config
 from .contact import ContactModel, automatic_timestep, reference_speed
 from .geometry import (Cell, check_positions, hex_packing_against_lid, loose_layer_on_floor,
                        read_initial_state)

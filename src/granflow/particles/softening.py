@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from ..config import load_config
+from ..signal import line_crossings
 from ..tracks import read_tracks
 
 
@@ -45,20 +46,9 @@ def crossing_flux(tracks: pd.DataFrame, frames: pd.DataFrame, line: float,
     so the flux has sub-frame resolution; it is returned on a uniform grid of
     ``resolution`` s (bin centres, flux = net crossings per bin / bin width).
     """
-    t_frame = frames.set_index("frame")["time"]
     tr = tracks.sort_values(["particle", "frame"])
-    z = tr["z"].to_numpy()
-    f = tr["frame"].to_numpy()
-    same = tr["particle"].to_numpy()[1:] == tr["particle"].to_numpy()[:-1]
-    z0, z1 = z[:-1], z[1:]
-    down = same & (z0 >= line) & (z1 < line)
-    up = same & (z0 < line) & (z1 >= line)
-    t0 = t_frame.reindex(f[:-1]).to_numpy()
-    t1 = t_frame.reindex(f[1:]).to_numpy()
-    with np.errstate(invalid="ignore", divide="ignore"):
-        tc = t0 + (z0 - line) / (z0 - z1) * (t1 - t0)
-    times = np.concatenate([tc[down], tc[up]])
-    weights = np.concatenate([np.ones(down.sum()), -np.ones(up.sum())])
+    t = frames.set_index("frame")["time"].reindex(tr["frame"].to_numpy()).to_numpy(float)
+    times, weights = line_crossings(tr["particle"].to_numpy(), t, tr["z"].to_numpy(float), line)
     t_lo, t_hi = float(frames["time"].iloc[0]), float(frames["time"].iloc[-1])
     edges = np.arange(t_lo, t_hi + resolution, resolution)
     counts, _ = np.histogram(times, bins=edges, weights=weights)

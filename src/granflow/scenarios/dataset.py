@@ -10,23 +10,13 @@ import xarray as xr
 from .. import __version__
 from ..config import RunConfig
 from ..observables import flight_events
+from ..signal import second_difference_at
 
 _CF = {"Conventions": "CF-1.10"}
 
 
 def _var(dims, data, units, long_name, **extra):
     return (dims, np.asarray(data), {"units": units, "long_name": long_name, **extra})
-
-
-def cm_acceleration(time_s: np.ndarray, z_cm_mm: np.ndarray) -> np.ndarray:
-    """Second derivative of the centre-of-mass height [mm/s^2]: the three-point second
-    difference (a triangle average of a over [t-h, t+h]); ends copied from neighbours."""
-    h = np.diff(time_s)
-    a = np.empty_like(z_cm_mm)
-    a[1:-1] = 2.0 * ((z_cm_mm[2:] - z_cm_mm[1:-1]) / h[1:] - (z_cm_mm[1:-1] - z_cm_mm[:-2]) / h[:-1]) \
-        / (h[1:] + h[:-1])
-    a[0], a[-1] = a[1], a[-2]
-    return a
 
 
 def centre_intervals(x: np.ndarray) -> np.ndarray:
@@ -51,7 +41,7 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
     a_b = ser["force_top"] if setup.reference_wall == "top" else ser["force_bottom"]
     # centre-of-mass check: (a_cm - g_eff,z) . n_z in g, in the solver's frame
     gz = ser["g_eff"]  # interval-averaged like the wall forces
-    a_cm = cm_acceleration(t_s, ser["z_cm"] * D) / g_mm
+    a_cm = second_difference_at(t_s, ser["z_cm"] * D) / g_mm  # centre-of-mass acceleration [g]
     a_b_cm = (a_cm - gz) * sign
     data = {
         "nu": _var(("time", "z"), rec.nu[:n], "1", "horizontally averaged volume fraction"),

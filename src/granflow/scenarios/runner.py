@@ -8,8 +8,6 @@ continues from it and gives output identical to an uninterrupted run.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import zipfile
 import time
@@ -24,6 +22,7 @@ from ..continuum.solver import ContinuumSolver, StepReport
 from ..atomic import atomic_write
 from ..atomic import write_netcdf as write_run  # noqa: F401 - the run's NetCDF writer
 from ..errors import GranflowError, SolverError
+from ..hashing import config_hash
 from .setups import Setup, make_setup, output_times
 
 Progress = Callable[[float, float], None]  # (simulated seconds done, total)
@@ -120,7 +119,7 @@ def _config_key(cfg: RunConfig) -> str:
     checkpoint interval (which does not change the numbers)."""
     d = cfg.model_dump(mode="json")
     d["solver"].pop("checkpoint_seconds", None)
-    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
+    return config_hash(d)
 
 
 def _save_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Recorder,

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..config import RunConfig
 from ..continuum.grid import Grid, State
-from .plate import PlateDrive, drive_from_config
+from ..drive import PlateDrive, drive_from_config
 
 
 @dataclass

@@ -16,7 +16,7 @@ def _reference(ds, gammas: np.ndarray) -> np.ndarray | None:
     config's frequency, sampling and smoothing; Gamma from the axis)."""
     from ..config import RunConfig
     from ..observables import bouncing_ball_flight
-    from ..scenarios.plate import drive_from_config
+    from ..drive import drive_from_config
 
     try:
         base = RunConfig.model_validate_json(ds.attrs["base_config"])

@@ -16,7 +16,6 @@ configuration. Anything else (missing, truncated, corrupted, stale config) is re
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import os
@@ -29,6 +28,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..atomic import write_text
+from ..hashing import file_sha256
 from ..errors import GranflowError
 from .spec import Point, SweepSpec, load_sweep
 
@@ -50,12 +50,6 @@ LONG_NAMES = {"takeoff_phase": "take-off phase of the last cycle",
 # --------------------------------------------------------------------------- files
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def _write_json_atomic(path: Path, obj: Any) -> None:
@@ -87,7 +81,7 @@ def check_point(path: Path, config_hash: str, cfg) -> dict | None:
         return None
     try:
         rec = json.loads(receipt.read_text(encoding="utf-8"))
-        if rec.get("config_hash") != config_hash or rec.get("sha256") != _sha256(path):
+        if rec.get("config_hash") != config_hash or rec.get("sha256") != file_sha256(path):
             return None
         import xarray as xr
 
@@ -139,7 +133,7 @@ def run_point(cfg_json: str, path: str, config_hash: str, values: dict, engine: 
         write_run(ds, p)
         summary = _summary_of(ds, cfg)
         summary["point_wall_seconds"] = time.perf_counter() - t_start
-        _write_json_atomic(p.with_suffix(".json"), {"config_hash": config_hash, "sha256": _sha256(p),
+        _write_json_atomic(p.with_suffix(".json"), {"config_hash": config_hash, "sha256": file_sha256(p),
                                                     "values": values, "summary": summary,
                                                     "resumed": resumed})
         if ckpt.exists():

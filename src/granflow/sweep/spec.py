@@ -21,9 +21,7 @@ Every point's configuration is resolved and validated with the same loader as
 
 from __future__ import annotations
 
-import hashlib
 import itertools
-import json
 import math
 import re
 from dataclasses import dataclass, field
@@ -31,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import PRESETS, ConfigError, RunConfig, load_config, read_toml
+from ..hashing import config_hash as _hash
 
 TOP_KEYS = ("base", "engine", "repeats", "set", "grid", "bc", "scenario")
 ENGINES = ("continuum", "dem")
@@ -153,8 +152,7 @@ def config_hash(cfg: RunConfig, engine: str = "continuum", repeats: int = 1) -> 
     d = {"engine": engine, "schema": POINT_SCHEMA, "config": cfg.model_dump(mode="json")}
     if engine == "dem":
         d["repeats"] = repeats
-    blob = json.dumps(d, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(blob.encode()).hexdigest()
+    return _hash(d, compact=True)
 
 
 def _resolve_base(base: Any, sweep_path: Path | None) -> str:

@@ -1,4 +1,5 @@
-"""The vibrating plate: the single definition of the drive for continuum and particles.
+"""The vibrating plate: the single definition of the drive for continuum and particles
+(layer 3: below both sources).
 
 The lab measured the plate *position* with the camera and took the acceleration from it;
 granflow does exactly the same (SPEC §6): sample the position (840 Hz default, optional
@@ -16,13 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_text
-from ..config import ConfigError, RunConfig, read_user_text
-
-
-def amplitude_mm(gamma: float, frequency: float, g: float = 9.81) -> float:
-    """Drive amplitude A [mm] from Gamma = A (2 pi f)^2 / g."""
-    return gamma * g / (2.0 * math.pi * frequency) ** 2 * 1e3
+from .atomic import write_text
+from .config import ConfigError, RunConfig, read_user_text
+from .signal import second_difference, tophat
+from .units import G_SI, amplitude_mm, gamma_from_amplitude
 
 
 def half_sine(t: np.ndarray, amplitude: float, frequency: float) -> np.ndarray:
@@ -30,40 +28,11 @@ def half_sine(t: np.ndarray, amplitude: float, frequency: float) -> np.ndarray:
     return amplitude * np.maximum(0.0, np.sin(2.0 * math.pi * frequency * np.asarray(t, float)))
 
 
-def tophat(signal: np.ndarray, dt: float, width: float, periodic: bool) -> np.ndarray:
-    """Convolve a uniformly sampled signal with a centred top-hat of ``width`` seconds.
-
-    The top-hat is exact for non-integer widths (end samples weighted fractionally) and
-    normalised, so the integral of the signal (the velocity jump of an impulse) is kept.
-    """
-    if width <= 0.0:
-        return signal.copy()
-    half = 0.5 * width / dt  # half width in samples
-    m = int(math.floor(half + 0.5))
-    offs = np.arange(-m, m + 1)
-    w = np.clip(half + 0.5 - np.abs(offs), 0.0, 1.0)
-    w /= w.sum()
-    if periodic:
-        out = np.zeros_like(signal)
-        for o, wi in zip(offs, w):
-            out += wi * np.roll(signal, -o)
-        return out
-    padded = np.pad(signal, m, mode="edge")
-    return np.convolve(padded, w[::-1], mode="valid")
-
-
 def acceleration_from_position(z: np.ndarray, rate: float, smoothing: float,
                                periodic: bool) -> np.ndarray:
     """Lab recipe: second difference of sampled position, top-hat, mean removed [mm/s^2]."""
-    z = np.asarray(z, float)
     dt = 1.0 / rate
-    if periodic:
-        a = (np.roll(z, -1) - 2.0 * z + np.roll(z, 1)) / dt**2
-    else:
-        a = np.empty_like(z)
-        a[1:-1] = (z[2:] - 2.0 * z[1:-1] + z[:-2]) / dt**2
-        a[0], a[-1] = a[1], a[-2]
-    a = tophat(a, dt, smoothing, periodic)
+    a = tophat(second_difference(z, dt, periodic), dt, smoothing, periodic)
     return a - a.mean()
 
 
@@ -176,12 +145,12 @@ class PlateDrive:
     def gamma_estimate(self) -> float:
         """Gamma recovered from the position samples: A_measured (2 pi f)^2 / g."""
         amp = float(np.max(self.z) - np.min(self.z))
-        return amp * (2.0 * math.pi * self.frequency) ** 2 / self.g_mm
+        return gamma_from_amplitude(amp, self.frequency, self.g_mm * 1e-3)
 
 
 def synthesised_drive(gamma: float, frequency: float, sample_rate: float = 840.0,
                       smoothing: float = 5e-3, noise_mm: float = 0.0, seed: int = 0,
-                      g: float = 9.81) -> PlateDrive:
+                      g: float = G_SI) -> PlateDrive:
     """The half-sine sampled over one period at ``sample_rate`` and processed as in the lab."""
     n = max(8, int(round(sample_rate / frequency)))
     dt = 1.0 / (n * frequency)  # an exact number of samples per period
@@ -196,7 +165,7 @@ def synthesised_drive(gamma: float, frequency: float, sample_rate: float = 840.0
 
 def measured_drive(path: str | Path, frequency: float, sample_rate: float | None = None,
                    smoothing: float = 5e-3, noise_mm: float = 0.0, seed: int = 0,
-                   g: float = 9.81) -> PlateDrive:
+                   g: float = G_SI) -> PlateDrive:
     """A user-measured trajectory, resampled uniformly (at ``sample_rate`` if given)."""
     t_raw, z_raw = read_trajectory_csv(path)
     rate = sample_rate or 1.0 / float(np.median(np.diff(t_raw)))
