@@ -1,6 +1,9 @@
 """Writing files so that nothing is half-written: a temporary file beside the target, then an
 atomic rename. One implementation for every file granflow writes (NetCDF, tracks, CSV,
-JSON, HTML, checkpoints).
+JSON, HTML, pickles, checkpoints, figures), and the one check that a folder is writable.
+
+Not granflow's files, so not written here: the scratch space a dask cluster keeps for itself
+during a sweep.
 """
 
 from __future__ import annotations
@@ -39,6 +42,27 @@ def write_bytes(path: str | Path, data: bytes | memoryview) -> Path:
 def write_text(path: str | Path, text: str) -> Path:
     """Write UTF-8 ``text`` atomically."""
     return write_bytes(path, text.encode("utf-8"))
+
+
+def write_figure(fig, path: str | Path, **savefig_kw) -> Path:
+    """Save a matplotlib figure atomically; the format is the suffix of ``path`` (.png, .pdf)."""
+    path = Path(path)
+    fmt = path.suffix.lstrip(".") or None
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, **savefig_kw))
+
+
+def probe_writable(folder: str | Path) -> Path:
+    """Create ``folder`` (and parents) and check that a file can be written in it, before
+    long work starts; raises the OSError (e.g. read-only, no space for a new entry)."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    probe = folder / f".write-probe.{os.getpid()}"
+    try:
+        probe.write_bytes(b"")
+    finally:
+        if probe.exists():
+            probe.unlink()
+    return folder
 
 
 def _netcdf_bytes(ds) -> memoryview:

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import write_figure
+
 NU_MAX = 0.85
 
 
@@ -116,7 +118,7 @@ def plot_run(ds, out_dir: str | Path, stem: str = "run") -> list[Path]:
         m = spacetime(ds, axes[0, 0], frame="boundary" if vib else None, title=label)
     fig.colorbar(m, ax=axes.ravel().tolist(), label=r"$\nu$")
     p = out / f"{stem}-spacetime.png"
-    fig.savefig(p, dpi=110)
+    write_figure(fig, p, dpi=110)
     plt.close(fig)
     paths.append(p)
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -132,7 +134,7 @@ def plot_run(ds, out_dir: str | Path, stem: str = "run") -> list[Path]:
     ax.legend()
     p = out / f"{stem}-a_b.png"
     fig.tight_layout()
-    fig.savefig(p, dpi=110)
+    write_figure(fig, p, dpi=110)
     plt.close(fig)
     paths.append(p)
     if not vib and "flux" in ds:
@@ -141,7 +143,7 @@ def plot_run(ds, out_dir: str | Path, stem: str = "run") -> list[Path]:
         ax.set_xlim(-0.01, float(ds.time.values[-1]))
         p = out / f"{stem}-flux.png"
         fig.tight_layout()
-        fig.savefig(p, dpi=110)
+        write_figure(fig, p, dpi=110)
         plt.close(fig)
         paths.append(p)
     return paths

@@ -1,4 +1,5 @@
-"""Progress bars (rich) for long work: simulated time, frames, repeats, sweep points."""
+"""The one progress bar (rich, on stderr) for long work: simulated time, frames, repeats,
+sweep points."""
 
 from __future__ import annotations
 
@@ -7,8 +8,11 @@ import sys
 
 
 @contextlib.contextmanager
-def progress_bar(description: str, unit: str = "", enabled: bool = True):
-    """Yield ``update(done, total)``; draws a rich bar with ETA on stderr when enabled."""
+def progress_bar(description: str, unit: str = "", enabled: bool = True, transient: bool = False):
+    """Yield ``update(done, total)``; draws a rich bar with ETA on stderr when enabled.
+
+    ``transient``: the bar is removed from the terminal when the work ends.
+    """
     if not enabled:
         yield lambda done, total: None
         return
@@ -20,7 +24,7 @@ def progress_bar(description: str, unit: str = "", enabled: bool = True):
     cols = [TextColumn("[bold]{task.description}"), BarColumn(), TaskProgressColumn(),
             TextColumn("{task.completed:.3g}/{task.total:.3g} " + unit), TimeElapsedColumn(),
             TextColumn("ETA"), TimeRemainingColumn()]
-    with Progress(*cols, console=console, transient=False) as prog:
+    with Progress(*cols, console=console, transient=transient) as prog:
         task = prog.add_task(description, total=1.0)
 
         def update(done: float, total: float) -> None:

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from granflow.scenarios.runner import write_run
+from granflow.atomic import write_netcdf
 
 REQUIRED = {"nu": ("time", "z"), "w": ("time", "z"), "T": ("time", "z"), "a_b": ("time",),
             "a_b_cm": ("time",), "flux": ("time",), "force_bottom": ("time",),
@@ -16,7 +16,7 @@ UNITS = {"time": "s", "z": "mm", "w": "mm/s", "a_b": "g", "a_b_cm": "g", "flux":
 @pytest.mark.parametrize("sc", ["freefall", "vibrated"])
 def test_schema_roundtrip(runs, sc, tmp_path):
     ds = runs[sc, "new"]
-    p = write_run(ds, tmp_path / "run.nc")
+    p = write_netcdf(ds, tmp_path / "run.nc")
     back = xr.load_dataset(p, engine="h5netcdf")
     for name, dims in REQUIRED.items():
         assert back[name].dims == dims

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import plotting as gp
+from ..atomic import write_figure
 from .verdict import SOURCES
 
 TITLE = {"experiment": "particles (DEM stand-in)", "new": "continuum, new BC", "old": "continuum, old BC"}
@@ -30,7 +31,7 @@ def _save(fig, out: Path, stem: str) -> list[Path]:
     paths = []
     for ext in ("png", "pdf"):
         p = out / f"{stem}.{ext}"
-        fig.savefig(p, dpi=120)
+        write_figure(fig, p, dpi=120)
         paths.append(p)
     return paths
 

@@ -14,7 +14,6 @@ Vibrated repeats drop their first ``transient_cycles`` drive cycles before the a
 from __future__ import annotations
 
 import pickle
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict
 from pathlib import Path
 
@@ -22,6 +21,7 @@ import numpy as np
 
 from ..atomic import write_bytes
 from ..hashing import config_hash
+from ..pool import pool_map
 from ..fields.io import load_repeat
 from ..fields.pipeline import Settings, combine, repeat_sums, with_velocities
 
@@ -89,21 +89,15 @@ def repeat_parts(paths: list[Path], settings: Settings, transient_cycles: int, k
     if update:
         update(done, len(paths))
     workers = max(1, min(int(workers), len(todo) or 1))
-    if workers == 1:
-        for i in todo:
-            parts[i], metas[i] = _one(str(paths[i]), settings, transient_cycles, key)
-            done += 1
-            if update:
-                update(done, len(paths))
-    else:
-        with ProcessPoolExecutor(workers) as ex:
-            futs = {ex.submit(_one, str(paths[i]), settings, transient_cycles, key): i for i in todo}
-            for fu in as_completed(futs):
-                i = futs[fu]
-                parts[i], metas[i] = fu.result()
-                done += 1
-                if update:
-                    update(done, len(paths))
+    n_done = [done]
+
+    def finished(j: int, result) -> None:
+        parts[todo[j]], metas[todo[j]] = result
+        n_done[0] += 1
+        if update:
+            update(n_done[0], len(paths))
+
+    pool_map(_one, [(str(paths[i]), settings, transient_cycles, key) for i in todo], workers, finished)
     return parts, metas, len(paths) - len(todo)
 
 

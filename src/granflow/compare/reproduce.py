@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_text
+from ..atomic import write_netcdf, write_text
 from ..config import RunConfig, load_config
 from ..errors import GranflowError
 from ..hashing import config_hash as _hash
@@ -126,7 +126,7 @@ class Stages:
 
 
 def run_continuum(plan: Plan, scenario: str, bc: str, stages: Stages):
-    from ..scenarios.runner import prepare, run, write_run
+    from ..scenarios.runner import prepare, run
 
     cfg = plan.continuum_config(scenario, bc)
     want = _cfg_hash(cfg)
@@ -141,7 +141,7 @@ def run_continuum(plan: Plan, scenario: str, bc: str, stages: Stages):
         ds, _ = run(cfg, progress=bar, prepared=prepared)
     ds.attrs["reproduce_config_hash"] = want
     ds.attrs["config_json"] = cfg.model_dump_json()
-    write_run(ds, path)
+    write_netcdf(ds, path)
     stages.add(f"continuum {scenario} {bc}", time.perf_counter() - t, "ran",
                f"{ds.attrs['steps']} steps, {ds.attrs['solver_wall_seconds']:.2f} s solver")
     return ds, cfg
@@ -163,7 +163,6 @@ def run_dem(plan: Plan, scenario: str, stages: Stages):
 
 def run_fields(plan: Plan, scenario: str, cfg: RunConfig, paths: list[Path], stages: Stages):
     """Pooled particle field (written) and per-repeat datasets."""
-    from ..fields.io import write_dataset
     from ..fields.pipeline import Settings
     from ..particles.output import config_digest
     from .particles import pooled_and_per_repeat, repeat_parts, sums_key
@@ -178,7 +177,7 @@ def run_fields(plan: Plan, scenario: str, cfg: RunConfig, paths: list[Path], sta
     pooled.attrs["transient_cycles_dropped"] = int(plan.transient_cycles if scenario == "vibrated" else 0)
     pooled.attrs["config_json"] = cfg.model_dump_json()
     path = plan.out / "fields" / f"{scenario}.nc"
-    write_dataset(pooled, path)
+    write_netcdf(pooled, path)
     stages.add(f"fields {scenario}", time.perf_counter() - t, "ran" if cached < len(paths) else "reused",
                f"{len(paths) - cached} repeat(s) analysed, {cached} from cache")
     return pooled, singles

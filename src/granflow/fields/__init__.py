@@ -6,7 +6,7 @@ step (:mod:`.camera`, imports trackpy lazily).
 """
 
 from .average import horizontal_average, masked_average, phase_bin, phase_of, time_bin
-from .io import Repeat, load_repeat, validate, write_dataset
+from .io import Repeat, load_repeat, validate
 from .kinematics import a_b_from_cm, a_b_from_forces, line_crossings, track_velocities
 from .pipeline import Settings, combine, fields_from_repeats, repeat_sums
 from .run import compute_fields
@@ -16,5 +16,5 @@ __all__ = [
     "Grid", "Repeat", "Settings", "a_b_from_cm", "a_b_from_forces", "close_pairs", "combine",
     "compute_fields", "fields_from_repeats", "horizontal_average", "line_crossings",
     "load_repeat", "masked_average", "modified_voronoi_cells", "phase_bin", "phase_of",
-    "raster_frame", "repeat_sums", "time_bin", "track_velocities", "validate", "write_dataset",
+    "raster_frame", "repeat_sums", "time_bin", "track_velocities", "validate",
 ]

@@ -1,4 +1,5 @@
-"""Tracks in, datasets out (SPEC §10): reading, validation, unit handling, NetCDF writing.
+"""Tracks in (SPEC §10): reading, validation, unit handling. Datasets are written by
+``atomic.write_netcdf``.
 
 Everything user-facing fails with a one-line :class:`~granflow.errors.InputError` naming
 the file, column, value and allowed range, or (``drop_bad=True``) drops the offending rows
@@ -14,7 +15,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..atomic import write_netcdf as write_dataset  # noqa: F401 - fields' NetCDF writer
 from ..errors import InputError
 from ..tracks import REQUIRED_COLUMNS, TracksMeta, read_tracks
 

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+from ..atomic import write_netcdf
 from ..errors import InputError
-from .io import load_repeat, write_dataset
+from ..pool import pool_map
+from ..progress import progress_bar
+from .io import load_repeat
 from .pipeline import Settings, combine, repeat_sums, with_velocities
 
 
@@ -43,30 +45,14 @@ def compute_fields(paths: list[str | Path], settings: Settings | None = None, wo
         if not Path(p).exists():
             raise InputError(f"tracks file '{p}' not found")
     workers = max(1, min(int(workers), len(paths), os.cpu_count() or 1))
-    results: list = [None] * len(paths)
+    with progress_bar("fields", unit="repeats", enabled=progress, transient=True) as bar:
+        n_done = [0]
 
-    bar = None
-    if progress:
-        from rich.progress import Progress
-        bar = Progress(transient=True)
-        bar.start()
-        task = bar.add_task("fields", total=len(paths))
-    try:
-        if workers == 1:
-            for i, p in enumerate(paths):
-                results[i] = _one(p, settings, drop_bad, overrides)
-                if bar:
-                    bar.advance(task)
-        else:
-            with ProcessPoolExecutor(workers) as ex:
-                futs = {ex.submit(_one, p, settings, drop_bad, overrides): i for i, p in enumerate(paths)}
-                for fu in as_completed(futs):
-                    results[futs[fu]] = fu.result()
-                    if bar:
-                        bar.advance(task)
-    finally:
-        if bar:
-            bar.stop()
+        def finished(i: int, result) -> None:
+            n_done[0] += 1
+            bar(n_done[0], len(paths))
+
+        results = pool_map(_one, [(p, settings, drop_bad, overrides) for p in paths], workers, finished)
     parts = [r[0] for r in results]
     metas = [r[1] for r in results]
     _check_same(metas, paths)
@@ -75,7 +61,7 @@ def compute_fields(paths: list[str | Path], settings: Settings | None = None, wo
             report(f"{p['source']}: dropped " + ", ".join(f"{v} row(s) ({k})" for k, v in p["dropped"].items()))
     ds = combine(parts, settings, metas[0])
     if out is not None:
-        write_dataset(ds, out)
+        write_netcdf(ds, out)
     return ds
 
 

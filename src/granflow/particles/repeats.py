@@ -11,15 +11,15 @@ from __future__ import annotations
 
 import json
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
 
 from ..config import RunConfig
 from ..errors import GranflowError, InputError
+from ..pool import pool_map
+from ..progress import progress_bar
 
 
 def repeat_seed(master: int, k: int) -> np.random.SeedSequence:
@@ -107,40 +107,15 @@ def run_repeats(cfg: RunConfig, n_repeats: int, out_dir: str | Path, workers: in
         new_instance().close()  # so does a missing or broken LAMMPS
 
         cfg_json = cfg.model_dump_json()
-        with _progress(progress, len(todo), len(done)) as advance, \
-                ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            futures = [pool.submit(_worker, cfg_json, k, str(out)) for k in todo]
-            try:
-                for fut in as_completed(futures):
-                    k, sec = fut.result()
-                    solver[k] = sec
-                    advance()
-            except BaseException:
-                for f in futures:
-                    f.cancel()
-                raise
+        desc = "DEM repeats" + (f" ({len(done)} already done)" if done else "")
+        with progress_bar(desc, unit="repeats", enabled=progress) as bar:
+            bar(0, len(todo))
+
+            def finished(i: int, result: tuple[int, float]) -> None:
+                solver[result[0]] = result[1]
+                bar(len(solver), len(todo))
+
+            # in spawned child processes, as before: even one worker is not this process
+            pool_map(_worker, [(cfg_json, k, str(out)) for k in todo], workers, finished,
+                     start_method="spawn", inline=False)
     return RepeatsSummary(out, todo, done, solver)
-
-
-class _progress:
-    """A rich progress bar over repeats (or nothing)."""
-
-    def __init__(self, enabled: bool, total: int, skipped: int):
-        self.enabled, self.total, self.skipped = enabled, total, skipped
-
-    def __enter__(self):
-        if not self.enabled:
-            return lambda: None
-        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                                   TimeElapsedColumn, TimeRemainingColumn)
-
-        self._p = Progress(TextColumn("[bold]DEM repeats"), BarColumn(), MofNCompleteColumn(),
-                           TimeElapsedColumn(), TimeRemainingColumn(), transient=False)
-        self._p.__enter__()
-        desc = f"({self.skipped} already done)" if self.skipped else ""
-        task = self._p.add_task(desc, total=self.total)
-        return lambda: self._p.advance(task)
-
-    def __exit__(self, *exc):
-        if self.enabled:
-            self._p.__exit__(*exc)

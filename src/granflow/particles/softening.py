@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..atomic import write_text
 from ..config import load_config
 from ..signal import line_crossings
 from ..tracks import read_tracks
@@ -118,7 +119,7 @@ def main(argv=None) -> None:
     table = compare(args.moduli, args.repeats, args.out, args.workers, args.overrides)
     pd.set_option("display.width", 160)
     print(table.to_string(index=False, float_format=lambda v: f"{v:.5g}"))
-    (args.out / "softening.json").write_text(json.dumps(table.to_dict(orient="records"), indent=1))
+    write_text(args.out / "softening.json", json.dumps(table.to_dict(orient="records"), indent=1))
 
 
 if __name__ == "__main__":

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..atomic import probe_writable, write_netcdf
 from ..config import RunConfig, load_config
 from ..progress import progress_bar
-from .runner import prepare, run, write_run
+from .runner import prepare, run
 
 
 def default_output(cfg: RunConfig) -> Path:
@@ -15,15 +16,10 @@ def default_output(cfg: RunConfig) -> Path:
 
 def check_writable(path: Path) -> None:
     """Fail early (before a long run) if ``path`` cannot be written: a one-line error."""
-    import os
-
     from ..errors import GranflowError
 
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        probe = path.with_name(f".{path.name}.{os.getpid()}.probe")
-        probe.write_bytes(b"")
-        probe.unlink()
+        probe_writable(path.parent)
     except OSError as exc:
         raise GranflowError(f"cannot write --out '{path}': {exc.strerror or exc}") from None
 
@@ -43,7 +39,7 @@ def run_to_file(preset_or_config: str, bc: str | None = None, overrides: list[st
     prepared = prepare(cfg)  # validates before any output or progress bar appears
     with progress_bar(f"{cfg.scenario} bc={cfg.bc}", unit="s simulated", enabled=progress) as bar:
         ds, _ = run(cfg, progress=bar, checkpoint=ckpt, resume=resume, prepared=prepared)
-    write_run(ds, out)
+    write_netcdf(ds, out)
     if ckpt.exists():
         ckpt.unlink()
     return out, ds

@@ -1,7 +1,7 @@
 """Run a scenario: step the solver frame by frame, record, checkpoint, build the dataset.
 
-``run(cfg)`` returns an ``xarray.Dataset`` with the variables of SPEC §10; ``write_run``
-writes it atomically. A checkpoint (``OUT.ckpt.npz``) is written every
+``run(cfg)`` returns an ``xarray.Dataset`` with the variables of SPEC §10;
+``atomic.write_netcdf`` writes it atomically. A checkpoint (``OUT.ckpt.npz``) is written every
 ``solver.checkpoint_seconds`` of wall time and removed at the end; ``resume=True``
 continues from it and gives output identical to an uninterrupted run.
 """
@@ -20,7 +20,6 @@ from ..config import RunConfig
 from ..continuum.grid import State
 from ..continuum.solver import ContinuumSolver, StepReport
 from ..atomic import atomic_write
-from ..atomic import write_netcdf as write_run  # noqa: F401 - the run's NetCDF writer
 from ..errors import GranflowError, SolverError
 from ..hashing import config_hash
 from .setups import Setup, make_setup, output_times

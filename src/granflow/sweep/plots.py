@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import write_figure
+
 GAMMA = "vibration.gamma"
 
 
@@ -72,6 +74,6 @@ def plot_sweep(ds, out_dir: str | Path, stem: str) -> list[Path]:
     ax.set_title(f"sweep: flight fraction vs {'Γ' if x == GAMMA else x}")
     fig.tight_layout()
     path = out_dir / f"{stem}-flight-fraction.png"
-    fig.savefig(path, dpi=130)
+    write_figure(fig, path, dpi=130)
     plt.close(fig)
     return [path]

@@ -27,7 +27,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..atomic import write_text
+from ..atomic import probe_writable, write_netcdf, write_text
 from ..hashing import file_sha256
 from ..errors import GranflowError
 from .spec import Point, SweepSpec, load_sweep
@@ -108,7 +108,6 @@ def run_point(cfg_json: str, path: str, config_hash: str, values: dict, engine: 
     ``NAME.tracks-<hash>/`` (finished repeats are kept across attempts), then their fields.
     """
     from ..config import RunConfig
-    from ..scenarios.runner import write_run
 
     t_start = time.perf_counter()
     cfg = RunConfig.model_validate_json(cfg_json)
@@ -130,7 +129,7 @@ def run_point(cfg_json: str, path: str, config_hash: str, values: dict, engine: 
         ds.attrs["sweep_point"] = json.dumps(values, sort_keys=True)
         ds.attrs["sweep_resumed"] = int(resumed)
         ds.attrs["sweep_engine"] = engine
-        write_run(ds, p)
+        write_netcdf(ds, p)
         summary = _summary_of(ds, cfg)
         summary["point_wall_seconds"] = time.perf_counter() - t_start
         _write_json_atomic(p.with_suffix(".json"), {"config_hash": config_hash, "sha256": file_sha256(p),
@@ -213,10 +212,7 @@ def _client(scheduler: str | None, workers: int | None, n_tasks: int):
 
 def _check_out_dir(out: Path) -> None:
     try:
-        (out / "points").mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-test.{os.getpid()}"
-        probe.write_bytes(b"x")
-        probe.unlink()
+        probe_writable(out / "points")
     except OSError as exc:
         why = exc.strerror or type(exc).__name__
         raise GranflowError(f"cannot write sweep output folder '{out}': {why}") from None
@@ -274,7 +270,6 @@ def run_sweep(spec_or_path: SweepSpec | str | Path, out: str | Path | None = Non
 
     Raises GranflowError after writing ``sweep.nc`` if any point failed."""
     from ..progress import progress_bar
-    from ..scenarios.runner import write_run
 
     echo = echo or (lambda s: print(s, file=sys.stderr))
     spec = spec_or_path if isinstance(spec_or_path, SweepSpec) else load_sweep(spec_or_path)
@@ -343,7 +338,7 @@ def run_sweep(spec_or_path: SweepSpec | str | Path, out: str | Path | None = Non
     ds = combine(spec, results, errors, out)
     ds.attrs["sweep_wall_seconds"] = time.perf_counter() - t0
     try:
-        path = write_run(ds, out / "sweep.nc")
+        path = write_netcdf(ds, out / "sweep.nc")
         _write_index(out, spec, results, errors)
     except OSError as exc:
         raise GranflowError(f"cannot write the combined file: {_os_text(exc, out / 'sweep.nc')}") from None
