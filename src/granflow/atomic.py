@@ -60,8 +60,7 @@ def probe_writable(folder: str | Path) -> Path:
     try:
         probe.write_bytes(b"")
     finally:
-        if probe.exists():
-            probe.unlink()
+        probe.unlink(missing_ok=True)
     return folder
 
 

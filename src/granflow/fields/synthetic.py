@@ -17,6 +17,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from ..drive import half_sine
 from ..observables import inelastic_ball
 from ..packing import balls_per_hex_row, hex_lattice
 from ..signal import second_difference
@@ -76,7 +77,7 @@ def _bouncing_layer(t: np.ndarray, amp: float, freq: float, g_mm: float, sub: in
     w = 2 * math.pi * freq
     dt = (t[1] - t[0]) / sub
     ts = t[0] + np.arange((len(t) - 1) * sub + 1) * dt
-    zp = amp * np.maximum(0.0, np.sin(w * ts))
+    zp = half_sine(ts, amp, freq)
     vp = np.where(np.sin(w * ts) > 0, amp * w * np.cos(w * ts), 0.0)
     ap = np.where(np.sin(w * ts) > 0, -amp * w * w * np.sin(w * ts), 0.0)
     z, events = inelastic_ball(ts, zp, vp, ap, g_mm)
@@ -96,7 +97,7 @@ def vibrated_tracks(n: int = 85, diameter: float = 3.175, frame_rate: float = 84
     nf = int(round(cycles * frame_rate / frequency))
     t = np.arange(nf) / frame_rate
     zl, ev = _bouncing_layer(t, amp, frequency, g_mm)
-    zb = amp * np.maximum(0.0, np.sin(2 * math.pi * frequency * t))
+    zb = half_sine(t, amp, frequency)
     p0 = hex_packing(n, diameter, W)
     rng = np.random.default_rng(seed)
 
