@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import write_figure
 from .observables import last_cycle
 
 NU_MAX = 0.85
@@ -111,7 +112,7 @@ def plot_run(ds, out_dir: str | Path, stem: str = "run") -> list[Path]:
         m = spacetime(ds, axes[0, 0], frame="boundary" if vib else None, title=label)
     fig.colorbar(m, ax=axes.ravel().tolist(), label=r"$\nu$")
     p = out / f"{stem}-spacetime.png"
-    fig.savefig(p, dpi=110)
+    write_figure(fig, p, dpi=110)
     plt.close(fig)
     paths.append(p)
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -127,7 +128,7 @@ def plot_run(ds, out_dir: str | Path, stem: str = "run") -> list[Path]:
     ax.legend()
     p = out / f"{stem}-a_b.png"
     fig.tight_layout()
-    fig.savefig(p, dpi=110)
+    write_figure(fig, p, dpi=110)
     plt.close(fig)
     paths.append(p)
     if not vib and "flux" in ds:
@@ -136,7 +137,7 @@ def plot_run(ds, out_dir: str | Path, stem: str = "run") -> list[Path]:
         ax.set_xlim(-0.01, float(ds.time.values[-1]))
         p = out / f"{stem}-flux.png"
         fig.tight_layout()
-        fig.savefig(p, dpi=110)
+        write_figure(fig, p, dpi=110)
         plt.close(fig)
         paths.append(p)
     return paths
@@ -174,7 +175,7 @@ def _sweep_reference(ds, gammas: np.ndarray) -> np.ndarray | None:
     config's frequency, sampling and smoothing; Gamma from the axis)."""
     from .config import RunConfig
     from .observables import bouncing_ball_flight
-    from .scenarios.plate import drive_from_config
+    from .drive import drive_from_config
 
     try:
         base = RunConfig.model_validate_json(ds.attrs["base_config"])
@@ -226,7 +227,7 @@ def plot_sweep(ds, out_dir: str | Path, stem: str) -> list[Path]:
     ax.set_title(f"sweep: flight fraction vs {'Γ' if x == SWEEP_GAMMA else x}")
     fig.tight_layout()
     path = out_dir / f"{stem}-flight-fraction.png"
-    fig.savefig(path, dpi=130)
+    write_figure(fig, path, dpi=130)
     plt.close(fig)
     return [path]
 

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from granflow.analysis import summarize
-from granflow.observables import tophat
+from granflow.signal import tophat
 
 
 def smooth(ds, name):

@@ -13,16 +13,15 @@ Vibrated repeats drop their first ``transient_cycles`` drive cycles before the a
 
 from __future__ import annotations
 
-import hashlib
-import json
 import pickle
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 from ..atomic import write_bytes
+from ..hashing import config_hash
+from ..pool import pool_map
 from ..fields.io import load_repeat
 from ..fields.pipeline import Settings, combine, repeat_sums, with_velocities
 
@@ -45,9 +44,9 @@ def trim_transient(rep, transient_cycles: int):
 
 
 def sums_key(dem_digest: str, settings: Settings, transient_cycles: int) -> str:
-    text = json.dumps({"v": SUMS_VERSION, "dem": dem_digest, "settings": asdict(settings),
-                       "transient": int(transient_cycles)}, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    """16-character key of a repeat's cached sums."""
+    return config_hash({"v": SUMS_VERSION, "dem": dem_digest, "settings": asdict(settings),
+                        "transient": int(transient_cycles)}, length=16)
 
 
 def _sums_path(track_path: Path) -> Path:
@@ -90,21 +89,15 @@ def repeat_parts(paths: list[Path], settings: Settings, transient_cycles: int, k
     if update:
         update(done, len(paths))
     workers = max(1, min(int(workers), len(todo) or 1))
-    if workers == 1:
-        for i in todo:
-            parts[i], metas[i] = _one(str(paths[i]), settings, transient_cycles, key)
-            done += 1
-            if update:
-                update(done, len(paths))
-    else:
-        with ProcessPoolExecutor(workers) as ex:
-            futs = {ex.submit(_one, str(paths[i]), settings, transient_cycles, key): i for i in todo}
-            for fu in as_completed(futs):
-                i = futs[fu]
-                parts[i], metas[i] = fu.result()
-                done += 1
-                if update:
-                    update(done, len(paths))
+    n_done = [done]
+
+    def finished(j: int, result) -> None:
+        parts[todo[j]], metas[todo[j]] = result
+        n_done[0] += 1
+        if update:
+            update(n_done[0], len(paths))
+
+    pool_map(_one, [(str(paths[i]), settings, transient_cycles, key) for i in todo], workers, finished)
     return parts, metas, len(paths) - len(todo)
 
 

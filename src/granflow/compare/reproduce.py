@@ -14,7 +14,6 @@ A rerun on the same folder reuses every finished piece whose stored hash matches
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import os
@@ -26,9 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_text
+from ..atomic import write_netcdf, write_text
 from ..config import RunConfig, load_config
 from ..errors import GranflowError
+from ..hashing import config_hash as _hash
 from ..progress import progress_bar
 from ..analysis import event_settings, summarize
 from ..observables import last_cycle
@@ -85,8 +85,8 @@ class Plan:
 
 
 def config_hash(*parts) -> str:
-    text = json.dumps(parts, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    """16-character hash of ``parts`` (what a reused output must match)."""
+    return _hash(parts, length=16)
 
 
 def _cfg_hash(cfg: RunConfig, **extra) -> str:
@@ -127,7 +127,7 @@ class Stages:
 
 
 def run_continuum(plan: Plan, scenario: str, bc: str, stages: Stages):
-    from ..scenarios.runner import prepare, run, write_run
+    from ..scenarios.runner import prepare, run
 
     cfg = plan.continuum_config(scenario, bc)
     want = _cfg_hash(cfg)
@@ -142,7 +142,7 @@ def run_continuum(plan: Plan, scenario: str, bc: str, stages: Stages):
         ds, _ = run(cfg, progress=bar, prepared=prepared)
     ds.attrs["reproduce_config_hash"] = want
     ds.attrs["config_json"] = cfg.model_dump_json()
-    write_run(ds, path)
+    write_netcdf(ds, path)
     stages.add(f"continuum {scenario} {bc}", time.perf_counter() - t, "ran",
                f"{ds.attrs['steps']} steps, {ds.attrs['solver_wall_seconds']:.2f} s solver")
     return ds, cfg
@@ -164,7 +164,6 @@ def run_dem(plan: Plan, scenario: str, stages: Stages):
 
 def run_fields(plan: Plan, scenario: str, cfg: RunConfig, paths: list[Path], stages: Stages):
     """Pooled particle field (written) and per-repeat datasets."""
-    from ..fields.io import write_dataset
     from ..fields.pipeline import Settings
     from ..particles.output import config_digest
     from .particles import pooled_and_per_repeat, repeat_parts, sums_key
@@ -179,7 +178,7 @@ def run_fields(plan: Plan, scenario: str, cfg: RunConfig, paths: list[Path], sta
     pooled.attrs["transient_cycles_dropped"] = int(plan.transient_cycles if scenario == "vibrated" else 0)
     pooled.attrs["config_json"] = cfg.model_dump_json()
     path = plan.out / "fields" / f"{scenario}.nc"
-    write_dataset(pooled, path)
+    write_netcdf(pooled, path)
     stages.add(f"fields {scenario}", time.perf_counter() - t, "ran" if cached < len(paths) else "reused",
                f"{len(paths) - cached} repeat(s) analysed, {cached} from cache")
     return pooled, singles
@@ -251,7 +250,7 @@ def particle_summary(pooled, singles, scenario: str, n_balls: int, layer: float,
 
 def bouncing_ball(cfg: RunConfig) -> dict:
     from ..observables import bouncing_ball_flight
-    from ..scenarios.plate import drive_from_config
+    from ..drive import drive_from_config
 
     bb = bouncing_ball_flight(cfg.vibration.gamma, drive=drive_from_config(cfg))
     return {"vibrated": dict(bb, min_a_b=0.0)}
@@ -336,7 +335,7 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
 
     # ----- figures
     t = time.perf_counter()
-    from ..scenarios.plate import drive_from_config
+    from ..drive import drive_from_config
     from . import figures as F
     from .particles import plate_traces
 

@@ -22,12 +22,11 @@ import pandas as pd
 
 from ..atomic import CF_CONVENTIONS
 from ..observables import flight_events
+from ..units import G_SI
 from . import average as avg
 from .io import Repeat
 from .kinematics import a_b_from_cm, a_b_from_forces, line_crossings, track_velocities
 from .voronoi import Grid, close_pairs, raster_frame
-
-G_SI = 9.81
 
 
 @dataclass

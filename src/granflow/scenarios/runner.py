@@ -1,15 +1,13 @@
 """Run a scenario: step the solver frame by frame, record, checkpoint, build the dataset.
 
-``run(cfg)`` returns an ``xarray.Dataset`` with the variables of SPEC §10; ``write_run``
-writes it atomically. A checkpoint (``OUT.ckpt.npz``) is written every
+``run(cfg)`` returns an ``xarray.Dataset`` with the variables of SPEC §10;
+``atomic.write_netcdf`` writes it atomically. A checkpoint (``OUT.ckpt.npz``) is written every
 ``solver.checkpoint_seconds`` of wall time and removed at the end; ``resume=True``
 continues from it and gives output identical to an uninterrupted run.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import zipfile
 import time
@@ -22,8 +20,8 @@ from ..config import RunConfig
 from ..continuum.grid import State
 from ..continuum.solver import ContinuumSolver, StepReport
 from ..atomic import atomic_write
-from ..atomic import write_netcdf as write_run  # noqa: F401 - the run's NetCDF writer
 from ..errors import GranflowError, SolverError
+from ..hashing import config_hash
 from .setups import Setup, make_setup, output_times
 
 Progress = Callable[[float, float], None]  # (simulated seconds done, total)
@@ -120,7 +118,7 @@ def _config_key(cfg: RunConfig) -> str:
     checkpoint interval (which does not change the numbers)."""
     d = cfg.model_dump(mode="json")
     d["solver"].pop("checkpoint_seconds", None)
-    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
+    return config_hash(d)
 
 
 def _save_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Recorder,

@@ -16,7 +16,6 @@ configuration. Anything else (missing, truncated, corrupted, stale config) is re
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import os
@@ -28,7 +27,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..atomic import CF_CONVENTIONS, write_text
+from ..atomic import CF_CONVENTIONS, probe_writable, write_netcdf, write_text
+from ..hashing import file_sha256
 from ..errors import GranflowError
 from .spec import Point, SweepSpec, load_sweep
 
@@ -50,12 +50,6 @@ LONG_NAMES = {"takeoff_phase": "take-off phase of the last cycle",
 # --------------------------------------------------------------------------- files
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def _write_json_atomic(path: Path, obj: Any) -> None:
@@ -85,7 +79,7 @@ def check_point(path: Path, config_hash: str, cfg) -> dict | None:
         return None
     try:
         rec = json.loads(receipt.read_text(encoding="utf-8"))
-        if rec.get("config_hash") != config_hash or rec.get("sha256") != _sha256(path):
+        if rec.get("config_hash") != config_hash or rec.get("sha256") != file_sha256(path):
             return None
         import xarray as xr
 
@@ -112,7 +106,6 @@ def run_point(cfg_json: str, path: str, config_hash: str, values: dict, engine: 
     ``NAME.tracks-<hash>/`` (finished repeats are kept across attempts), then their fields.
     """
     from ..config import RunConfig
-    from ..scenarios.runner import write_run
 
     t_start = time.perf_counter()
     cfg = RunConfig.model_validate_json(cfg_json)
@@ -134,10 +127,10 @@ def run_point(cfg_json: str, path: str, config_hash: str, values: dict, engine: 
         ds.attrs["sweep_point"] = json.dumps(values, sort_keys=True)
         ds.attrs["sweep_resumed"] = int(resumed)
         ds.attrs["sweep_engine"] = engine
-        write_run(ds, p)
+        write_netcdf(ds, p)
         summary = _summary_of(ds, cfg)
         summary["point_wall_seconds"] = time.perf_counter() - t_start
-        _write_json_atomic(p.with_suffix(".json"), {"config_hash": config_hash, "sha256": _sha256(p),
+        _write_json_atomic(p.with_suffix(".json"), {"config_hash": config_hash, "sha256": file_sha256(p),
                                                     "values": values, "summary": summary,
                                                     "resumed": resumed})
         if ckpt.exists():
@@ -217,10 +210,7 @@ def _client(scheduler: str | None, workers: int | None, n_tasks: int):
 
 def _check_out_dir(out: Path) -> None:
     try:
-        (out / "points").mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-test.{os.getpid()}"
-        probe.write_bytes(b"x")
-        probe.unlink()
+        probe_writable(out / "points")
     except OSError as exc:
         why = exc.strerror or type(exc).__name__
         raise GranflowError(f"cannot write sweep output folder '{out}': {why}") from None
@@ -278,7 +268,6 @@ def run_sweep(spec_or_path: SweepSpec | str | Path, out: str | Path | None = Non
 
     Raises GranflowError after writing ``sweep.nc`` if any point failed."""
     from ..progress import progress_bar
-    from ..scenarios.runner import write_run
 
     echo = echo or (lambda s: print(s, file=sys.stderr))
     spec = spec_or_path if isinstance(spec_or_path, SweepSpec) else load_sweep(spec_or_path)
@@ -347,7 +336,7 @@ def run_sweep(spec_or_path: SweepSpec | str | Path, out: str | Path | None = Non
     ds = combine(spec, results, errors, out)
     ds.attrs["sweep_wall_seconds"] = time.perf_counter() - t0
     try:
-        path = write_run(ds, out / "sweep.nc")
+        path = write_netcdf(ds, out / "sweep.nc")
         _write_index(out, spec, results, errors)
     except OSError as exc:
         raise GranflowError(f"cannot write the combined file: {_os_text(exc, out / 'sweep.nc')}") from None
