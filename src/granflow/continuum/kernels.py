@@ -8,19 +8,24 @@ the walls: their mass flux is identically zero, their velocity is the fluid's no
 velocity at the wall (zero under the old condition, free while a cavitation wall is
 released).
 
-One step (first order in time, second order in space):
+One step (first order in time, second order in space), ``imex_step``, calls one function
+per phase:
 
-1. closures at cells from (rho, T)^n;
-2. u (x-momentum): explicit x-stresses, implicit z-viscous term (tridiagonal per column);
-3. w (z-momentum): explicit forces, implicit (lambda+mu) normal viscous stress *and*
+1. ``closure_fields``, ``velocity_gradients``: closures at cells from (rho, T)^n;
+2. ``x_momentum`` (u): explicit x-stresses, implicit z-viscous term (tridiagonal per column);
+3. ``z_momentum`` (w): explicit forces, implicit (lambda+mu) normal viscous stress *and*
    linearised implicit pressure p^{n+1} = p^n + c^2 (rho^{n+1} - rho^n) (so sound waves
-   in the packed layer do not set the step); the wall rows are solved free (zero wall
-   stress) and, where that would move fluid into the wall or under the old condition,
-   re-solved with w = 0 (contact): the wall force is what the clamp needs;
-4. mass: face fluxes rho_face w^{n+1}, exactly conservative, zero at walls, with a
-   conservative limiter keeping 0 <= rho and nu <= nu_max;
-5. T: implicit conduction, collisional cooling, expansion cooling, wall energy loss;
-   explicit viscous heating, compression heating, advection.
+   in the packed layer do not set the step); ``wall_projection`` solves the wall rows free
+   (zero wall stress) and, where that would move fluid into the wall or under the old
+   condition, re-solves with w = 0 (contact): the wall force is what the clamp needs;
+4. ``mass_update``: face fluxes rho_face w^{n+1}, exactly conservative, zero at walls,
+   with a conservative limiter keeping 0 <= rho and nu <= nu_max;
+5. ``energy_update`` (T): implicit conduction, collisional cooling, expansion cooling,
+   wall energy loss; explicit viscous heating, compression heating, advection;
+6. ``step_limit``: the stability limit of the next step.
+
+Results and diagnostics go to the ``info`` vector, slots ``INFO_*`` (size ``INFO_SIZE``).
+Internal units: sigma = m = g = 1, times in t0 = sqrt(sigma/g).
 """
 
 from __future__ import annotations
@@ -128,32 +133,35 @@ def thomas(a, b, c, d, x, n):
         x[k] = d[k] - c[k] * x[k + 1]
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-              rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info):
-    """Advance (rho, u, w, T) by dt into (rho_n, u_n, w_n, T_n).
+# ------------------------------------------------------------------------- info vector
+# Slots of the float64 ``info`` vector that ``imex_step`` fills (size INFO_SIZE).
+INFO_STATUS = 0        # status code of the step (OK, BAD_DENSITY, ...)
+INFO_COLUMN = 1        # column i of the first failing cell (on failure)
+INFO_CELL = 2          # cell k of the first failing cell / face (on failure)
+INFO_AMAX = 3          # max |dw/dt| over the z-faces [g]
+INFO_LIMITER = 4       # positivity-limiter activations (cells)
+INFO_FLOOR_COUNT = 5   # temperature-floor activations (cells)
+INFO_FLOOR_ENERGY = 6  # energy added by the temperature floor [m g sigma] per unit depth
+INFO_DT_STABLE = 7     # stability limit of the next step [t0]
+INFO_FORCE_BOT = 8     # total bottom-wall force, sum over columns of S_bot dx [m g]
+INFO_FORCE_TOP = 9     # total top-wall force [m g]
+INFO_FRAC_BOT = 10     # fraction of columns in contact with the bottom wall [1]
+INFO_FRAC_TOP = 11     # fraction of columns in contact with the top wall [1]
+INFO_CAP = 12          # dense-cap activations (cells)
+INFO_SIZE = 13
 
-    gx, gz: body force per unit mass [g]. mode_bot/top: WALL_NO_PENETRATION or
-    WALL_CAVITATION. Outputs per column i: S_bot/S_top = normal force of each wall on the
-    fluid along its inward normal, per unit wall length [m g / sigma]; con_bot/top = 1 in
-    contact, 0 released. info (float64[16]) receives: [status, i, k, max|dw/dt| over faces,
-    limiter activations (mass), floor activations (T), energy added by the T floor,
-    next stable dt, total wall forces bottom/top (sum S dx), contact fractions bottom/top,
-    dense-cap activations].
-    Returns the status code.
+
+# ------------------------------------------------------------------------- 1. closures
+@njit(cache=True, fastmath=FASTMATH)
+def closure_fields(rho, T, par, cl):
+    """Closures at every cell from (rho [m/sigma^2], T [g sigma]) into cl (nx, nz, 8).
+
+    Slots as ``cell_closures``: p, p_jam [m g/sigma], c^2 = dp/drho [g sigma], lambda, mu,
+    kappa [m/t0], gamma/T [m/(sigma^2 t0)], e [1]. Empty cells (rho < rho_floor) get no
+    pressure and no transport (slots 0-6 zero, e = 1).
     """
     nx, nz = rho.shape
-    dx = par[P_DX]
-    dz = par[P_DZ]
     rfl = par[P_RHOFLOOR]
-    rho_max = par[P_NUMAX] * 4.0 / PI
-    Tfl = par[P_TFLOOR]
-    Cw = par[P_CW] * (1.0 - par[P_EW])
-    muw = par[P_MUW]
-    has_x = nx > 1
-
-    # ---------------------------------------------------------------- 1. closures
-    cl = np.empty((nx, nz, 8))
     buf = np.empty(8)
     for i in range(nx):
         for k in range(nz):
@@ -165,17 +173,20 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
             cell_closures(rho[i, k], T[i, k], par, buf)
             for q in range(8):
                 cl[i, k, q] = buf[q]
-    p = cl[:, :, 0]
-    pj = cl[:, :, 1]
-    c2 = cl[:, :, 2]
-    lam = cl[:, :, 3]
-    mu = cl[:, :, 4]
-    kap = cl[:, :, 5]
-    gamT = cl[:, :, 6]
 
-    # velocity gradients at cells (step n)
-    dudx = np.zeros((nx, nz))
-    dwdz = np.empty((nx, nz))
+
+@njit(cache=True, fastmath=FASTMATH)
+def velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c):
+    """Velocity gradients of step n [1/t0] and corner viscosities [m/t0].
+
+    dudx, dwdz at cells (nx, nz); mu_c (harmonic mean of the four cells), du/dz and dw/dx
+    at the corners (i-1/2, k-1/2), shape (nx, nz+1), left untouched (zero) at the walls
+    k = 0, nz. dudx and dwdx_c are left untouched (zero) when nx == 1.
+    """
+    nx, nz = mu.shape
+    dx = par[P_DX]
+    dz = par[P_DZ]
+    has_x = nx > 1
     for i in range(nx):
         ip = (i + 1) % nx
         for k in range(nz):
@@ -184,9 +195,6 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
             dwdz[i, k] = (w[i, k + 1] - w[i, k]) / dz
 
     # corner quantities at (i-1/2, k-1/2): shape (nx, nz+1); walls at k = 0, nz
-    mu_c = np.zeros((nx, nz + 1))
-    dudz_c = np.zeros((nx, nz + 1))
-    dwdx_c = np.zeros((nx, nz + 1))
     for i in range(nx):
         im = (i - 1) % nx
         for k in range(1, nz):
@@ -197,12 +205,24 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
             if has_x:
                 dwdx_c[i, k] = (w[i, k] - w[im, k]) / dx
 
-    # ---------------------------------------------------------------- 2. u momentum
-    a_ = np.empty(nz + 1)
-    b_ = np.empty(nz + 1)
-    c_ = np.empty(nz + 1)
-    d_ = np.empty(nz + 1)
-    x_ = np.empty(nz + 1)
+
+# ------------------------------------------------------------------------- 2. u momentum
+@njit(cache=True, fastmath=FASTMATH)
+def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
+               u_n, a_, b_, c_, d_, x_):
+    """x-momentum: u^n [sqrt(g sigma)] -> u_n over dt [t0] under body force gx [g].
+
+    Explicit x-stresses (P_xx at cells, shear at corners) and x-advection; implicit
+    z-viscous term and z-advection (one tridiagonal system per column, work arrays
+    a_..x_ of size >= nz); Jenkins wall friction mu_w p_w opposing slip in the wall
+    cells. With nx == 1 there is no x-motion: u_n = 0.
+    """
+    nx, nz = rho.shape
+    dx = par[P_DX]
+    dz = par[P_DZ]
+    rfl = par[P_RHOFLOOR]
+    muw = par[P_MUW]
+    has_x = nx > 1
     if has_x:
         # explicit P_xx at cells
         Pxx = np.empty((nx, nz))
@@ -259,10 +279,91 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
         for k in range(nz):
             u_n[0, k] = 0.0
 
-    # ---------------------------------------------------------------- 3. w momentum
+
+# ------------------------------------------------------------------------- 3. w momentum
+@njit(cache=True, fastmath=FASTMATH)
+def wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
+                    S_bot, S_top, con_bot, con_top):
+    """The normal-velocity wall condition of column i: solve the w system (rows 0..nz,
+    assembled with free wall rows, i.e. zero wall stress) into x_ [sqrt(g sigma)].
+
+    NoPenetrationWall: the wall face is always clamped to w = 0. CavitationWall
+    (unilateral contact): the free solution is kept (released) unless it moves fluid into
+    the wall, then the face is clamped (contact). The wall force per unit wall length
+    [m g / sigma] is the residual of the free wall row times dz/2, written to S_bot[i] /
+    S_top[i] along the inward normal (0 when released); con_bot[i] / con_top[i] = 1 in
+    contact, 0 released. a_..d_ are left as assembled.
+    """
+    nf = nz + 1
+    # keep copies of the free rows for the wall-force residual
+    b0, c0, d0 = b_[0], c_[0], d_[0]
+    bN, aN, dN = b_[nz], a_[nz], d_[nz]
+    A = a_.copy()
+    B = b_.copy()
+    C = c_.copy()
+    D = d_.copy()
+    fix_b = mode_bot == WALL_NO_PENETRATION
+    fix_t = mode_top == WALL_NO_PENETRATION
+    if not (fix_b and fix_t):
+        thomas(A, B, C, D, x_, nf)
+        if not fix_b and x_[0] < 0.0:
+            fix_b = True
+        if not fix_t and x_[nz] > 0.0:
+            fix_t = True
+    if fix_b or fix_t:
+        A[:] = a_
+        B[:] = b_
+        C[:] = c_
+        D[:] = d_
+        if fix_b:
+            B[0] = 1.0
+            C[0] = 0.0
+            D[0] = 0.0
+        if fix_t:
+            B[nz] = 1.0
+            A[nz] = 0.0
+            D[nz] = 0.0
+        thomas(A, B, C, D, x_, nf)
+        if fix_b:
+            x_[0] = 0.0
+        if fix_t:
+            x_[nz] = 0.0
+    # wall forces: residual of the free wall rows (per-volume rows times dz/2)
+    if fix_b:
+        S_bot[i] = (b0 * x_[0] + c0 * x_[1] - d0) * 0.5 * dz
+        con_bot[i] = 1.0
+    else:
+        S_bot[i] = 0.0
+        con_bot[i] = 0.0
+    if fix_t:
+        S_top[i] = -(bN * x_[nz] + aN * x_[nz - 1] - dN) * 0.5 * dz
+        con_top[i] = 1.0
+    else:
+        S_top[i] = 0.0
+        con_top[i] = 0.0
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
+               mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
+               a_, b_, c_, d_, x_):
+    """z-momentum: w^n [sqrt(g sigma)] -> w_n over dt [t0] under body force gz [g].
+
+    Explicit forces (gravity, shear, x-advection, explicit part of P_zz); implicit
+    (lambda+mu) normal viscous stress, z-advection and linearised pressure
+    p^{n+1} = p^n + c^2 (rho^{n+1} - rho^n); the wall rows by ``wall_projection``.
+    Also fills Rh (nx, nz+1): the upwind-biased face densities [m/sigma^2] of the mass
+    flux (zero at the walls), and the wall outputs S_*, con_* (see ``wall_projection``).
+    Work arrays a_..x_ have size nz+1. Faces with no mass on either side are set to
+    rest. Returns max |w_n - w| / dt over the faces [g].
+    """
+    nx, nz = rho.shape
+    dx = par[P_DX]
+    dz = par[P_DZ]
+    rfl = par[P_RHOFLOOR]
+    has_x = nx > 1
     nf = nz + 1
     amax = 0.0
-    Rh = np.zeros((nx, nf))
     for i in range(nx):
         im = (i - 1) % nx
         ip = (i + 1) % nx
@@ -330,52 +431,8 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
         a_[nz] = -2.0 * (dt * c2[i, nz - 1] * rh[nz - 1] + eta[nz - 1]) / (dz * dz)
         c_[nz] = 0.0
         d_[nz] = rN / dt * w[i, nz] + rN * gz + 2.0 * Pe[nz - 1] / dz
-        # keep copies of the free rows for the wall-force residual
-        b0, c0, d0 = b_[0], c_[0], d_[0]
-        bN, aN, dN = b_[nz], a_[nz], d_[nz]
-        A = a_.copy()
-        B = b_.copy()
-        C = c_.copy()
-        D = d_.copy()
-        fix_b = mode_bot == WALL_NO_PENETRATION
-        fix_t = mode_top == WALL_NO_PENETRATION
-        if not (fix_b and fix_t):
-            thomas(A, B, C, D, x_, nf)
-            if not fix_b and x_[0] < 0.0:
-                fix_b = True
-            if not fix_t and x_[nz] > 0.0:
-                fix_t = True
-        if fix_b or fix_t:
-            A[:] = a_
-            B[:] = b_
-            C[:] = c_
-            D[:] = d_
-            if fix_b:
-                B[0] = 1.0
-                C[0] = 0.0
-                D[0] = 0.0
-            if fix_t:
-                B[nz] = 1.0
-                A[nz] = 0.0
-                D[nz] = 0.0
-            thomas(A, B, C, D, x_, nf)
-            if fix_b:
-                x_[0] = 0.0
-            if fix_t:
-                x_[nz] = 0.0
-        # wall forces: residual of the free wall rows (per-volume rows times dz/2)
-        if fix_b:
-            S_bot[i] = (b0 * x_[0] + c0 * x_[1] - d0) * 0.5 * dz
-            con_bot[i] = 1.0
-        else:
-            S_bot[i] = 0.0
-            con_bot[i] = 0.0
-        if fix_t:
-            S_top[i] = -(bN * x_[nz] + aN * x_[nz - 1] - dN) * 0.5 * dz
-            con_top[i] = 1.0
-        else:
-            S_top[i] = 0.0
-            con_top[i] = 0.0
+        wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
+                        S_bot, S_top, con_bot, con_top)
         for k in range(nf):
             # empty faces (no mass on either side) carry no momentum: vacuum is at rest
             if k >= 1 and k < nz and rho[i, k - 1] + rho[i, k] < 2.0 * rfl:
@@ -384,10 +441,26 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
             acc = abs(x_[k] - w[i, k]) / dt
             if acc > amax:
                 amax = acc
+    return amax
 
-    # ---------------------------------------------------------------- 4. mass
-    Fz = np.zeros((nx, nz + 1))
-    Fx = np.zeros((nx, nz))
+
+# ------------------------------------------------------------------------- 4. mass
+@njit(cache=True, fastmath=FASTMATH)
+def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
+    """Mass: rho [m/sigma^2] -> rho_n over dt [t0] with the new velocities.
+
+    Face mass fluxes [m/(sigma t0)] Fz = Rh w_n (z-faces, zero at the walls; Fz, zeros
+    on entry, shape (nx, nz+1)) and Fx = MUSCL rho_face u_n (x-faces; Fx zeros, (nx, nz));
+    then a conservative positivity limiter (donor-based: rho_n >= 0) and dense cap
+    (receiver-based: nu <= nu_max) scale them in place (sc: work (nx, nz), ones on
+    entry). Exactly conservative. On a negative density writes status, i, k to info.
+    Returns (status, limiter activations, dense-cap activations).
+    """
+    nx, nz = rho.shape
+    dx = par[P_DX]
+    dz = par[P_DZ]
+    rho_max = par[P_NUMAX] * 4.0 / PI
+    has_x = nx > 1
     for i in range(nx):
         for k in range(1, nz):
             Fz[i, k] = Rh[i, k] * w_n[i, k]
@@ -399,7 +472,6 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     # positivity: scale each cell's outgoing fluxes so it keeps >= 0 (donor-based)
     lim_count = 0.0
     cap_count = 0.0
-    sc = np.ones((nx, nz))
     for i in range(nx):
         for k in range(nz):
             inn, out = _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x)
@@ -425,14 +497,36 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                 r -= dt * (Fx[ip, k] - Fx[i, k]) / dx
             if r < 0.0:
                 if r < -1e-12 * (rho[i, k] + 1e-300) - 1e-300:
-                    info[0] = BAD_DENSITY
-                    info[1] = i
-                    info[2] = k
-                    return BAD_DENSITY
+                    info[INFO_STATUS] = BAD_DENSITY
+                    info[INFO_COLUMN] = i
+                    info[INFO_CELL] = k
+                    return BAD_DENSITY, lim_count, cap_count
                 r = 0.0
             rho_n[i, k] = r
+    return OK, lim_count, cap_count
 
-    # ---------------------------------------------------------------- 5. temperature
+
+# ------------------------------------------------------------------------- 5. temperature
+@njit(cache=True, fastmath=FASTMATH)
+def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
+                  con_bot, con_top, T_n, a_, b_, c_, d_, x_, info):
+    """Granular temperature: T [g sigma] -> T_n over dt [t0].
+
+    Implicit: z-conduction (harmonic face conductivities, no flux through the walls),
+    collisional cooling gamma_T, expansion cooling, z-advection with the step's limited
+    mass fluxes Fz, and the Jenkins wall energy loss C (1-e_w) sqrt(T) p_w while in
+    contact (con_* > 0.5). Explicit: viscous heating at n+1, compression heating, x-
+    conduction and x-advection with Fx. Values below T_floor are raised to it.
+    On a negative or non-finite T writes status, i, k to info.
+    Returns (status, floor activations, energy added by the floor [m g sigma]).
+    """
+    nx, nz = rho_n.shape
+    dx = par[P_DX]
+    dz = par[P_DZ]
+    rfl = par[P_RHOFLOOR]
+    Tfl = par[P_TFLOOR]
+    Cw = par[P_CW] * (1.0 - par[P_EW])
+    has_x = nx > 1
     floor_count = 0.0
     floor_energy = 0.0
     sT = np.zeros(nz)
@@ -511,43 +605,62 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
         for k in range(nz):
             t = x_[k]
             if not (t == t) or abs(t) > 1e300:
-                info[0] = NOT_FINITE
-                info[1] = i
-                info[2] = k
-                return NOT_FINITE
+                info[INFO_STATUS] = NOT_FINITE
+                info[INFO_COLUMN] = i
+                info[INFO_CELL] = k
+                return NOT_FINITE, floor_count, floor_energy
             if t < Tfl:
                 if t < -1e-9:
-                    info[0] = BAD_TEMPERATURE
-                    info[1] = i
-                    info[2] = k
-                    return BAD_TEMPERATURE
+                    info[INFO_STATUS] = BAD_TEMPERATURE
+                    info[INFO_COLUMN] = i
+                    info[INFO_CELL] = k
+                    return BAD_TEMPERATURE, floor_count, floor_energy
                 floor_count += 1.0
                 floor_energy += (Tfl - t) * rho_n[i, k] * dx * dz
                 t = Tfl
             T_n[i, k] = t
+    return OK, floor_count, floor_energy
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def check_velocity(w_n, info):
+    """NOT_FINITE (with i, k in info) if a z-face velocity is NaN or above 1e12
+    [sqrt(g sigma)], else OK."""
+    nx, nf = w_n.shape
     for i in range(nx):
         for k in range(nf):
             v = w_n[i, k]
             if not (v == v) or abs(v) > 1e12:
-                info[0] = NOT_FINITE
-                info[1] = i
-                info[2] = k
+                info[INFO_STATUS] = NOT_FINITE
+                info[INFO_COLUMN] = i
+                info[INFO_CELL] = k
                 return NOT_FINITE
-    info[0] = OK
-    info[3] = amax
-    info[4] = lim_count
-    info[5] = floor_count
-    info[6] = floor_energy
-    # step limit for the next step: advective CFL on the new velocities (faces with mass),
-    # and with nx > 1 the explicit x-acoustic and x-diffusive limits (closures at n)
+    return OK
+
+
+# ------------------------------------------------------------------------- 6. time step
+@njit(cache=True, fastmath=FASTMATH)
+def step_limit(rho, u, w, c2, lam, mu, kap, par):
+    """Stability limit of the next step [t0]: advective CFL on the z-faces with mass
+    (nu >= nu_vacuum on either side), and with nx > 1 the explicit x-acoustic (|u| + c)
+    and x-diffusive (max(lambda + 2 mu, kappa) at cells denser than nu_vacuum) limits.
+
+    rho [m/sigma^2], u, w [sqrt(g sigma)]; c2 [g sigma] and the transport coefficients
+    lam, mu, kap [m/t0] at cells. Courant number par[P_CFL]. 1e300 if nothing limits.
+    """
+    nx, nz = rho.shape
+    dx = par[P_DX]
+    dz = par[P_DZ]
+    has_x = nx > 1
+    nf = nz + 1
     cfl = par[P_CFL]
     rho_v = par[P_NUV] * 4.0 / PI
     dtn = 1e300
     for i in range(nx):
         for k in range(nf):
-            v = abs(w_n[i, k])
-            rfa = rho_n[i, k - 1] if k >= 1 else 0.0
-            rfb = rho_n[i, k] if k < nz else 0.0
+            v = abs(w[i, k])
+            rfa = rho[i, k - 1] if k >= 1 else 0.0
+            rfb = rho[i, k] if k < nz else 0.0
             if v > 0.0 and (rfa >= rho_v or rfb >= rho_v):
                 d = cfl * dz / v
                 if d < dtn:
@@ -555,18 +668,24 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     if has_x:
         for i in range(nx):
             for k in range(nz):
-                v = abs(u_n[i, k]) + math.sqrt(max(c2[i, k], 0.0))
+                v = abs(u[i, k]) + math.sqrt(max(c2[i, k], 0.0))
                 if v > 0.0:
                     d = cfl * dx / v
                     if d < dtn:
                         dtn = d
                 dif = max(lam[i, k] + 2.0 * mu[i, k], kap[i, k])
-                r = rho_n[i, k]
+                r = rho[i, k]
                 if dif > 0.0 and r > rho_v:
                     d = 0.4 * r * dx * dx / dif
                     if d < dtn:
                         dtn = d
-    info[7] = dtn
+    return dtn
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def wall_totals(S_bot, S_top, con_bot, con_top, dx, info):
+    """Total wall forces sum(S dx) [m g] and contact fractions [1] into info."""
+    nx = S_bot.shape[0]
     sb = 0.0
     st = 0.0
     cb = 0.0
@@ -576,11 +695,86 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
         st += S_top[i]
         cb += con_bot[i]
         ct += con_top[i]
-    info[8] = sb * dx
-    info[9] = st * dx
-    info[10] = cb / nx
-    info[11] = ct / nx
-    info[12] = cap_count
+    info[INFO_FORCE_BOT] = sb * dx
+    info[INFO_FORCE_TOP] = st * dx
+    info[INFO_FRAC_BOT] = cb / nx
+    info[INFO_FRAC_TOP] = ct / nx
+
+
+# ------------------------------------------------------------------------- the step
+@njit(cache=True, fastmath=FASTMATH)
+def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+              rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info):
+    """Advance (rho, u, w, T) by dt [t0] into (rho_n, u_n, w_n, T_n).
+
+    gx, gz: body force per unit mass [g]. mode_bot/top: WALL_NO_PENETRATION or
+    WALL_CAVITATION. Outputs per column i: S_bot/S_top = normal force of each wall on the
+    fluid along its inward normal, per unit wall length [m g / sigma]; con_bot/top = 1 in
+    contact, 0 released. info (float64[INFO_SIZE]) receives the slots INFO_* (status and
+    failing cell, max |dw/dt|, limiter / floor / cap activations, floor energy, the next
+    stable dt, wall force totals and contact fractions). Returns the status code.
+
+    Phases: closure_fields, velocity_gradients, x_momentum, z_momentum (with
+    wall_projection), mass_update, energy_update, check_velocity, step_limit, wall_totals.
+    """
+    nx, nz = rho.shape
+    nf = nz + 1
+    # 1. closures at cells from (rho, T)^n, gradients of step n
+    cl = np.empty((nx, nz, 8))
+    closure_fields(rho, T, par, cl)
+    p = cl[:, :, 0]
+    pj = cl[:, :, 1]
+    c2 = cl[:, :, 2]
+    lam = cl[:, :, 3]
+    mu = cl[:, :, 4]
+    kap = cl[:, :, 5]
+    gamT = cl[:, :, 6]
+    dudx = np.zeros((nx, nz))
+    dwdz = np.empty((nx, nz))
+    mu_c = np.zeros((nx, nf))
+    dudz_c = np.zeros((nx, nf))
+    dwdx_c = np.zeros((nx, nf))
+    velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c)
+    # tridiagonal work arrays shared by the implicit solves
+    a_ = np.empty(nf)
+    b_ = np.empty(nf)
+    c_ = np.empty(nf)
+    d_ = np.empty(nf)
+    x_ = np.empty(nf)
+    # 2. u
+    x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
+               u_n, a_, b_, c_, d_, x_)
+    # 3. w and the walls
+    Rh = np.zeros((nx, nf))
+    amax = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
+                      mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
+                      a_, b_, c_, d_, x_)
+    # 4. mass
+    Fz = np.zeros((nx, nf))
+    Fx = np.zeros((nx, nz))
+    sc = np.ones((nx, nz))
+    status, lim_count, cap_count = mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc,
+                                               rho_n, info)
+    if status != OK:
+        return status
+    # 5. temperature
+    status, floor_count, floor_energy = energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu,
+                                                      kap, gamT, Fz, Fx, con_bot, con_top,
+                                                      T_n, a_, b_, c_, d_, x_, info)
+    if status != OK:
+        return status
+    status = check_velocity(w_n, info)
+    if status != OK:
+        return status
+    info[INFO_STATUS] = OK
+    info[INFO_AMAX] = amax
+    info[INFO_LIMITER] = lim_count
+    info[INFO_FLOOR_COUNT] = floor_count
+    info[INFO_FLOOR_ENERGY] = floor_energy
+    # 6. step limit for the next step: on the new velocities, closures at n
+    info[INFO_DT_STABLE] = step_limit(rho_n, u_n, w_n, c2, lam, mu, kap, par)
+    wall_totals(S_bot, S_top, con_bot, con_top, par[P_DX], info)
+    info[INFO_CAP] = cap_count
     return OK
 
 

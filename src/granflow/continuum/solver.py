@@ -17,7 +17,11 @@ from ..config import RunConfig
 from ..errors import SolverError
 from . import closures as C
 from .grid import Grid, State
-from .kernels import OK, imex_step, stable_dt
+from .kernels import (
+    INFO_AMAX, INFO_CAP, INFO_CELL, INFO_COLUMN, INFO_DT_STABLE, INFO_FLOOR_COUNT,
+    INFO_FLOOR_ENERGY, INFO_FORCE_BOT, INFO_FORCE_TOP, INFO_FRAC_BOT, INFO_FRAC_TOP,
+    INFO_LIMITER, INFO_SIZE, OK, imex_step, stable_dt,
+)
 from .walls import JenkinsWall, NormalCondition, normal_condition
 
 BodyForce = Callable[[float], tuple[float, float]]
@@ -130,7 +134,7 @@ class ContinuumSolver:
         self._buf = State(np.empty((nx, nz)), np.empty((nx, nz)), np.empty((nx, nz + 1)),
                           np.empty((nx, nz)))
         self.report = StepReport(np.zeros(nx), np.zeros(nx), np.ones(nx), np.ones(nx))
-        self._info = np.zeros(16)
+        self._info = np.zeros(INFO_SIZE)
         self._dt_stable: float | None = None
         self.dt_last = numerics.dt_max * 0.01
         self.amax = 0.0
@@ -182,7 +186,7 @@ class ContinuumSolver:
             self.retries += 1
             if dt <= self.num.dt_min * 1.0000001:
                 info = self._info
-                i, k, cause = int(info[1]), int(info[2]), _CAUSES.get(status, "unknown")
+                i, k, cause = int(info[INFO_COLUMN]), int(info[INFO_CELL]), _CAUSES.get(status, "unknown")
                 bad = _first_bad_cell(state)  # a bad input cell is the real origin
                 if bad is not None:
                     i, k, cause = bad
@@ -198,12 +202,13 @@ class ContinuumSolver:
         state.T, b.T = b.T, state.T
         state.t += dt
         info = self._info
-        self.amax = float(info[3])
-        self._dt_stable = float(info[7])
+        self.amax = float(info[INFO_AMAX])
+        self._dt_stable = float(info[INFO_DT_STABLE])
         r = self.report
-        r.amax, r.limiter, r.floor_count, r.floor_energy = info[3], info[4], info[5], info[6]
-        r.force_bot, r.force_top, r.frac_bot, r.frac_top = info[8], info[9], info[10], info[11]
-        r.cap = info[12]
+        r.amax, r.limiter, r.cap = info[INFO_AMAX], info[INFO_LIMITER], info[INFO_CAP]
+        r.floor_count, r.floor_energy = info[INFO_FLOOR_COUNT], info[INFO_FLOOR_ENERGY]
+        r.force_bot, r.force_top = info[INFO_FORCE_BOT], info[INFO_FORCE_TOP]
+        r.frac_bot, r.frac_top = info[INFO_FRAC_BOT], info[INFO_FRAC_TOP]
         if dt < dt_cap * 0.999999 or dt_cap == math.inf:
             self.dt_last = dt
         self.steps += 1
