@@ -778,42 +778,12 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     return OK
 
 
-@njit(cache=True)
-def stable_dt(rho, u, w, T, par, cfl):
-    """Advective (and, with nx > 1, explicit x-acoustic / x-diffusive) step limit."""
+@njit(cache=True, fastmath=FASTMATH)
+def stable_dt(rho, u, w, T, par):
+    """Stability limit [t0] of a step from (rho, u, w, T): ``step_limit`` with the closures
+    of this state (the limit ``imex_step`` reports for the step after it; used before the
+    first step)."""
     nx, nz = rho.shape
-    dx = par[P_DX]
-    dz = par[P_DZ]
-    dt = 1e300
-    buf = np.empty(8)
-    # faces in near-vacuum (nu < nu_vacuum on both sides) carry no mass worth resolving:
-    # advection there is implicit and the limiter keeps rho >= 0, so they do not set dt
-    rho_v = par[P_NUV] * 4.0 / PI
-    for i in range(nx):
-        for k in range(nz + 1):
-            v = abs(w[i, k])
-            rfa = rho[i, k - 1] if k >= 1 else 0.0
-            rfb = rho[i, k] if k < nz else 0.0
-            if rfa < rho_v and rfb < rho_v:
-                continue
-            if v > 0.0:
-                d = cfl * dz / v
-                if d < dt:
-                    dt = d
-    if nx > 1:
-        for i in range(nx):
-            for k in range(nz):
-                cell_closures(rho[i, k], T[i, k], par, buf)
-                c = math.sqrt(max(buf[2], 0.0))
-                v = abs(u[i, k]) + c
-                if v > 0.0:
-                    d = cfl * dx / v
-                    if d < dt:
-                        dt = d
-                r = rho[i, k]
-                dif = max(buf[3] + 2.0 * buf[4], buf[5])
-                if dif > 0.0 and r > 0.0:
-                    d = 0.4 * r * dx * dx / dif
-                    if d < dt:
-                        dt = d
-    return dt
+    cl = np.empty((nx, nz, 8))
+    closure_fields(rho, T, par, cl)
+    return step_limit(rho, u, w, cl[:, :, 2], cl[:, :, 3], cl[:, :, 4], cl[:, :, 5], par)

@@ -161,7 +161,7 @@ class ContinuumSolver:
         """The step the stability limits allow now (before clipping to an output time)."""
         num = self.num
         if self._dt_stable is None:
-            self._dt_stable = stable_dt(state.rho, state.u, state.w, state.T, self.par, num.cfl)
+            self._dt_stable = stable_dt(state.rho, state.u, state.w, state.T, self.par)
         dt = self._dt_stable
         if self.amax > 0.0:
             dt = min(dt, num.accel_c * math.sqrt(self.grid.dz / self.amax))
