@@ -17,10 +17,10 @@ from granflow.scenarios.runner import run
 
 CASES = {
     "default": [],
-    "K_jam x2 (200)": ["solver.jam_stiffness=200"],
-    "K_jam /2 (50)": ["solver.jam_stiffness=50"],
-    "nu_j 0.80": ["solver.jam_nu=0.80"],
-    "nu_j 0.76 (soft)": ["solver.jam_nu=0.76"],
+    "K_jam x2 (200)": ["material.jam_stiffness=200"],
+    "K_jam /2 (50)": ["material.jam_stiffness=50"],
+    "nu_j 0.80": ["material.jam_nu=0.80"],
+    "nu_j 0.76 (soft)": ["material.jam_nu=0.76"],
     "nu_max 0.81": ["solver.nu_max=0.81"],
     "nu_vacuum 1e-4": ["material.nu_vacuum=1e-4"],
     "T_floor 1e-6": ["solver.T_floor=1e-6"],

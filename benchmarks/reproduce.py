@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 
 CONTINUUM_CASES = [[], ["grid.nz=81"], ["grid.nz=321"], ["material.e0=0.6"], ["material.e0=0.8"],
-                   ["material.e0=0.9"], ["solver.jam_stiffness=10"], ["solver.jam_stiffness=1000"],
+                   ["material.e0=0.9"], ["material.jam_stiffness=10"], ["material.jam_stiffness=1000"],
                    ["wall.e_w=0.9"], ["material.l0=100"], ["material.e_exponent=0"]]
 DEM_CASES = {"restitution-0.7": ["dem.restitution=0.7", "dem.wall_restitution=0.7"],
              "frictionless": ["dem.friction=0.0", "dem.wall_friction=0.0"]}

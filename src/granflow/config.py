@@ -52,7 +52,7 @@ class Cell(_Section):
 
 
 class Material(_Section):
-    """Collisional closures of the kinetic theory (SPEC §3)."""
+    """Collisional closures of the kinetic theory and the jammed-state pressure (SPEC §3)."""
 
     e0: float = q(0.7, "1", "restitution coefficient at T >= T0", gt=0.0, le=1.0)
     T0: float = q(1.0, "g*D", "temperature above which e = e0", gt=0.0, le=1e6)
@@ -61,6 +61,8 @@ class Material(_Section):
     nu_vacuum: float = q(1e-3, "1", "vacuum cutoff of the pressure, p *= nu^2/(nu_v^2+nu^2)", gt=0.0, le=0.1)
     nu_f: float = q(0.69, "1", "freezing volume fraction of the Torquato g(nu)", gt=0.1, lt=0.9)
     nu_c: float = q(0.82, "1", "random close packing of the Torquato g(nu)", gt=0.1, lt=0.9069)
+    jam_nu: float = q(0.78, "1", "onset nu_j of the jammed-state pressure", gt=0.1, lt=0.9)
+    jam_stiffness: float = q(100.0, "m*g/D", "K of p_jam = K (nu-nu_j)^2/(nu_c-nu)", ge=0.0, le=1e8)
 
     @property
     def nu0(self) -> float:
@@ -80,22 +82,20 @@ class Wall(_Section):
 
 
 class Grid(_Section):
-    """The continuum grid: nx columns (periodic), nz nodes wall to wall."""
+    """The continuum grid: nx columns (periodic), nz cells wall to wall."""
 
     nx: int = q(5, "1", "columns in x (periodic)", ge=1, le=4096)
-    nz: int = q(161, "1", "nodes in z, wall to wall", ge=9, le=20001)
+    nz: int = q(161, "1", "cells in z, wall to wall", ge=9, le=20001)
 
 
 class Solver(_Section):
-    """Time stepping and the dense-limit treatment (SPEC §3, §5)."""
+    """Time stepping and its safety measures: the dense cap nu_max, the T floor (SPEC §3, §5)."""
 
     cfl: float = q(0.4, "1", "acoustic/advective Courant number", gt=0.0, le=1.0)
     accel_c: float = q(0.25, "1", "c in dt <= c sqrt(dz/|a|max)", gt=0.0, le=2.0)
     dt_min: float = q(1e-9, "s", "smallest time step before the run stops", gt=0.0, le=1.0)
     dt_max: float = q(2e-4, "s", "largest time step", gt=0.0, le=1.0)
     nu_max: float = q(0.815, "1", "safety cap: mass fluxes keep nu below this (< nu_c)", gt=0.1, lt=0.9)
-    jam_nu: float = q(0.78, "1", "onset nu_j of the jammed-state pressure", gt=0.1, lt=0.9)
-    jam_stiffness: float = q(100.0, "m*g/D", "K of p_jam = K (nu-nu_j)^2/(nu_c-nu)", ge=0.0, le=1e8)
     T_floor: float = q(1e-8, "g*D", "temperature floor (energy added is reported)", gt=0.0, le=1.0)
     checkpoint_seconds: float = q(60.0, "s (wall)", "checkpoint interval", gt=0.0, le=1e6)
 

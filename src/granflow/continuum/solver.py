@@ -13,7 +13,6 @@ from typing import Callable
 
 import numpy as np
 
-from ..config import RunConfig
 from ..errors import SolverError
 from . import closures as C
 from .grid import Grid, State
@@ -22,7 +21,7 @@ from .kernels import (
     INFO_FLOOR_ENERGY, INFO_FORCE_BOT, INFO_FORCE_TOP, INFO_FRAC_BOT, INFO_FRAC_TOP,
     INFO_LIMITER, INFO_SIZE, OK, imex_step, stable_dt,
 )
-from .walls import JenkinsWall, NormalCondition, normal_condition
+from .walls import JenkinsWall, NormalCondition
 
 BodyForce = Callable[[float], tuple[float, float]]
 
@@ -140,21 +139,6 @@ class ContinuumSolver:
         self.amax = 0.0
         self.steps = 0
         self.retries = 0
-
-    @classmethod
-    def from_config(cls, cfg: RunConfig) -> "ContinuumSolver":
-        """Solver for a resolved config (units converted to internal ones)."""
-        t0 = cfg.cell.t0
-        grid = Grid(cfg.grid.nx, cfg.grid.nz, cfg.cell.width, cfg.cell.height)
-        s = cfg.solver
-        model = Model(e0=cfg.material.e0, T0=cfg.material.T0, e_exponent=cfg.material.e_exponent,
-                      nu0=cfg.material.nu0, nu_vacuum=cfg.material.nu_vacuum, nu_f=cfg.material.nu_f, nu_c=cfg.material.nu_c,
-                      nu_jam=s.jam_nu, K_jam=s.jam_stiffness,
-                      wall=JenkinsWall(cfg.wall.e_w, cfg.wall.mu_w, cfg.wall.energy_constant))
-        num = Numerics(cfl=s.cfl, accel_c=s.accel_c, dt_min=s.dt_min / t0, dt_max=s.dt_max / t0,
-                       T_floor=s.T_floor, nu_max=s.nu_max)
-        bc = normal_condition(cfg.bc)
-        return cls(grid, model, num, bc, bc)
 
     # ------------------------------------------------------------------ stepping
     def next_dt(self, state: State) -> float:

@@ -24,6 +24,7 @@ from ..continuum.solver import ContinuumSolver, StepReport
 from ..atomic import atomic_write
 from ..atomic import write_netcdf as write_run  # noqa: F401 - the run's NetCDF writer
 from ..errors import GranflowError, SolverError
+from .builder import build_solver
 from .setups import Setup, make_setup, output_times
 
 Progress = Callable[[float, float], None]  # (simulated seconds done, total)
@@ -158,7 +159,7 @@ def _load_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Rec
 
 def prepare(cfg: RunConfig) -> tuple[ContinuumSolver, Setup]:
     """Build (and so validate) the solver and the scenario set-up of ``cfg``."""
-    solver = ContinuumSolver.from_config(cfg)
+    solver = build_solver(cfg)
     return solver, make_setup(cfg, solver.grid)
 
 
