@@ -208,6 +208,21 @@ class ContinuumSolver:
         if abs(state.t - t_end) < 1e-9:
             state.t = t_end
 
+    # ------------------------------------------------------------------ resumable state
+    def controller_state(self) -> np.ndarray:
+        """The step-size controller's state, float64 [dt_last [t0], amax [g], steps,
+        retries, dt_stable [t0] (NaN before the first step)]: with the fields, what a
+        resumed run needs to take exactly the steps of an uninterrupted one."""
+        return np.array([self.dt_last, self.amax, self.steps, self.retries,
+                         np.nan if self._dt_stable is None else self._dt_stable])
+
+    def restore_controller_state(self, sv: np.ndarray) -> None:
+        """Set the controller from ``controller_state()`` output (the stability limit of
+        the next step is taken as saved, not recomputed; without it, recomputed)."""
+        self.dt_last, self.amax = float(sv[0]), float(sv[1])
+        self.steps, self.retries = int(sv[2]), int(sv[3])
+        self._dt_stable = float(sv[4]) if sv.size > 4 and np.isfinite(sv[4]) else None
+
     # ------------------------------------------------------------------ diagnostics
     def mass(self, state: State) -> float:
         """Total mass per unit depth [m] (sum over the whole domain)."""

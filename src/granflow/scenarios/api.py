@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..config import RunConfig, load_config
-from ..progress import progress_bar
+from .observers import ProgressBar
 from .runner import prepare, run, write_run
 
 
@@ -41,8 +41,8 @@ def run_to_file(preset_or_config: str, bc: str | None = None, overrides: list[st
     check_writable(out)
     ckpt = out.with_name(out.name + ".ckpt.npz")
     prepared = prepare(cfg)  # validates before any output or progress bar appears
-    with progress_bar(f"{cfg.scenario} bc={cfg.bc}", unit="s simulated", enabled=progress) as bar:
-        ds, _ = run(cfg, progress=bar, checkpoint=ckpt, resume=resume, prepared=prepared)
+    bar = ProgressBar(f"{cfg.scenario} bc={cfg.bc}", enabled=progress)
+    ds, _ = run(cfg, checkpoint=ckpt, resume=resume, prepared=prepared, observers=[bar])
     write_run(ds, out)
     if ckpt.exists():
         ckpt.unlink()

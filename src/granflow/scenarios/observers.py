@@ -1,0 +1,277 @@
+"""Observers of a continuum run: what happens around the stepping (py-pde's trackers).
+
+``scenarios.runner.run`` advances the solver frame by frame and calls every observer in a
+list, in list order, through one small protocol (``Observer``):
+
+- ``start(run)`` once before stepping; an observer may move ``run.frame`` on (the
+  checkpoint does, when it resumes);
+- ``step(state, dt, report)`` after every accepted solver step [dt in t0];
+- ``handle(state, frame)`` when output frame ``frame`` (index into ``run.times``) is
+  reached; frame 0 is the initial state and is skipped on resume;
+- ``finish(state, error)`` once at the end, also when the run fails (``error`` is then the
+  exception, else None).
+
+Observers here: ``Recorder`` (the output frames), ``Checkpoint`` (periodic checkpoint and
+resume), ``ProgressBar`` (a rich bar via ``granflow.progress.progress_bar``) and
+``ProgressCallback`` (calls ``update(done_s, total_s)``). An observer that saves another's
+state (the checkpoint saves the recorder) goes after it in the list.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import time
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Protocol
+
+import numpy as np
+
+from ..atomic import atomic_write
+from ..continuum.grid import State
+from ..continuum.solver import ContinuumSolver, StepReport
+from ..errors import GranflowError, SolverError
+from ..progress import progress_bar
+from .setups import Setup
+
+
+@dataclass
+class RunContext:
+    """What observers see of a run: solver, set-up, output times [t0], the state being
+    advanced, ``t0`` [s] (the time unit) and ``frame``, the next frame to compute."""
+
+    solver: ContinuumSolver
+    setup: Setup
+    times: np.ndarray
+    state: State
+    t0: float
+    frame: int = 0
+
+
+class Observer(Protocol):
+    """The protocol ``run`` calls (see the module docstring for when)."""
+
+    def start(self, run: RunContext) -> None: ...
+
+    def step(self, state: State, dt: float, report: StepReport) -> None: ...
+
+    def handle(self, state: State, frame: int) -> None: ...
+
+    def finish(self, state: State, error: BaseException | None) -> None: ...
+
+
+class BaseObserver:
+    """No-op implementation of every hook of ``Observer``; subclasses override some."""
+
+    def start(self, run: RunContext) -> None:
+        pass
+
+    def step(self, state: State, dt: float, report: StepReport) -> None:
+        pass
+
+    def handle(self, state: State, frame: int) -> None:
+        pass
+
+    def finish(self, state: State, error: BaseException | None) -> None:
+        pass
+
+
+_SERIES = ("force_bottom", "force_top", "contact_bottom", "contact_top", "g_eff", "mass", "z_cm",
+           "mass_above", "limiter", "cap", "floor_energy")
+
+
+class Recorder(BaseObserver):
+    """Frame records: horizontally averaged profiles and wall series, interval-averaged
+    wall forces (impulse over the frame interval / interval)."""
+
+    def __init__(self, solver: ContinuumSolver, setup: Setup, n_frames: int):
+        g = solver.grid
+        self.solver, self.setup = solver, setup
+        self.nu = np.zeros((n_frames, g.nz))
+        self.w = np.zeros((n_frames, g.nz))
+        self.T = np.zeros((n_frames, g.nz))
+        self.series = {k: np.zeros(n_frames) for k in _SERIES}
+        self.n = 0
+        self._acc = np.zeros(8)  # impulse bottom, top, contact b, contact t, time, limiter, g_eff, cap
+        self._floor = 0.0
+        self.mass0 = solver.mass(setup.initial)
+
+    def step(self, state: State, dt: float, r: StepReport) -> None:
+        a = self._acc
+        a[0] += r.force_bot * dt
+        a[1] += r.force_top * dt
+        a[2] += r.frac_bot * dt
+        a[3] += r.frac_top * dt
+        a[4] += dt
+        a[5] += r.limiter
+        a[7] += r.cap
+        a[6] += self.setup.body_force(state.t)[1] * dt  # the step used g_eff(t_new)
+        self._floor += r.floor_energy
+
+    on_step = step  # the solver's on_step signature
+
+    def handle(self, state: State, frame: int) -> None:
+        self.record(state)
+
+    def record(self, state: State) -> None:
+        """Append one frame of ``state`` (frame index ``self.n``)."""
+        s, g, j = self.solver, self.solver.grid, self.n
+        rho = state.rho.mean(axis=0)
+        self.nu[j] = math.pi / 4.0 * rho
+        mflux_c = 0.5 * (state.rho[:, :] * (state.w[:, 1:] + state.w[:, :-1]))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            wc = np.where(rho > 1e-12, mflux_c.mean(axis=0) / np.maximum(rho, 1e-300), 0.0)
+            Tm = np.where(rho > 1e-12, (state.rho * state.T).mean(axis=0) / np.maximum(rho, 1e-300),
+                          state.T.mean(axis=0))
+        self.w[j] = wc
+        self.T[j] = Tm
+        M = s.mass(state)
+        a = self._acc
+        ser = self.series
+        if a[4] > 0:
+            ser["force_bottom"][j] = a[0] / a[4] / M
+            ser["force_top"][j] = a[1] / a[4] / M
+            ser["contact_bottom"][j] = a[2] / a[4]
+            ser["contact_top"][j] = a[3] / a[4]
+            ser["g_eff"][j] = a[6] / a[4]
+        else:  # first frame: instantaneous values of the last step
+            r = s.report
+            ser["force_bottom"][j] = r.S_bot.sum() * g.dx / M
+            ser["force_top"][j] = r.S_top.sum() * g.dx / M
+            ser["contact_bottom"][j] = r.contact_bot.mean()
+            ser["contact_top"][j] = r.contact_top.mean()
+            ser["g_eff"][j] = self.setup.body_force(state.t)[1]
+        ser["limiter"][j] = a[5]
+        ser["cap"][j] = a[7]
+        ser["floor_energy"][j] = self._floor
+        ser["mass"][j] = M / self.mass0
+        ser["z_cm"][j] = s.centre_of_mass(state)
+        if self.setup.flux_face is not None:
+            ser["mass_above"][j] = state.rho[:, self.setup.flux_face:].sum() * g.cell_area
+        a[:] = 0.0
+        self.n += 1
+
+    # checkpoint support
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The recorder's state as named arrays (for a checkpoint)."""
+        d = {"rec_nu": self.nu, "rec_w": self.w, "rec_T": self.T, "rec_acc": self._acc,
+             "rec_floor": np.array([self._floor]), "rec_n": np.array([self.n])}
+        d.update({f"ser_{k}": v for k, v in self.series.items()})
+        return d
+
+    def restore(self, d) -> None:
+        """Inverse of ``arrays``."""
+        self.nu[:] = d["rec_nu"]
+        self.w[:] = d["rec_w"]
+        self.T[:] = d["rec_T"]
+        self._acc[:] = d["rec_acc"]
+        self._floor = float(d["rec_floor"][0])
+        self.n = int(d["rec_n"][0])
+        for k in self.series:
+            self.series[k][:] = d[f"ser_{k}"]
+
+
+def save_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Recorder,
+                    frame: int, config_key: str = "") -> None:
+    """Write the fields, the solver's controller state, the recorder and ``frame`` (the
+    next frame to compute) to ``path`` (.npz, atomically)."""
+    def put(tmp: Path) -> None:  # to a file object: savez would append .npz to a name
+        with open(tmp, "wb") as fh:
+            np.savez(fh, rho=state.rho, u=state.u, w=state.w, T=state.T, t=np.array([state.t]),
+                     solver=solver.controller_state(),
+                     frame=np.array([frame]), config=np.array(config_key), **rec.arrays())
+
+    atomic_write(path, put)  # no half-written checkpoint left behind (e.g. disk full)
+
+
+def load_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Recorder,
+                    config_key: str = "") -> int:
+    """Restore state, solver and recorder from ``path``; returns the next frame to compute.
+    A checkpoint of another config, or an unreadable one, is a one-line GranflowError."""
+    try:
+        d = np.load(path)
+        if "config" in d.files and config_key and str(d["config"]) != config_key:
+            raise GranflowError(f"checkpoint '{path}' was written by a different configuration; "
+                                "delete it or run without --resume")
+        state.rho, state.u, state.w, state.T = (d["rho"].copy(), d["u"].copy(), d["w"].copy(),
+                                                d["T"].copy())
+        state.t = float(d["t"][0])
+        # the stability limit of the next step as the uninterrupted run has it (not recomputed)
+        solver.restore_controller_state(d["solver"])
+        rec.restore(d)
+        return int(d["frame"][0])
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise GranflowError(f"checkpoint '{path}' is unreadable ({exc}); delete it to start afresh") from None
+
+
+class Checkpoint(BaseObserver):
+    """Checkpoint to ``path`` every ``interval`` seconds of wall time (after a frame) and
+    when the solver fails; with ``resume`` and an existing file, ``start`` continues from it.
+
+    ``config_key`` identifies the config a checkpoint belongs to (a mismatch refuses to
+    resume). The checkpoint holds ``recorder``'s state, so it goes after it in the list.
+    The file is left in place at the end (the caller removes it once the output is written).
+    """
+
+    def __init__(self, path: Path, recorder: Recorder, interval: float, config_key: str = "",
+                 resume: bool = False):
+        self.path, self.recorder, self.interval = Path(path), recorder, interval
+        self.config_key, self.resume = config_key, resume
+        self._run: RunContext | None = None
+        self._last = 0.0
+
+    def start(self, run: RunContext) -> None:
+        self._run = run
+        if self.resume and self.path.exists():
+            run.frame = load_checkpoint(self.path, run.state, run.solver, self.recorder,
+                                        self.config_key)
+        self._last = time.monotonic()
+
+    def handle(self, state: State, frame: int) -> None:
+        if frame > 0 and time.monotonic() - self._last > self.interval:
+            self._save(state, frame + 1)
+            self._last = time.monotonic()
+
+    def finish(self, state: State, error: BaseException | None) -> None:
+        if isinstance(error, SolverError):  # the last good state, to look at or resume
+            self._save(state, self.recorder.n)
+
+    def _save(self, state: State, frame: int) -> None:
+        save_checkpoint(self.path, state, self._run.solver, self.recorder, frame, self.config_key)
+
+
+class ProgressCallback(BaseObserver):
+    """Calls ``update(done, total)`` [simulated seconds] after every computed frame."""
+
+    def __init__(self, update: Callable[[float, float], None]):
+        self.update = update
+        self._run: RunContext | None = None
+
+    def start(self, run: RunContext) -> None:
+        self._run = run
+
+    def handle(self, state: State, frame: int) -> None:
+        if frame > 0:
+            r = self._run
+            t_start = r.setup.t_start
+            self.update((r.times[frame] - t_start) * r.t0, (r.setup.t_end - t_start) * r.t0)
+
+
+class ProgressBar(ProgressCallback):
+    """A rich progress bar of simulated seconds (``granflow.progress.progress_bar``),
+    drawn from ``start`` to ``finish``; nothing when not ``enabled``."""
+
+    def __init__(self, description: str, enabled: bool = True):
+        super().__init__(lambda done, total: None)
+        self.description, self.enabled = description, enabled
+        self._stack = contextlib.ExitStack()
+
+    def start(self, run: RunContext) -> None:
+        super().start(run)
+        self.update = self._stack.enter_context(
+            progress_bar(self.description, unit="s simulated", enabled=self.enabled))
+
+    def finish(self, state: State, error: BaseException | None) -> None:
+        self._stack.close()
