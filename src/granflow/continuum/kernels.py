@@ -151,8 +151,12 @@ INFO_CAP = 12          # dense-cap activations (cells)
 INFO_SIZE = 13
 
 
+# The phase functions are inlined into imex_step by numba (inline="always"): compiled as
+# separate calls the step is about 8 % slower (their array arguments may alias, so LLVM
+# keeps reloads). Each can still be called on its own (tests, diagnostics).
+
 # ------------------------------------------------------------------------- 1. closures
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def closure_fields(rho, T, par, cl):
     """Closures at every cell from (rho [m/sigma^2], T [g sigma]) into cl (nx, nz, 8).
 
@@ -175,7 +179,7 @@ def closure_fields(rho, T, par, cl):
                 cl[i, k, q] = buf[q]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c):
     """Velocity gradients of step n [1/t0] and corner viscosities [m/t0].
 
@@ -207,7 +211,7 @@ def velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c):
 
 
 # ------------------------------------------------------------------------- 2. u momentum
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                u_n, a_, b_, c_, d_, x_):
     """x-momentum: u^n [sqrt(g sigma)] -> u_n over dt [t0] under body force gx [g].
@@ -281,7 +285,7 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
 
 
 # ------------------------------------------------------------------------- 3. w momentum
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
                     S_bot, S_top, con_bot, con_top):
     """The normal-velocity wall condition of column i: solve the w system (rows 0..nz,
@@ -343,7 +347,7 @@ def wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
         con_top[i] = 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
                a_, b_, c_, d_, x_):
@@ -445,7 +449,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
 
 
 # ------------------------------------------------------------------------- 4. mass
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
     """Mass: rho [m/sigma^2] -> rho_n over dt [t0] with the new velocities.
 
@@ -507,7 +511,7 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
 
 
 # ------------------------------------------------------------------------- 5. temperature
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                   con_bot, con_top, T_n, a_, b_, c_, d_, x_, info):
     """Granular temperature: T [g sigma] -> T_n over dt [t0].
@@ -622,7 +626,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     return OK, floor_count, floor_energy
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def check_velocity(w_n, info):
     """NOT_FINITE (with i, k in info) if a z-face velocity is NaN or above 1e12
     [sqrt(g sigma)], else OK."""
@@ -639,7 +643,7 @@ def check_velocity(w_n, info):
 
 
 # ------------------------------------------------------------------------- 6. time step
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def step_limit(rho, u, w, c2, lam, mu, kap, par):
     """Stability limit of the next step [t0]: advective CFL on the z-faces with mass
     (nu >= nu_vacuum on either side), and with nx > 1 the explicit x-acoustic (|u| + c)
@@ -682,7 +686,7 @@ def step_limit(rho, u, w, c2, lam, mu, kap, par):
     return dtn
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def wall_totals(S_bot, S_top, con_bot, con_top, dx, info):
     """Total wall forces sum(S dx) [m g] and contact fractions [1] into info."""
     nx = S_bot.shape[0]
