@@ -13,12 +13,15 @@ from typing import Callable
 
 import numpy as np
 
-from ..config import RunConfig
 from ..errors import SolverError
 from . import closures as C
 from .grid import Grid, State
-from .kernels import OK, imex_step, stable_dt
-from .walls import JenkinsWall, NormalCondition, normal_condition
+from .kernels import (
+    INFO_AMAX, INFO_CAP, INFO_CELL, INFO_COLUMN, INFO_DT_STABLE, INFO_FLOOR_COUNT,
+    INFO_FLOOR_ENERGY, INFO_FORCE_BOT, INFO_FORCE_TOP, INFO_FRAC_BOT, INFO_FRAC_TOP,
+    INFO_LIMITER, INFO_SIZE, OK, imex_step, stable_dt,
+)
+from .walls import JenkinsWall, NormalCondition
 
 BodyForce = Callable[[float], tuple[float, float]]
 
@@ -130,34 +133,19 @@ class ContinuumSolver:
         self._buf = State(np.empty((nx, nz)), np.empty((nx, nz)), np.empty((nx, nz + 1)),
                           np.empty((nx, nz)))
         self.report = StepReport(np.zeros(nx), np.zeros(nx), np.ones(nx), np.ones(nx))
-        self._info = np.zeros(16)
+        self._info = np.zeros(INFO_SIZE)
         self._dt_stable: float | None = None
         self.dt_last = numerics.dt_max * 0.01
         self.amax = 0.0
         self.steps = 0
         self.retries = 0
 
-    @classmethod
-    def from_config(cls, cfg: RunConfig) -> "ContinuumSolver":
-        """Solver for a resolved config (units converted to internal ones)."""
-        t0 = cfg.cell.t0
-        grid = Grid(cfg.grid.nx, cfg.grid.nz, cfg.cell.width, cfg.cell.height)
-        s = cfg.solver
-        model = Model(e0=cfg.material.e0, T0=cfg.material.T0, e_exponent=cfg.material.e_exponent,
-                      nu0=cfg.material.nu0, nu_vacuum=cfg.material.nu_vacuum, nu_f=cfg.material.nu_f, nu_c=cfg.material.nu_c,
-                      nu_jam=s.jam_nu, K_jam=s.jam_stiffness,
-                      wall=JenkinsWall(cfg.wall.e_w, cfg.wall.mu_w, cfg.wall.energy_constant))
-        num = Numerics(cfl=s.cfl, accel_c=s.accel_c, dt_min=s.dt_min / t0, dt_max=s.dt_max / t0,
-                       T_floor=s.T_floor, nu_max=s.nu_max)
-        bc = normal_condition(cfg.bc)
-        return cls(grid, model, num, bc, bc)
-
     # ------------------------------------------------------------------ stepping
     def next_dt(self, state: State) -> float:
         """The step the stability limits allow now (before clipping to an output time)."""
         num = self.num
         if self._dt_stable is None:
-            self._dt_stable = stable_dt(state.rho, state.u, state.w, state.T, self.par, num.cfl)
+            self._dt_stable = stable_dt(state.rho, state.u, state.w, state.T, self.par)
         dt = self._dt_stable
         if self.amax > 0.0:
             dt = min(dt, num.accel_c * math.sqrt(self.grid.dz / self.amax))
@@ -182,7 +170,7 @@ class ContinuumSolver:
             self.retries += 1
             if dt <= self.num.dt_min * 1.0000001:
                 info = self._info
-                i, k, cause = int(info[1]), int(info[2]), _CAUSES.get(status, "unknown")
+                i, k, cause = int(info[INFO_COLUMN]), int(info[INFO_CELL]), _CAUSES.get(status, "unknown")
                 bad = _first_bad_cell(state)  # a bad input cell is the real origin
                 if bad is not None:
                     i, k, cause = bad
@@ -198,12 +186,13 @@ class ContinuumSolver:
         state.T, b.T = b.T, state.T
         state.t += dt
         info = self._info
-        self.amax = float(info[3])
-        self._dt_stable = float(info[7])
+        self.amax = float(info[INFO_AMAX])
+        self._dt_stable = float(info[INFO_DT_STABLE])
         r = self.report
-        r.amax, r.limiter, r.floor_count, r.floor_energy = info[3], info[4], info[5], info[6]
-        r.force_bot, r.force_top, r.frac_bot, r.frac_top = info[8], info[9], info[10], info[11]
-        r.cap = info[12]
+        r.amax, r.limiter, r.cap = info[INFO_AMAX], info[INFO_LIMITER], info[INFO_CAP]
+        r.floor_count, r.floor_energy = info[INFO_FLOOR_COUNT], info[INFO_FLOOR_ENERGY]
+        r.force_bot, r.force_top = info[INFO_FORCE_BOT], info[INFO_FORCE_TOP]
+        r.frac_bot, r.frac_top = info[INFO_FRAC_BOT], info[INFO_FRAC_TOP]
         if dt < dt_cap * 0.999999 or dt_cap == math.inf:
             self.dt_last = dt
         self.steps += 1
@@ -218,6 +207,21 @@ class ContinuumSolver:
                 on_step(state, dt, self.report)
         if abs(state.t - t_end) < 1e-9:
             state.t = t_end
+
+    # ------------------------------------------------------------------ resumable state
+    def controller_state(self) -> np.ndarray:
+        """The step-size controller's state, float64 [dt_last [t0], amax [g], steps,
+        retries, dt_stable [t0] (NaN before the first step)]: with the fields, what a
+        resumed run needs to take exactly the steps of an uninterrupted one."""
+        return np.array([self.dt_last, self.amax, self.steps, self.retries,
+                         np.nan if self._dt_stable is None else self._dt_stable])
+
+    def restore_controller_state(self, sv: np.ndarray) -> None:
+        """Set the controller from ``controller_state()`` output (the stability limit of
+        the next step is taken as saved, not recomputed; without it, recomputed)."""
+        self.dt_last, self.amax = float(sv[0]), float(sv[1])
+        self.steps, self.retries = int(sv[2]), int(sv[3])
+        self._dt_stable = float(sv[4]) if sv.size > 4 and np.isfinite(sv[4]) else None
 
     # ------------------------------------------------------------------ diagnostics
     def mass(self, state: State) -> float:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..atomic import probe_writable, write_netcdf
 from ..config import RunConfig, load_config
-from ..progress import progress_bar
+from .observers import ProgressBar
 from .runner import prepare, run
 
 
@@ -37,8 +37,8 @@ def run_to_file(preset_or_config: str, bc: str | None = None, overrides: list[st
     check_writable(out)
     ckpt = out.with_name(out.name + ".ckpt.npz")
     prepared = prepare(cfg)  # validates before any output or progress bar appears
-    with progress_bar(f"{cfg.scenario} bc={cfg.bc}", unit="s simulated", enabled=progress) as bar:
-        ds, _ = run(cfg, progress=bar, checkpoint=ckpt, resume=resume, prepared=prepared)
+    bar = ProgressBar(f"{cfg.scenario} bc={cfg.bc}", enabled=progress)
+    ds, _ = run(cfg, checkpoint=ckpt, resume=resume, prepared=prepared, observers=[bar])
     write_netcdf(ds, out)
     if ckpt.exists():
         ckpt.unlink()
