@@ -30,7 +30,7 @@ from scipy.spatial import cKDTree
 
 
 @dataclass(frozen=True)
-class Grid:
+class PixelGrid:
     """Pixel grid: pixel (i, j) has centre (x0 + (j+0.5) h, z0 + (i+0.5) h); row i is z."""
 
     x0: float
@@ -40,7 +40,7 @@ class Grid:
     nz: int
 
     @classmethod
-    def covering(cls, width: float, height: float, h: float, x0: float = 0.0, z0: float = 0.0) -> "Grid":
+    def covering(cls, width: float, height: float, h: float, x0: float = 0.0, z0: float = 0.0) -> "PixelGrid":
         """The smallest grid of pixel size ``h`` covering [x0, x0+width] x [z0, z0+height]."""
         return cls(x0, z0, h, int(math.ceil(width / h - 1e-9)), int(math.ceil(height / h - 1e-9)))
 
@@ -65,6 +65,16 @@ def close_pairs(points: np.ndarray, diameter: float) -> np.ndarray:
     return pairs.astype(np.int64)
 
 
+@numba.njit(cache=True, inline="always")
+def _pixel_box(xlo, xhi, zlo, zhi, x0, z0, h, nx, nz):
+    """Pixel index ranges (j0, j1, i0, i1), clipped to the image, that cover [xlo, xhi] x [zlo, zhi]."""
+    j0 = max(0, int(math.floor((xlo - x0) / h)))
+    j1 = min(nx - 1, int(math.floor((xhi - x0) / h)))
+    i0 = max(0, int(math.floor((zlo - z0) / h)))
+    i1 = min(nz - 1, int(math.floor((zhi - z0) / h)))
+    return j0, j1, i0, i1
+
+
 @numba.njit(cache=True)
 def _raster_kernel(px, pz, pairs, radius, x0, z0, h, nx, nz, xmin, xmax, zmin, zmax,
                    label, best):
@@ -80,10 +90,8 @@ def _raster_kernel(px, pz, pairs, radius, x0, z0, h, nx, nz, xmin, xmax, zmin, z
             label[i, j] = -1
             best[i, j] = np.inf
     for k in range(n):
-        j0 = max(0, int(math.floor((px[k] - radius - x0) / h)))
-        j1 = min(nx - 1, int(math.floor((px[k] + radius - x0) / h)))
-        i0 = max(0, int(math.floor((pz[k] - radius - z0) / h)))
-        i1 = min(nz - 1, int(math.floor((pz[k] + radius - z0) / h)))
+        j0, j1, i0, i1 = _pixel_box(px[k] - radius, px[k] + radius, pz[k] - radius, pz[k] + radius,
+                                    x0, z0, h, nx, nz)
         for i in range(i0, i1 + 1):
             zc = z0 + (i + 0.5) * h
             for j in range(j0, j1 + 1):
@@ -96,10 +104,8 @@ def _raster_kernel(px, pz, pairs, radius, x0, z0, h, nx, nz, xmin, xmax, zmin, z
         ax, az = px[a], pz[a]
         dx, dz = px[b] - ax, pz[b] - az
         L2 = dx * dx + dz * dz
-        j0 = max(0, int(math.floor((min(ax, px[b]) - radius - x0) / h)))
-        j1 = min(nx - 1, int(math.floor((max(ax, px[b]) + radius - x0) / h)))
-        i0 = max(0, int(math.floor((min(az, pz[b]) - radius - z0) / h)))
-        i1 = min(nz - 1, int(math.floor((max(az, pz[b]) + radius - z0) / h)))
+        j0, j1, i0, i1 = _pixel_box(min(ax, px[b]) - radius, max(ax, px[b]) + radius,
+                                    min(az, pz[b]) - radius, max(az, pz[b]) + radius, x0, z0, h, nx, nz)
         for i in range(i0, i1 + 1):
             zc = z0 + (i + 0.5) * h
             for j in range(j0, j1 + 1):
@@ -116,10 +122,8 @@ def _raster_kernel(px, pz, pairs, radius, x0, z0, h, nx, nz, xmin, xmax, zmin, z
     #    than 2D, hence within sqrt(D^2 + (D/2)^2) of a centre: paint that far.
     reach = math.sqrt(4.0 * r2 + r2) * (1.0 + 1e-9)
     for k in range(n):
-        j0 = max(0, int(math.floor((px[k] - reach - x0) / h)))
-        j1 = min(nx - 1, int(math.floor((px[k] + reach - x0) / h)))
-        i0 = max(0, int(math.floor((pz[k] - reach - z0) / h)))
-        i1 = min(nz - 1, int(math.floor((pz[k] + reach - z0) / h)))
+        j0, j1, i0, i1 = _pixel_box(px[k] - reach, px[k] + reach, pz[k] - reach, pz[k] + reach,
+                                    x0, z0, h, nx, nz)
         for i in range(i0, i1 + 1):
             zc = z0 + (i + 0.5) * h
             if zc < zmin or zc > zmax:
@@ -154,7 +158,7 @@ def _fill_kernel(label, value, out):
             out[i, j] = value[lab] if lab >= 0 else 0.0
 
 
-def raster_frame(points: np.ndarray, diameter: float, grid: Grid,
+def raster_frame(points: np.ndarray, diameter: float, grid: PixelGrid,
                  container: tuple[float, float, float, float],
                  pairs: np.ndarray | None = None, scratch: dict | None = None):
     """Rasterised modified Voronoi field of one frame.
