@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from granflow.fields import Grid, close_pairs, masked_average, raster_frame
+from granflow.fields import PixelGrid, close_pairs, masked_average, raster_frame
 from granflow.fields.average import horizontal_average, kernel_size
 from granflow.fields.camera import Calibration, match_error, render_frames, track_frames
 from granflow.fields.synthetic import freefall_tracks, hex_packing
@@ -18,7 +18,7 @@ D = 3.175
 
 def frames_per_second(n_frames: int = 500, n: int = 117, ppd: int = 20) -> float:
     W, H = 17.5 * D, 20 * D
-    grid = Grid.covering(W, H, D / ppd)
+    grid = PixelGrid.covering(W, H, D / ppd)
     size = kernel_size(2 * D, grid.h)
     rng = np.random.default_rng(0)
     base = hex_packing(n, D, W, jitter=0.05 * D)

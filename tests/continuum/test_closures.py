@@ -6,13 +6,13 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from granflow.continuum import closures as C
-from granflow.continuum.grid import Grid
+from granflow.continuum.grid import StaggeredGrid
 from granflow.continuum.solver import Model, Numerics, pack_params
 
 
 @pytest.fixture(scope="module")
 def par():
-    return pack_params(Grid(1, 10, 1.0, 1.0), Model(), Numerics())
+    return pack_params(StaggeredGrid(1, 10, 1.0, 1.0), Model(), Numerics())
 
 
 def test_torquato_is_continuous_at_freezing():

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from granflow.continuum.grid import Grid, State
+from granflow.continuum.grid import StaggeredGrid, State
 from granflow.continuum.solver import ContinuumSolver, Model, Numerics
 from granflow.continuum.walls import JenkinsWall, NoPenetrationWall
 
@@ -12,7 +12,7 @@ from granflow.continuum.walls import JenkinsWall, NoPenetrationWall
 def standing_wave(nz, t_end=1.0, dt=2e-4, gz=-0.3):
     """A dense elastic gas (nu = 0.3) in gravity with a finite-amplitude standing wave.
     The time step is fixed and equal on all grids, so grid differences are spatial."""
-    g = Grid(1, nz, 17.5, 10.0)
+    g = StaggeredGrid(1, nz, 17.5, 10.0)
     s = ContinuumSolver(g, Model(e0=1.0, wall=JenkinsWall(e_w=1.0)), Numerics(dt_max=dt),
                         NoPenetrationWall(), NoPenetrationWall())
     z, zf = g.z_cells, g.z_faces

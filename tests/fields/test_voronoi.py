@@ -4,14 +4,14 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from granflow.fields import Grid, masked_average, modified_voronoi_cells, raster_frame
+from granflow.fields import PixelGrid, masked_average, modified_voronoi_cells, raster_frame
 from granflow.fields.average import horizontal_average, kernel_size
 from granflow.fields.synthetic import hex_packing
 
 D = 3.175
 W, H = 17.5 * D, 20 * D
 BOX = (0.0, W, 0.0, H)
-GRID = Grid.covering(W, H, D / 20)
+GRID = PixelGrid.covering(W, H, D / 20)
 HEX_NU = math.pi / (2 * math.sqrt(3))
 
 

@@ -8,7 +8,7 @@ import numpy as np
 
 
 @dataclass(frozen=True)
-class Grid:
+class StaggeredGrid:
     """A staggered 2D grid: ``nx`` periodic columns of width ``width``, ``nz`` cells
     between the bottom wall (z = 0) and the top wall (z = height) [sigma]."""
 
@@ -61,7 +61,7 @@ class State:
                      dict(self.extra))
 
     @classmethod
-    def uniform_layer(cls, grid: Grid, mass: float, nu_layer: float = 0.6, T: float = 0.1,
+    def uniform_layer(cls, grid: StaggeredGrid, mass: float, nu_layer: float = 0.6, T: float = 0.1,
                       bottom: bool = True, fringe: float = 1e-8) -> "State":
         """A uniform layer of the given column mass per unit width [m/sigma] at area
         fraction ``nu_layer``, against the bottom (or top) wall, a thin gas elsewhere."""

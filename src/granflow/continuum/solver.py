@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import SolverError
 from . import closures as C
-from .grid import Grid, State
+from .grid import StaggeredGrid, State
 from .kernels import (
     INFO_AMAX, INFO_CAP, INFO_CELL, INFO_COLUMN, INFO_DT_STABLE, INFO_FLOOR_COUNT,
     INFO_FLOOR_ENERGY, INFO_FORCE_BOT, INFO_FORCE_TOP, INFO_FRAC_BOT, INFO_FRAC_TOP,
@@ -70,7 +70,7 @@ class Model:
     wall: JenkinsWall = field(default_factory=JenkinsWall)
 
 
-def pack_params(grid: Grid, model: Model, num: Numerics) -> np.ndarray:
+def pack_params(grid: StaggeredGrid, model: Model, num: Numerics) -> np.ndarray:
     """The flat float64 parameter vector the kernels read (layout in closures.P_*)."""
     par = np.zeros(C.N_PARAMS)
     par[C.P_DX] = grid.dx
@@ -122,7 +122,7 @@ class ContinuumSolver:
     ``t_end`` exactly; ``on_step(state, dt, report)`` is called after every accepted step.
     """
 
-    def __init__(self, grid: Grid, model: Model, numerics: Numerics,
+    def __init__(self, grid: StaggeredGrid, model: Model, numerics: Numerics,
                  bottom: NormalCondition, top: NormalCondition):
         if not numerics.nu_max < model.nu_c:
             raise SolverError(f"solver.nu_max = {numerics.nu_max} must be below nu_c = {model.nu_c}")

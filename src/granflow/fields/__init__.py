@@ -10,10 +10,10 @@ from .io import Repeat, load_repeat, validate
 from .kinematics import a_b_from_cm, a_b_from_forces, line_crossings, track_velocities
 from .pipeline import Settings, combine, fields_from_repeats, repeat_sums
 from .run import compute_fields
-from .voronoi import Grid, close_pairs, modified_voronoi_cells, raster_frame
+from .voronoi import PixelGrid, close_pairs, modified_voronoi_cells, raster_frame
 
 __all__ = [
-    "Grid", "Repeat", "Settings", "a_b_from_cm", "a_b_from_forces", "close_pairs", "combine",
+    "PixelGrid", "Repeat", "Settings", "a_b_from_cm", "a_b_from_forces", "close_pairs", "combine",
     "compute_fields", "fields_from_repeats", "horizontal_average", "line_crossings",
     "load_repeat", "masked_average", "modified_voronoi_cells", "phase_bin", "phase_of",
     "raster_frame", "repeat_sums", "time_bin", "track_velocities", "validate",

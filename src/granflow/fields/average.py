@@ -1,6 +1,6 @@
 """Mask-preserving spatial average, binning and horizontal average (SPEC §8.2-8.4).
 
-Numerics only. Images are (nz, nx) arrays on a :class:`~granflow.fields.voronoi.Grid`.
+Numerics only. Images are (nz, nx) arrays on a :class:`~granflow.fields.voronoi.PixelGrid`.
 """
 
 from __future__ import annotations

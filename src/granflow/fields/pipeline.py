@@ -26,7 +26,7 @@ from ..units import G_SI
 from . import average as avg
 from .io import Repeat
 from .kinematics import a_b_from_cm, a_b_from_forces, line_crossings, track_velocities
-from .voronoi import Grid, close_pairs, raster_frame
+from .voronoi import PixelGrid, close_pairs, raster_frame
 
 
 @dataclass
@@ -52,8 +52,8 @@ class Settings:
                    cfg.freefall.flux_line_depth, g=cfg.cell.g, **kw)
 
 
-def _grid(meta, s: Settings) -> Grid:
-    return Grid.covering(meta.cell_width, meta.cell_height, meta.diameter / s.pixels_per_diameter)
+def _grid(meta, s: Settings) -> PixelGrid:
+    return PixelGrid.covering(meta.cell_width, meta.cell_height, meta.diameter / s.pixels_per_diameter)
 
 
 def _frame_bins(rep: Repeat, s: Settings):
@@ -171,7 +171,7 @@ def combine(parts: list[dict], s: Settings, meta) -> "xarray.Dataset":  # noqa: 
     import xarray as xr
 
     vib = meta.scenario == "vibrated"
-    grid = Grid(**parts[0]["grid"])
+    grid = PixelGrid(**parts[0]["grid"])
     if vib:
         nb, k0 = s.phase_bins, 0
     else:

@@ -8,14 +8,14 @@ reads the cell, grid, material, wall, solver and bc sections for it.
 from __future__ import annotations
 
 from ..config import RunConfig
-from ..continuum.grid import Grid
+from ..continuum.grid import StaggeredGrid
 from ..continuum.solver import ContinuumSolver, Model, Numerics
 from ..continuum.walls import JenkinsWall, NormalCondition, normal_condition
 
 
-def grid_of(cfg: RunConfig) -> Grid:
+def grid_of(cfg: RunConfig) -> StaggeredGrid:
     """The staggered grid: ``grid.nx`` x ``grid.nz`` cells over the cell [D = sigma]."""
-    return Grid(cfg.grid.nx, cfg.grid.nz, cfg.cell.width, cfg.cell.height)
+    return StaggeredGrid(cfg.grid.nx, cfg.grid.nz, cfg.cell.width, cfg.cell.height)
 
 
 def model_of(cfg: RunConfig) -> Model:

@@ -14,7 +14,7 @@ from typing import Callable
 import numpy as np
 
 from ..config import RunConfig
-from ..continuum.grid import Grid, State
+from ..continuum.grid import StaggeredGrid, State
 from ..drive import PlateDrive, drive_from_config
 
 
@@ -41,7 +41,7 @@ class Setup:
         return 1.0 if self.reference_wall == "bottom" else -1.0
 
 
-def initial_layer(cfg: RunConfig, grid: Grid, bottom: bool) -> State:
+def initial_layer(cfg: RunConfig, grid: StaggeredGrid, bottom: bool) -> State:
     """A uniform layer of N balls at nu = 0.6, T = 0.1 g sigma, against the bottom or lid."""
     mass = cfg.cell.n_balls / cfg.cell.width  # column mass per unit width [m/sigma]
     if mass / (4 * 0.6 / math.pi) > 0.9 * grid.height:
@@ -54,7 +54,7 @@ def initial_layer(cfg: RunConfig, grid: Grid, bottom: bool) -> State:
     return State.uniform_layer(grid, mass, nu_layer=0.6, T=0.1, bottom=bottom)
 
 
-def freefall_setup(cfg: RunConfig, grid: Grid) -> Setup:
+def freefall_setup(cfg: RunConfig, grid: StaggeredGrid) -> Setup:
     """Lab frame: g up packs against the lid, |g| ramps to 0, then g flips down (t = 0)."""
     t0 = cfg.cell.t0
     ff = cfg.freefall
@@ -80,7 +80,7 @@ def freefall_setup(cfg: RunConfig, grid: Grid) -> Setup:
                  -(pack + ramp), fall, 0.0, 1.0 / (ff.output_rate * t0), face)
 
 
-def vibrated_setup(cfg: RunConfig, grid: Grid) -> Setup:
+def vibrated_setup(cfg: RunConfig, grid: StaggeredGrid) -> Setup:
     """Plate frame: body force -(g + a_p(t)) with a_p from the sampled plate position."""
     t0 = cfg.cell.t0
     drive = drive_from_config(cfg)
@@ -102,7 +102,7 @@ def vibrated_setup(cfg: RunConfig, grid: Grid) -> Setup:
                  0.0, t_end, 0.0, 1.0 / (cfg.vibration.output_rate * t0), None, drive, period)
 
 
-def make_setup(cfg: RunConfig, grid: Grid) -> Setup:
+def make_setup(cfg: RunConfig, grid: StaggeredGrid) -> Setup:
     return freefall_setup(cfg, grid) if cfg.scenario == "freefall" else vibrated_setup(cfg, grid)
 
 

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import PRESETS, ConfigError, RunConfig, load_config, read_toml
+from ..config.dotted import flatten, nest
 from ..hashing import config_hash as _hash
 
 TOP_KEYS = ("base", "engine", "repeats", "set", "grid", "bc", "scenario")
@@ -41,6 +42,10 @@ POINT_SCHEMA = 1
 
 class SweepError(ConfigError):
     """A bad sweep file (one-line message naming the key, value and what is allowed)."""
+
+
+def _nest(flat: dict[str, Any]) -> dict:
+    return nest(flat, SweepError)
 
 
 @dataclass
@@ -79,35 +84,6 @@ class SweepSpec:
     def base_config(self) -> RunConfig:
         """The base config with the fixed overrides only (no grid values)."""
         return load_config(self.base, _nest(self.fixed))
-
-
-def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, dict):
-            if not v:
-                raise SweepError(f"invalid value set.{key} = {{}}: an empty table sets nothing")
-            out.update(_flatten(v, key + "."))
-        else:
-            out[key] = v
-    return out
-
-
-def _nest(flat: dict[str, Any]) -> dict:
-    out: dict = {}
-    for key, v in flat.items():
-        parts = key.split(".")
-        node = out
-        for p in parts[:-1]:
-            nxt = node.setdefault(p, {})
-            if not isinstance(nxt, dict):
-                raise SweepError(f"key '{key}' conflicts with key '{p}'")
-            node = nxt
-        if isinstance(node.get(parts[-1]), dict):
-            raise SweepError(f"key '{key}' conflicts with a table of the same name")
-        node[parts[-1]] = v
-    return out
 
 
 _KEY_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
@@ -191,7 +167,7 @@ def parse_sweep(data: dict, path: Path | None = None) -> SweepSpec:
     s = data.get("set", {})
     if not isinstance(s, dict):
         raise SweepError(f"invalid value set = {s!r}: must be a table of dotted keys")
-    for k, v in _flatten(s).items():
+    for k, v in flatten(s, empty_table_error=SweepError).items():
         for part in k.split("."):
             _check_key(part, "set")
         fixed[k] = _check_scalar(k, v, "set")

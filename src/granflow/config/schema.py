@@ -1,8 +1,4 @@
-"""Typed, validated configuration: the one place every parameter of granflow lives.
-
-Every value carries a unit (``json_schema_extra={"unit": ...}``) and an allowed range.
-Configs are TOML; presets (``freefall``, ``vibrated``) ship in ``granflow/presets``.
-Dotted overrides (``vibration.gamma=2.5``) work for any key.
+"""The schema: every section and value of a run, each value with a unit and a range.
 
 Defaults are the paper's (SPEC §2). Lengths the user gives are in ball diameters D unless
 the key says ``_mm``; times in seconds; accelerations in g.
@@ -11,19 +7,12 @@ the key says ``_mm``; times in seconds; accelerations in g.
 from __future__ import annotations
 
 import math
-import tomllib
-from importlib import resources
-from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field
 
-from .errors import GranflowError
-from .units import G_SI, STEEL_DENSITY, time_unit
-
-
-class ConfigError(GranflowError, ValueError):
-    """A user-facing configuration error; its message is one line naming key, value, range."""
+from ..units import G_SI, STEEL_DENSITY, time_unit
+from .dotted import flatten
 
 
 def q(default: Any, unit: str, description: str = "", **ranges: Any) -> Any:
@@ -80,7 +69,7 @@ class Wall(_Section):
     )
 
 
-class Grid(_Section):
+class GridSettings(_Section):
     """The continuum grid: nx columns (periodic), nz cells wall to wall."""
 
     nx: int = q(5, "1", "columns in x (periodic)", ge=1, le=4096)
@@ -186,7 +175,7 @@ class RunConfig(_Section):
     cell: Cell = Field(default_factory=Cell)
     material: Material = Field(default_factory=Material)
     wall: Wall = Field(default_factory=Wall)
-    grid: Grid = Field(default_factory=Grid)
+    grid: GridSettings = Field(default_factory=GridSettings)
     solver: Solver = Field(default_factory=Solver)
     freefall: FreeFall = Field(default_factory=FreeFall)
     vibration: Vibration = Field(default_factory=Vibration)
@@ -195,160 +184,4 @@ class RunConfig(_Section):
 
     def flat(self) -> dict[str, Any]:
         """Flattened ``{"section.key": value}`` (None dropped) for NetCDF attributes."""
-        out: dict[str, Any] = {}
-
-        def walk(prefix: str, obj: Any) -> None:
-            for k, v in obj.items():
-                key = f"{prefix}{k}"
-                if isinstance(v, dict):
-                    walk(key + ".", v)
-                elif v is not None:
-                    out[key] = v
-
-        walk("", self.model_dump())
-        return out
-
-
-# --------------------------------------------------------------------------- errors
-
-
-def _range_text(model: type[BaseModel], loc: tuple) -> str:
-    """Allowed range of the field at ``loc`` as text, from its pydantic metadata."""
-    cls: Any = model
-    info = None
-    for part in loc:
-        if not (isinstance(cls, type) and issubclass(cls, BaseModel)) or part not in cls.model_fields:
-            return ""
-        info = cls.model_fields[part]
-        cls = info.annotation
-    if info is None:
-        return ""
-    lo = hi = None
-    lo_s = hi_s = ""
-    for m in info.metadata:
-        for attr, sym in (("ge", ">="), ("gt", ">")):
-            if getattr(m, attr, None) is not None:
-                lo, lo_s = getattr(m, attr), sym
-        for attr, sym in (("le", "<="), ("lt", "<")):
-            if getattr(m, attr, None) is not None:
-                hi, hi_s = getattr(m, attr), sym
-    unit = (info.json_schema_extra or {}).get("unit", "") if isinstance(info.json_schema_extra, dict) else ""
-    parts = []
-    if lo is not None:
-        parts.append(f"{lo_s} {lo}")
-    if hi is not None:
-        parts.append(f"{hi_s} {hi}")
-    if not parts:
-        return ""
-    return "allowed: " + " and ".join(parts) + (f" [{unit}]" if unit and unit != "1" else "")
-
-
-def _format_error(err: ValidationError, model: type[BaseModel] = None) -> str:
-    model = model or RunConfig
-    e = err.errors()[0]
-    loc = tuple(str(p) for p in e["loc"])
-    key = ".".join(loc) or "<config>"
-    if e["type"] == "extra_forbidden":
-        return f"unknown config key '{key}'"
-    value = e.get("input")
-    rng = _range_text(model, loc)
-    msg = e["msg"]
-    if rng:
-        return f"invalid value {key} = {value!r}: {rng}"
-    return f"invalid value {key} = {value!r}: {msg}"
-
-
-# --------------------------------------------------------------------------- loading
-
-
-PRESETS = ("freefall", "vibrated")
-
-
-def _deep_update(base: dict, upd: dict) -> dict:
-    for k, v in upd.items():
-        if isinstance(v, dict) and isinstance(base.get(k), dict):
-            _deep_update(base[k], v)
-        else:
-            base[k] = v
-    return base
-
-
-def _parse_value(text: str) -> Any:
-    """Parse an override value with TOML rules; bare words become strings."""
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
-
-
-def parse_overrides(items: list[str] | None) -> dict:
-    """``["vibration.gamma=2.5", "bc=old"]`` -> nested dict."""
-    out: dict = {}
-    for item in items or []:
-        if "=" not in item:
-            raise ConfigError(f"override '{item}' must be key=value (e.g. vibration.gamma=2.5)")
-        key, text = item.split("=", 1)
-        key = key.strip()
-        if not key:
-            raise ConfigError(f"override '{item}' has an empty key")
-        node = out
-        parts = key.split(".")
-        for p in parts[:-1]:
-            node = node.setdefault(p, {})
-            if not isinstance(node, dict):
-                raise ConfigError(f"override '{item}' conflicts with another override")
-        node[parts[-1]] = _parse_value(text.strip())
-    return out
-
-
-def read_user_text(path: str | Path, label: str) -> str:
-    """Text of a file the user named, with one-line errors that start with ``label``."""
-    try:
-        return Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"{label} not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{label} cannot be read: {exc}") from None
-
-
-def read_toml(path: str | Path) -> dict:
-    """Read a TOML file into a dict, with one-line errors."""
-    p = Path(path)
-    text = read_user_text(p, f"config file '{p}'")
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config file '{p}' is not valid TOML: {exc}") from None
-
-
-def preset_dict(name: str) -> dict:
-    """The TOML dict of a shipped preset."""
-    text = resources.files("granflow").joinpath("presets", f"{name}.toml").read_text()
-    return tomllib.loads(text)
-
-
-def from_dict(data: dict) -> RunConfig:
-    """Validate a nested dict into a RunConfig, raising ConfigError with a one-line message."""
-    try:
-        return RunConfig.model_validate(data)
-    except ValidationError as err:
-        raise ConfigError(_format_error(err)) from None
-
-
-def load_config(preset_or_path: str | Path = "vibrated", overrides: list[str] | dict | None = None,
-                **top: Any) -> RunConfig:
-    """Load a preset name or TOML path, apply dotted overrides and top-level keys (e.g. bc)."""
-    name = str(preset_or_path)
-    if name in PRESETS:
-        data = preset_dict(name)
-    else:
-        data = read_toml(name)
-        base = data.pop("base", None)
-        if base is not None:
-            if base not in PRESETS:
-                raise ConfigError(f"invalid value base = {base!r}: allowed: {', '.join(PRESETS)}")
-            data = _deep_update(preset_dict(base), data)
-    upd = overrides if isinstance(overrides, dict) else parse_overrides(overrides)
-    _deep_update(data, upd)
-    _deep_update(data, {k: v for k, v in top.items() if v is not None})
-    return from_dict(data)
+        return flatten(self.model_dump(), drop_none=True)
