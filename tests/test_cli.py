@@ -18,7 +18,7 @@ def test_run_and_plot(tmp_path):
                  "--out", str(out), "--quiet")
     assert r.returncode == 0, r.stderr
     ds = xr.load_dataset(out)
-    assert ds.attrs["bc"] == "old" and ds.attrs["config.freefall.fall_time"] == 0.05
+    assert ds.attrs["bc"] == "old" and ds.attrs["config__freefall__fall_time"] == 0.05
     r = granflow("plot", str(out), "--out", str(tmp_path / "figs"))
     assert r.returncode == 0, r.stderr
     pngs = sorted(p.name for p in (tmp_path / "figs").glob("*.png"))

@@ -2,15 +2,22 @@
 atomic rename. One implementation for every file granflow writes (NetCDF, tracks, CSV,
 JSON, HTML, pickles, checkpoints, figures), and the one check that a folder is writable.
 
+JSON is strict (RFC 8259): ``write_json``/``json_text`` write NaN and +-inf as ``null``
+(meaning "not defined", e.g. a take-off phase of a run that never left the plate), numpy
+scalars and arrays as numbers and lists; ``json.loads`` of any granflow JSON never meets the
+non-standard ``NaN``/``Infinity`` tokens.
+
 Not granflow's files, so not written here: the scratch space a dask cluster keeps for itself
 during a sweep.
 """
 
 from __future__ import annotations
 
+import json
+import math
 import os
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 #: the CF conventions version that every granflow NetCDF file declares (attribute ``Conventions``)
 CF_CONVENTIONS = "CF-1.10"
@@ -47,6 +54,55 @@ def write_text(path: str | Path, text: str) -> Path:
     return write_bytes(path, text.encode("utf-8"))
 
 
+def json_safe(obj: Any, default: Callable[[Any], Any] | None = None) -> Any:
+    """``obj`` as plain JSON values: NaN and +-inf -> None, numpy scalars -> Python numbers,
+    numpy arrays, tuples and sets -> lists, paths -> strings, mapping keys -> strings.
+    Anything else goes through ``default`` (if given) or raises TypeError."""
+    if obj is None or isinstance(obj, (bool, str)):
+        return obj
+    if isinstance(obj, dict):
+        return {k if isinstance(k, str) else str(k): json_safe(v, default) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v, default) for v in obj]
+    if isinstance(obj, (set, frozenset)):
+        return sorted(json_safe(v, default) for v in obj)
+    if isinstance(obj, int):
+        return int(obj)
+    if isinstance(obj, float):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, os.PathLike):
+        return os.fspath(obj)
+    try:
+        import numpy as np
+    except ImportError:  # pragma: no cover - numpy is a dependency
+        np = None
+    if np is not None:
+        if isinstance(obj, np.bool_):
+            return bool(obj)
+        if isinstance(obj, np.integer):
+            return int(obj)
+        if isinstance(obj, np.floating):
+            return json_safe(float(obj))
+        if isinstance(obj, np.ndarray):
+            return json_safe(obj.tolist(), default)
+    if default is not None:
+        return json_safe(default(obj))
+    raise TypeError(f"cannot write a {type(obj).__name__} as JSON")
+
+
+def json_text(obj: Any, indent: int | None = 1, sort_keys: bool = True,
+              default: Callable[[Any], Any] | None = None) -> str:
+    """Strict JSON text of ``obj`` (see ``json_safe``: NaN/inf are written as null)."""
+    return json.dumps(json_safe(obj, default), indent=indent, sort_keys=sort_keys, allow_nan=False)
+
+
+def write_json(path: str | Path, obj: Any, indent: int | None = 1, sort_keys: bool = True,
+               default: Callable[[Any], Any] | None = None) -> Path:
+    """Write ``obj`` as strict JSON (NaN/inf as null), atomically: every JSON file granflow
+    writes (summary.json, index.json, receipts, sidecars) goes through here."""
+    return write_text(path, json_text(obj, indent, sort_keys, default) + "\n")
+
+
 def write_figure(fig, path: str | Path, **savefig_kw) -> Path:
     """Save a matplotlib figure atomically; the format is the suffix of ``path`` (.png, .pdf)."""
     path = Path(path)
@@ -67,6 +123,36 @@ def probe_writable(folder: str | Path) -> Path:
     return folder
 
 
+#: a string-valued dimension coordinate ``k`` (a sweep's ``bc``) is written as the CF label
+#: (auxiliary coordinate) ``k_label(k)``: CF coordinate variables are numeric (CF-1.10 §1.3)
+LABEL_SUFFIX = "_label"
+
+
+def cf_encoded(ds):
+    """``ds`` (a shallow copy) as granflow writes it: no ``_FillValue`` on its coordinates
+    (CF §2.5.1 allows no missing values in coordinate variables, and xarray would otherwise
+    give every float coordinate ``_FillValue = NaN``; data variables keep it), and each
+    string-valued dimension coordinate as its label ``<dim>_label`` (``LABEL_SUFFIX``)."""
+    ds = ds.copy(deep=False)
+    for dim in list(ds.dims):
+        if dim in ds.coords and ds[dim].dtype.kind in "OUS":
+            lab = ds[dim].variable.to_base_variable()
+            ds = ds.drop_vars(dim).assign_coords({f"{dim}{LABEL_SUFFIX}": lab})
+    for name in ds.coords:
+        ds[name].encoding["_FillValue"] = None
+    return ds
+
+
+def labels_as_index(ds):
+    """The inverse of ``cf_encoded``'s labels, for a dataset read back: each ``<dim>_label``
+    becomes the index coordinate ``<dim>`` again (so that ``ds.sel(bc="new")`` works)."""
+    for name in list(ds.coords):
+        dim = name[: -len(LABEL_SUFFIX)] if name.endswith(LABEL_SUFFIX) else None
+        if dim and ds[name].dims == (dim,) and dim not in ds.coords:
+            ds = ds.assign_coords({dim: ds[name].variable}).drop_vars(name)
+    return ds
+
+
 def _netcdf_bytes(ds) -> memoryview:
     """The NetCDF file as bytes. Inside a dask worker xarray would take a distributed lock
     named after the in-memory buffer (which fails): use the local scheduler's locks."""
@@ -79,7 +165,8 @@ def _netcdf_bytes(ds) -> memoryview:
 
 
 def write_netcdf(ds, path: str | Path) -> Path:
-    """Write an xarray Dataset to NetCDF (h5netcdf) atomically, creating the folder.
+    """Write an xarray Dataset to NetCDF (h5netcdf) atomically, creating the folder; the
+    coordinates are written without ``_FillValue`` (``cf_encoded``).
 
     The file is serialised in memory first and written as plain bytes: a failed disk write
     (e.g. disk full) is then an ordinary OSError naming the file, whereas HDF5 writing to a
@@ -87,7 +174,7 @@ def write_netcdf(ds, path: str | Path) -> Path:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    data = _netcdf_bytes(ds)
+    data = _netcdf_bytes(cf_encoded(ds))
     try:
         return write_bytes(path, data)
     except OSError as exc:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import write_figure
+from .atomic import labels_as_index, write_figure
 from .observables import last_cycle
 
 NU_MAX = 0.85
@@ -151,7 +151,7 @@ def plot_file(path: str | Path, out_dir: str | Path | None = None) -> list[Path]
 
     path = Path(path)
     try:
-        ds = xr.load_dataset(path, engine="h5netcdf")
+        ds = labels_as_index(xr.load_dataset(path, engine="h5netcdf"))
     except FileNotFoundError:
         raise InputError(f"file '{path}' not found") from None
     except (OSError, ValueError) as exc:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from .atomic import atomic_write
+from .atomic import atomic_write, json_text, write_text
 
 REQUIRED_COLUMNS = ("frame", "particle", "x", "z")
 
@@ -38,7 +38,8 @@ class TracksMeta:
     extra: dict = field(default_factory=dict)  # anything else (seed, engine, config, ...)
 
     def to_json(self) -> str:
-        return json.dumps(asdict(self), indent=1, sort_keys=True, default=str)
+        """Strict JSON (NaN/inf as null; anything else unknown as its str)."""
+        return json_text(asdict(self), default=str)
 
     @classmethod
     def from_dict(cls, d: dict) -> "TracksMeta":
@@ -81,7 +82,7 @@ def write_tracks(path: str | Path, tracks: pd.DataFrame, meta: TracksMeta,
 
     if frames is not None:
         put(frames.reset_index(drop=True), stem.with_name(stem.name + ".frames" + suffix))
-    atomic_write(stem.with_name(stem.name + ".json"), lambda p: Path(p).write_text(mj))
+    write_text(stem.with_name(stem.name + ".json"), mj)
     put(tracks, main)  # last: its presence marks a complete write
     return main
 

@@ -34,7 +34,7 @@ def test_vibrated_new_leaves_plate_every_cycle_once_periodic(runs):
     ds = runs["vibrated", "new"]
     f = ds.attrs["frequency"]
     t = ds.time.values
-    for c in range(4, int(ds.attrs["config.vibration.cycles"])):
+    for c in range(4, int(ds.attrs["config__vibration__cycles"])):
         cyc = (t >= c / f) & (t < (c + 1) / f)
         assert ds.contact_bottom.values[cyc].min() == 0.0  # the plate lets go
         assert smooth(ds, "a_b")[cyc].min() < 0.05  # and a_b says flight

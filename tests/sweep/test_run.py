@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from granflow.atomic import labels_as_index
 from granflow.errors import GranflowError
 from granflow.sweep import parse_sweep, run_sweep
 from granflow.sweep.run import combine
@@ -34,7 +35,9 @@ def test_files_and_combined_dataset(small):
         with xr.open_dataset(f, engine="h5netcdf") as run:
             assert run.attrs["config_hash"] == p.config_hash
             assert float(run.attrs["gamma"]) == p.values["vibration.gamma"]
-    back = xr.load_dataset(path, engine="h5netcdf")
+    raw = xr.load_dataset(path, engine="h5netcdf")
+    assert list(raw["bc_label"].values) == ["new"] and "bc" not in raw.coords  # a CF label on disk
+    back = labels_as_index(raw)
     assert back.attrs["kind"] == "sweep"
     assert back.flight_fraction.dims == ("vibration.gamma", "bc")
     assert list(back["bc"].values) == ["new"]
@@ -47,6 +50,30 @@ def test_files_and_combined_dataset(small):
     assert (back.steps.values > 0).all()
     idx = json.loads((out / "index.json").read_text())
     assert [r["status"] for r in idx["points"]] == ["done", "done"]
+
+
+def test_sweep_outputs_are_cf_and_strict_json(small, cf_check, strict_json):
+    """sweep.nc passes the CF suite (but for the dims named after dotted swept keys, which
+    SPEC §10 asks for), its numbers carry units, and index.json and the receipts are strict
+    JSON with null for the undefined free-fall figures of vibrated points."""
+    import cf_units
+
+    spec, out, path, _, _ = small
+    dotted = [("§2.3 Naming Conventions", f"{what} vibration.gamma should begin with")
+              for what in ("variable", "dimension")]
+    assert cf_check(path, also=dotted) == []
+    back = xr.load_dataset(path, engine="h5netcdf")
+    assert back["vibration.gamma"].attrs["units"] == "1"
+    for v in back.data_vars:
+        if back[v].dtype.kind == "f":
+            cf_units.Unit(back[v].attrs["units"])
+    assert back.min_a_b.attrs["units"] == "1" and "in units of g" in back.min_a_b.attrs["long_name"]
+    assert back.t50.attrs["units"] == "s"
+    idx = strict_json(out / "index.json")
+    assert all(r["summary"]["t50"] is None for r in idx["points"])  # undefined: null, not NaN
+    for p in spec.points:
+        rec = strict_json((out / "points" / p.file_name).with_suffix(".json"))
+        assert rec["summary"]["t90"] is None and rec["summary"]["steps"] > 0
 
 
 def test_rerun_skips_finished_points(small):

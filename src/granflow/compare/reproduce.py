@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_netcdf, write_text
+from ..atomic import write_json, write_netcdf
 from ..config import RunConfig, load_config
 from ..errors import GranflowError
 from ..hashing import config_hash as _hash
@@ -371,6 +371,6 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
     stages.add("report", time.perf_counter() - t, "ran", str(report.name))
     summary["metadata"]["wall_seconds"] = round(time.perf_counter() - t_all, 3)
     clean = _clean(summary)
-    p = write_text(plan.out / "summary.json", json.dumps(clean, indent=1, allow_nan=False))
+    p = write_json(plan.out / "summary.json", clean, sort_keys=False)
     _say(f"wrote '{p}' and '{report}' in {summary['metadata']['wall_seconds']:.1f} s", progress)
     return clean

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..atomic import json_text
 from ..errors import InputError
 from ..tracks import TracksMeta, write_tracks
 
@@ -47,7 +48,7 @@ class Calibration:
         return col, (self.origin_row - dz) if self.z_up else (self.origin_row + dz)
 
     def to_json(self) -> str:
-        return json.dumps(asdict(self), indent=1)
+        return json_text(asdict(self))
 
     @classmethod
     def for_cell(cls, diameter: float = 3.175, cell_height: float = 20 * 3.175,

@@ -22,7 +22,7 @@ import pandas as pd
 
 from ..atomic import CF_CONVENTIONS
 from ..observables import flight_events
-from ..units import G_SI
+from ..units import G_SI, variable_attrs
 from . import average as avg
 from .io import Repeat
 from .kinematics import a_b_from_cm, a_b_from_forces, line_crossings, track_velocities
@@ -200,35 +200,37 @@ def combine(parts: list[dict], s: Settings, meta) -> "xarray.Dataset":  # noqa: 
         tb = s.time_bin or 1.0 / meta.frame_rate
         time = (np.arange(nb) + k0) * tb
 
+    gd = dict(g=float(s.g), diameter_mm=float(meta.diameter))  # a_b is in units of this g
+
     def var(dims, data, units, long_name, **extra):
-        return (dims, data, dict(units=units, long_name=long_name, **extra))
+        return (dims, data, variable_attrs(units, long_name, **extra))
 
     data = {
         "nu": var(("time", "z"), nu, "1", "horizontally averaged volume fraction"),
         "flux": var(("time",), flux, "1/s",
                     "number flux through the flux line, whole cell, downward positive"),
         "a_b_cm": var(("time",), avg.safe_divide(total("a_b_cm"), counts), "g",
-                      "reference-wall acceleration of the grains from the centre of mass"),
+                      "reference-wall acceleration of the grains from the centre of mass", **gd),
         "n_samples": var(("time",), counts.astype(np.int64), "1", "frames averaged in the bin"),
     }
     ab = total("a_b")
     if ab is not None:
         data["a_b"] = var(("time",), avg.safe_divide(ab, counts), "g",
-                          "reference-wall force on the grains per unit weight, along its inward normal")
+                          "reference-wall force on the grains per unit weight, along its inward normal", **gd)
     if vib:
         data["z_plate"] = var(("time",), avg.safe_divide(total("z_plate"), counts), "mm",
                               "boundary (plate) position, lab frame")
     n2 = total("nu2d", (grid.nz, grid.nx))
     coords = {
-        "time": ("time", time, dict(units="s", long_name=(
+        "time": ("time", time, dict(units="s", axis="T", long_name=(
             "time within the drive cycle (bin centre)" if vib else "time since release"))),
-        "z": ("z", grid.z, dict(units="mm", long_name=(
+        "z": ("z", grid.z, dict(units="mm", axis="Z", positive="up", long_name=(
             "height above the plate" if vib else "height above the container floor"))),
     }
     if n2 is not None:
         data["nu2d"] = var(("time", "z", "x"), avg.safe_divide(n2, counts).astype(np.float32), "1",
                            "mask-preserving averaged volume fraction")
-        coords["x"] = ("x", grid.x, dict(units="mm", long_name="distance from the left wall"))
+        coords["x"] = ("x", grid.x, dict(units="mm", axis="X", long_name="distance from the left wall"))
     if vib:
         coords["phase"] = ("time", phase, dict(units="1", long_name="drive phase (0: plunger emerges)"))
         evs = []
@@ -253,6 +255,8 @@ def combine(parts: list[dict], s: Settings, meta) -> "xarray.Dataset":  # noqa: 
             dropped[k] = dropped.get(k, 0) + v
     from .. import __version__ as version  # noqa: PLC0415
     ds.attrs = dict(
+        title=f"granflow particle fields: {meta.scenario}",
+        history=f"granflow {version}: modified-Voronoi fields of {len(parts)} track file(s)",
         scenario=meta.scenario, source="particles", frame="boundary" if vib else "lab",
         n_repeats=len(parts), n_frames=int(sum(p["n_frames"] for p in parts)),
         n_particles=int(parts[0]["n_particles"]), diameter_mm=float(meta.diameter),

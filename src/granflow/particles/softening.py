@@ -15,13 +15,12 @@ Usage: ``python -m granflow.particles.softening --moduli 193e9 20e9 --repeats 12
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from ..atomic import write_text
+from ..atomic import write_json
 from ..config import load_config
 from ..signal import line_crossings
 from ..tracks import read_tracks
@@ -119,7 +118,7 @@ def main(argv=None) -> None:
     table = compare(args.moduli, args.repeats, args.out, args.workers, args.overrides)
     pd.set_option("display.width", 160)
     print(table.to_string(index=False, float_format=lambda v: f"{v:.5g}"))
-    write_text(args.out / "softening.json", json.dumps(table.to_dict(orient="records"), indent=1))
+    write_json(args.out / "softening.json", table.to_dict(orient="records"), sort_keys=False)
 
 
 if __name__ == "__main__":

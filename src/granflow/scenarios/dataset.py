@@ -2,22 +2,35 @@
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import xarray as xr
 
 from .. import __version__
-from ..atomic import CF_CONVENTIONS
+from ..atomic import CF_CONVENTIONS, json_text
 from ..config import RunConfig
 from ..observables import flight_events
 from ..signal import second_difference_at
+from ..units import variable_attrs
 
 _CF = {"Conventions": CF_CONVENTIONS}
 
+#: the resolved config is in ``config_json``; each value is also a global attribute
+#: ``config__<section>__<key>`` (the dotted key with "__": CF names carry no dots)
+CONFIG_ATTR_PREFIX = "config__"
+
+
+def config_attr_name(key: str) -> str:
+    """Global attribute of a dotted config key: ``vibration.gamma`` -> ``config__vibration__gamma``."""
+    return CONFIG_ATTR_PREFIX + key.replace(".", "__")
+
+
+def config_attrs(cfg: RunConfig) -> dict:
+    """The flattened resolved config as global attributes (booleans as 0/1)."""
+    return {config_attr_name(k): (int(v) if isinstance(v, bool) else v) for k, v in cfg.flat().items()}
+
 
 def _var(dims, data, units, long_name, **extra):
-    return (dims, np.asarray(data), {"units": units, "long_name": long_name, **extra})
+    return (dims, np.asarray(data), variable_attrs(units, long_name, **extra))
 
 
 def centre_intervals(x: np.ndarray) -> np.ndarray:
@@ -36,6 +49,7 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
     t_s = (times[:n] - setup.t_zero) * t0
     z_mm = solver.grid.z_cells * D
     ser = {k: v[:n] for k, v in rec.series.items()}
+    gd = {"g": cfg.cell.g, "diameter_mm": D}  # fixes the SI value of the reduced units
     for k in ("force_bottom", "force_top", "contact_bottom", "contact_top", "g_eff"):
         ser[k] = centre_intervals(ser[k])
     sign = setup.normal_sign
@@ -48,20 +62,20 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
         "nu": _var(("time", "z"), rec.nu[:n], "1", "horizontally averaged volume fraction"),
         "w": _var(("time", "z"), rec.w[:n] * D / t0, "mm/s",
                   "horizontally averaged vertical velocity (mass weighted)"),
-        "T": _var(("time", "z"), rec.T[:n], "g*D", "granular temperature (mass weighted)"),
+        "T": _var(("time", "z"), rec.T[:n], "g*D", "granular temperature (mass weighted)", **gd),
         "a_b": _var(("time",), a_b, "g", "reference wall force on the grains along its inward normal per unit mass",
-                    reference_wall=("lid" if setup.reference_wall == "top" else "plate")),
-        "a_b_cm": _var(("time",), a_b_cm, "g", "a_b from the centre-of-mass acceleration"),
+                    **gd, reference_wall=("lid" if setup.reference_wall == "top" else "plate")),
+        "a_b_cm": _var(("time",), a_b_cm, "g", "a_b from the centre-of-mass acceleration", **gd),
         "force_bottom": _var(("time",), ser["force_bottom"], "g",
-                             "bottom wall force on the grains along +z per unit mass"),
+                             "bottom wall force on the grains along +z per unit mass", **gd),
         "force_top": _var(("time",), ser["force_top"], "g",
-                          "top wall force on the grains along -z per unit mass"),
+                          "top wall force on the grains along -z per unit mass", **gd),
         "contact_bottom": _var(("time",), ser["contact_bottom"], "1",
                                "fraction of bottom wall columns in contact"),
         "contact_top": _var(("time",), ser["contact_top"], "1", "fraction of top wall columns in contact"),
         "mass": _var(("time",), ser["mass"], "1", "total mass relative to the start"),
         "z_cm": _var(("time",), ser["z_cm"] * D, "mm", "centre-of-mass height in the solver frame"),
-        "g_eff": _var(("time",), gz, "g", "vertical body force per unit mass in the solver frame (frame-interval average)"),
+        "g_eff": _var(("time",), gz, "g", "vertical body force per unit mass in the solver frame (frame-interval average)", **gd),
         "limiter_count": _var(("time",), ser["limiter"], "1", "positivity-limiter activations (cells) per frame"),
         "cap_count": _var(("time",), ser["cap"], "1", "dense-cap (nu <= nu_max) activations (cells) per frame"),
         "floor_energy": _var(("time",), ser["floor_energy"], "m*g*D",
@@ -81,8 +95,9 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
     else:
         data["flux"] = _var(("time",), np.zeros(n), "1/s", "number flux (no flux line in this scenario)")
     coords = {
-        "time": ("time", t_s, {"units": "s", "long_name": "time" + (" since the gravity flip" if setup.name == "freefall" else ""), "axis": "T"}),
-        "z": ("z", z_mm, {"units": "mm", "long_name": f"height above the bottom wall ({setup.frame} frame)", "axis": "Z"}),
+        "time": ("time", t_s, {"units": "s", "long_name": "time" + (" since the gravity flip" if setup.name == "freefall" else " since the drive started"), "axis": "T"}),
+        "z": ("z", z_mm, {"units": "mm", "long_name": f"height above the bottom wall ({setup.frame} frame)", "axis": "Z",
+                          "positive": "up"}),
     }
     attrs = {**_CF, "title": f"granflow continuum run: {setup.name}, bc={cfg.bc}",
              "source": "continuum", "scenario": setup.name, "bc": cfg.bc, "frame": setup.frame,
@@ -92,9 +107,9 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
              "cell_height_mm": cfg.cell.height * D, "t0_s": t0,
              "steps": int(cost["steps"]), "retries": int(cost["retries"]),
              "solver_wall_seconds": float(cost["solver_wall_seconds"]),
-             "config_json": json.dumps(cfg.model_dump(), sort_keys=True)}
-    for k, v in cfg.flat().items():
-        attrs[f"config.{k}"] = v if not isinstance(v, bool) else int(v)
+             "history": f"granflow {__version__}: continuum run ({setup.name}, bc={cfg.bc})",
+             "config_json": json_text(cfg.model_dump(mode="json"), indent=None)}
+    attrs.update(config_attrs(cfg))
     if flux_line_z is not None:
         attrs["flux_line_z"] = flux_line_z
     if setup.name == "vibrated":
@@ -103,7 +118,7 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
         coords["phase"] = ("time", np.mod(t_s * f, 1.0), {"units": "1", "long_name": "drive phase (0: plunger emerges)"})
         data["z_plate"] = _var(("time",), setup.drive.position(t_s), "mm", "plate (boundary) position, lab frame")
         data["a_plate"] = _var(("time",), setup.drive.acceleration(t_s) / g_mm, "g",
-                               "processed plate acceleration (from the sampled position)")
+                               "processed plate acceleration (from the sampled position)", **gd)
         ev = flight_events(t_s, a_b, 1.0 / f, cfg.analysis.smoothing, cfg.analysis.takeoff_threshold,
                            cfg.analysis.landing_threshold)
         ncyc = cfg.vibration.cycles

@@ -27,8 +27,9 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..atomic import CF_CONVENTIONS, probe_writable, write_netcdf, write_text
+from ..atomic import CF_CONVENTIONS, json_text, probe_writable, write_json, write_netcdf
 from ..hashing import file_sha256
+from ..units import variable_attrs
 from ..errors import GranflowError
 from .spec import Point, SweepSpec, load_sweep
 
@@ -53,13 +54,13 @@ LONG_NAMES = {"takeoff_phase": "take-off phase of the last cycle",
 
 
 def _write_json_atomic(path: Path, obj: Any) -> None:
-    write_text(path, json.dumps(obj, indent=1, sort_keys=True, default=_json_default))
+    """Strict JSON (granflow.atomic.write_json): an undefined summary value (NaN) is null."""
+    write_json(path, obj)
 
 
-def _json_default(o):
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    raise TypeError(type(o).__name__)
+def _num(x) -> float:
+    """A number read back from a receipt: null (undefined) -> NaN."""
+    return math.nan if x is None else float(x)
 
 
 def _summary_of(ds, cfg) -> dict[str, float]:
@@ -88,7 +89,7 @@ def check_point(path: Path, config_hash: str, cfg) -> dict | None:
                 return None
             ds = ds.load()
         out = _summary_of(ds, cfg)
-        out["point_wall_seconds"] = float((rec.get("summary") or {}).get("point_wall_seconds", math.nan))
+        out["point_wall_seconds"] = _num((rec.get("summary") or {}).get("point_wall_seconds"))
         return out
     except Exception:  # noqa: BLE001 - any failure to read means: recompute
         return None
@@ -124,7 +125,7 @@ def run_point(cfg_json: str, path: str, config_hash: str, values: dict, engine: 
 
             ds, _ = run(cfg, progress=None, checkpoint=ckpt, resume=True)
         ds.attrs["config_hash"] = config_hash
-        ds.attrs["sweep_point"] = json.dumps(values, sort_keys=True)
+        ds.attrs["sweep_point"] = json_text(values, indent=None)
         ds.attrs["sweep_resumed"] = int(resumed)
         ds.attrs["sweep_engine"] = engine
         write_netcdf(ds, p)
@@ -158,7 +159,7 @@ def _dem_fields(cfg, tdir: Path, repeats: int):
     for rp in paths:  # the particle solver's cost, from each repeat's metadata
         try:
             meta = json.loads(rp.with_suffix(".json").read_text())
-            wall += float((meta.get("extra") or {}).get("solver_wall_seconds", math.nan))
+            wall += _num((meta.get("extra") or {}).get("solver_wall_seconds"))
         except (OSError, ValueError, TypeError):
             wall = math.nan
     ds.attrs.setdefault("solver_wall_seconds", wall)
@@ -220,6 +221,25 @@ def _default_out(spec: SweepSpec) -> Path:
     return Path(spec.path.stem if spec.path is not None else "sweep")
 
 
+def _key_unit(key: str) -> str:
+    """The unit of a dotted config key, from the schema ("1" if it names none)."""
+    from ..config import RunConfig
+
+    cls, info = RunConfig, None
+    for part in key.split("."):
+        fields = getattr(cls, "model_fields", {})
+        if part not in fields:
+            return "1"
+        info = fields[part]
+        cls = info.annotation
+    extra = info.json_schema_extra if info is not None else None
+    return str(extra.get("unit", "1")) if isinstance(extra, dict) else "1"
+
+
+def _gd(cfg) -> dict:
+    return {"g": cfg.cell.g, "diameter_mm": cfg.cell.diameter_mm}
+
+
 def combine(spec: SweepSpec, results: dict[tuple, dict], errors: dict[tuple, str], out: Path):
     """The combined dataset: one dim per swept key, per-point summary variables."""
     import xarray as xr
@@ -238,25 +258,29 @@ def combine(spec: SweepSpec, results: dict[tuple, dict], errors: dict[tuple, str
             for k in data:
                 data[k][p.index] = r[k]
     dims = spec.dims
+    base_cfg = spec.base_config()
     coords = {}
     for k, vals in spec.grid.items():
         arr = np.array(vals, dtype=object if isinstance(vals[0], str) else float)
         if not isinstance(vals[0], str) and all(isinstance(v, int) for v in vals):
             arr = np.array(vals, dtype=np.int64)
-        coords[k] = xr.Variable(k, arr.astype(str) if arr.dtype == object else arr,
-                                {"long_name": f"swept config key {k}"})
-    dvars = {k: xr.Variable(dims, v, {"units": UNITS[k], "long_name": LONG_NAMES[k]})
+        if arr.dtype == object:  # a string-valued key (bc): labels, no unit
+            coords[k] = xr.Variable(k, arr.astype(str), {"long_name": f"swept config key {k}"})
+        else:
+            coords[k] = xr.Variable(k, arr, variable_attrs(_key_unit(k), f"swept config key {k}",
+                                                           **_gd(base_cfg)))
+    dvars = {k: xr.Variable(dims, v, variable_attrs(UNITS[k], LONG_NAMES[k], **_gd(base_cfg)))
              for k, v in data.items()}
     dvars["point_file"] = xr.Variable(dims, files.astype(str), {"long_name": "point file, relative to the sweep folder"})
     dvars["status"] = xr.Variable(dims, status.astype(str), {"long_name": "done or failed"})
-    base_cfg = spec.base_config()
     attrs = {"kind": "sweep", "title": "granflow parameter sweep: per-point summaries",
-             "engine": spec.engine, "repeats": spec.repeats, "base": spec.base, "swept_keys": json.dumps(dims),
-             "fixed": json.dumps(spec.fixed, sort_keys=True),
-             "grid": json.dumps(spec.grid), "base_config": base_cfg.model_dump_json(),
+             "engine": spec.engine, "repeats": spec.repeats, "base": spec.base, "swept_keys": json_text(dims, indent=None),
+             "fixed": json_text(spec.fixed, indent=None),
+             "grid": json_text(spec.grid, indent=None, sort_keys=False), "base_config": base_cfg.model_dump_json(),
              "scenario": base_cfg.scenario, "frequency": base_cfg.vibration.frequency,
              "n_points": len(spec.points), "n_failed": len(errors),
-             "errors": json.dumps({",".join(map(str, k)): v for k, v in errors.items()}),
+             "errors": json_text({",".join(map(str, k)): v for k, v in errors.items()}, indent=None),
+             "history": f"granflow {__version__}: sweep of {len(spec.points)} point(s)",
              "granflow_version": __version__, "Conventions": CF_CONVENTIONS}
     return xr.Dataset(dvars, coords=coords, attrs=attrs)
 
