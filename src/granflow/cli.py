@@ -70,10 +70,11 @@ def plot_command(
     out: Optional[Path] = typer.Option(None, "--out", help="folder for the PNGs (default: beside each file)"),
 ) -> None:
     """Figures of runs: space-time nu(z,t), a_b(t), flux(t); sweeps: flight fraction vs Gamma."""
+    from .analysis import summarize
     from .plotting import plot_file
 
     for f in files:
-        for p in plot_file(f, out):
+        for p in plot_file(f, out, summarize=summarize):
             typer.echo(f"wrote {p}")
 
 

@@ -36,12 +36,6 @@ def _save(fig, out: Path, stem: str) -> list[Path]:
     return paths
 
 
-def _no_flux_line(ds):
-    ds = ds.copy()
-    ds.attrs.pop("flux_line_z", None)
-    return ds
-
-
 def _ff_window(runs) -> tuple[float, float]:
     t_end = min(float(runs[s].time.values[-1]) for s in SOURCES if s in runs)
     return -0.01, t_end
@@ -56,22 +50,22 @@ def spacetime_figure(ff: dict, vib: dict, out: Path) -> list[Path]:
         ax = axes[0, j]
         if s in ff:
             d = ff[s].sel(time=slice(lo, hi))
-            m = gp.spacetime(d, ax, vmax=VMAX, title=f"free fall: {TITLE[s]}")
-            m.set_rasterized(True)
-            ax.set_xlim(lo, hi)
+            m = gp.spacetime(d, ax, vmax=VMAX, title=f"free fall: {TITLE[s]}", legend=False)
+            m.set_rasterized(True)  # x range: the data shown (within the common window)
         ax = axes[1, j]
         if s in vib:
-            mv = gp.spacetime(_no_flux_line(gp.one_cycle(vib[s])), ax, frame="boundary", use_phase=True,
-                              vmax=VMAX, title=f"vibrated (plate frame): {TITLE[s]}")
+            mv = gp.spacetime(gp.one_cycle(vib[s]), ax, frame="boundary", use_phase=True,
+                              vmax=VMAX, title=f"vibrated (plate frame): {TITLE[s]}", legend=False)
             mv.set_rasterized(True)
             ax.set_ylim(-0.5, 30.0)
-            ax.text(0.02, 0.5, "plate", color="w", fontsize=8, va="bottom")
         if j > 0:
             axes[0, j].set_ylabel("")
             axes[1, j].set_ylabel("")
-    axes[0, 0].legend(loc="lower left", fontsize=8, framealpha=0.6)
+    for ax in axes[:, 0]:  # one legend per row: the lines are the same in every panel
+        gp.add_legend(ax, loc="lower left", framealpha=0.6)
     if m is not None:
-        fig.colorbar(m, ax=axes.ravel().tolist(), label=r"volume fraction $\nu$", shrink=0.9)
+        fig.colorbar(m, ax=axes.ravel().tolist(), label=r"volume fraction $\nu$", shrink=0.9,
+                     pad=0.01, aspect=35)
     paths = _save(fig, out, "spacetime")
     plt.close(fig)
     return paths
@@ -101,7 +95,8 @@ def flux_figure(ff: dict, summary: dict, out: Path) -> list[Path]:
         if np.isfinite(n) and n > 0 and after.sum() > 1:
             ax2.plot(t[after], cum / n, color=STYLE[s]["color"], ls=STYLE[s]["ls"], lw=1.4)
     for lv in (0.5, 0.9):
-        ax2.axhline(lv, color="0.5", lw=0.7, ls=":")
+        ax2.axhline(lv, color="0.5", lw=0.7, ls=":", label="50 % and 90 % passed" if lv == 0.5 else None)
+    gp.add_legend(ax2, loc="lower right")
     ax2.set_ylabel("fraction passed")
     ax2.set_xlabel("time since release [s]")
     ax2.set_ylim(0, 1.05)
@@ -123,26 +118,27 @@ def ab_figure(ff: dict, vib: dict, summary: dict, out: Path) -> list[Path]:
         if s in ff:
             d = ff[s].sel(time=slice(lo, hi))
             y = d.a_b.values if "a_b" in d else d.a_b_cm.values
-            for ax in axes[:, 0]:
-                ax.plot(d.time.values, y, label=TITLE[s], **STYLE[s])
+            for r, ax in enumerate(axes[:, 0]):
+                ax.plot(d.time.values, y, label=TITLE[s] if r == 0 else None, **STYLE[s])
         if s in vib:
             x, y = gp.cycle_series(vib[s], "a_b" if "a_b" in vib[s] else "a_b_cm")
             sm = summary.get(s, {}).get("vibrated", {})
             for r, ax in enumerate(axes[:, 1]):
-                ax.plot(x, y, label=TITLE[s], **STYLE[s])
+                ax.plot(x, y, label=TITLE[s] if r == 0 else None, **STYLE[s])
                 gp.mark_events(ax, sm.get("takeoff_phase"), sm.get("landing_phase"),
                                color=STYLE[s]["color"], ls=EVENT_LS[s],
                                label=f"take-off / landing, {s}" if r == 0 else None)
+    t_hi = min(hi, max(float(ff[s].time.values[-1]) for s in SOURCES if s in ff))
     for ax in axes[:, 0]:
-        ax.set_xlim(lo, hi)
+        ax.set_xlim(lo, t_hi)
         ax.set_xlabel("time since release [s]")
         ax.set_ylabel("$a_b$ [g] (lid)")
-        ax.axhline(0.0, color="k", lw=0.5)
     for ax in axes[:, 1]:
         ax.set_xlim(0, 1)
         ax.set_xlabel("phase of the drive cycle")
         ax.set_ylabel("$a_b$ [g] (plate)")
-        ax.axhline(0.0, color="k", lw=0.5)
+    for r, ax in enumerate(axes.ravel()):
+        ax.axhline(0.0, color="k", lw=0.5, label="$a_b$ = 0: free flight" if r >= 2 else None)
     for ax in axes[1]:
         ax.set_ylim(-EXPANDED, EXPANDED)
         ax.axhspan(-EXPANDED, 0.0, color="C3", alpha=0.06)
@@ -153,6 +149,8 @@ def ab_figure(ff: dict, vib: dict, summary: dict, out: Path) -> list[Path]:
     axes[1, 1].set_title(f"vibrated, expanded axis (±{EXPANDED:g} g)")
     axes[0, 0].legend(fontsize=8)
     axes[0, 1].legend(fontsize=7, ncol=2)
+    for ax in axes[1]:
+        gp.add_legend(ax, fontsize=7, loc="upper right")
     paths = _save(fig, out, "a_b")
     plt.close(fig)
     return paths
