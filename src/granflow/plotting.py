@@ -125,9 +125,10 @@ def flux_series(ds, ax, label: str | None = None, **kw):
 #: Tukey's fence: a sample further than this many interquartile ranges outside the quartiles
 #: of a_b counts as impulsive (and is clipped from the main axis, marked at its edge)
 IMPULSE_FENCE = 1.5
-#: [g] the smallest interquartile range the fence uses (a series that is flat for most of
-#: its time, e.g. free flight at a_b = 0, still keeps its values within half a g)
-MIN_SPREAD = 0.5
+#: [g] the smallest interquartile range the fence uses: a series that is flat for most of
+#: its time (free flight at a_b = 0) still keeps what is of the order of the weight (1 g
+#: while resting on the wall) and loses only the impacts
+MIN_SPREAD = 1.0
 
 
 #: [g] the main a_b axis always shows at least this range: a pull of -0.1 g and the weight
