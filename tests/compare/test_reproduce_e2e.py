@@ -16,6 +16,21 @@ def _stages(out):
 
 
 @pytest.mark.dem
+def test_outputs_are_strict_json_and_cf(quick_run, strict_json, cf_check):
+    """Every JSON reproduce writes (summary, tracks sidecars) parses strictly; its continuum
+    and fields files pass the CF suite (but for what tests/conftest.py argues away)."""
+    out, _ = quick_run
+    jsons = sorted(out.rglob("*.json"))
+    assert len(jsons) >= 5  # summary + 2 x 2 sidecars
+    for p in jsons:
+        strict_json(p)
+    ncs = sorted((out / "continuum").glob("*.nc")) + sorted((out / "fields").glob("*.nc"))
+    assert len(ncs) == 6
+    for p in ncs:
+        assert cf_check(p) == [], p
+
+
+@pytest.mark.dem
 def test_quick_run_writes_everything_and_rerun_reuses(quick_run, run_reproduce):
     out, r = quick_run
     text = (out / "summary.json").read_text()

@@ -15,7 +15,6 @@ A rerun on the same folder reuses every finished piece whose stored hash matches
 from __future__ import annotations
 
 import json
-import math
 import os
 import platform
 import sys
@@ -25,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_json, write_netcdf
+from ..atomic import json_safe, write_json, write_netcdf
 from ..config import RunConfig, load_config
 from ..errors import GranflowError
 from ..hashing import config_hash as _hash
@@ -188,17 +187,8 @@ def run_fields(plan: Plan, scenario: str, cfg: RunConfig, paths: list[Path], sta
 
 
 def _clean(x):
-    """JSON-safe: NaN/inf -> None, numpy scalars -> Python."""
-    if isinstance(x, dict):
-        return {str(k): _clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        v = float(x)
-        return v if math.isfinite(v) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
+    """JSON-safe: NaN/inf -> None, numpy scalars -> Python (``atomic.json_safe``)."""
+    return json_safe(x)
 
 
 def _unclean(x):
