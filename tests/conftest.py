@@ -32,8 +32,7 @@ def compliance_messages(path: str | Path, monkeypatch) -> list[tuple[int, str, s
     """(priority, section, message) of every failed check of the CF suite on ``path``,
     run with sockets disabled; a checker that tried to fetch a standard-name table (it
     does when ``standard_name_vocabulary`` names a version it has not packaged) fails."""
-    pytest.importorskip("compliance_checker")
-    from compliance_checker.runner import CheckSuite
+    from compliance_checker.runner import CheckSuite  # the test extra has it: missing is an error
 
     monkeypatch.setattr(socket.socket, "connect", _offline_connect)
     cs = CheckSuite()
@@ -71,6 +70,12 @@ def unexplained(messages, also=()) -> list[tuple[int, str, str]]:
 def cf_check(monkeypatch):
     """``cf_check(path, also=())`` -> the compliance-checker's unexplained messages."""
     return lambda path, also=(): unexplained(compliance_messages(path, monkeypatch), also)
+
+
+@pytest.fixture
+def cf_messages(monkeypatch):
+    """``cf_messages(path)`` -> every failed check of the CF suite (``compliance_messages``)."""
+    return lambda path: compliance_messages(path, monkeypatch)
 
 
 def _no_constant(c):

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import math
 
+import cf_units
 import h5py
 import numpy as np
 import pytest
@@ -19,7 +20,6 @@ from granflow.fields import fields_from_repeats, validate
 from granflow.fields.synthetic import freefall_tracks, vibrated_tracks
 from granflow.scenarios.runner import run
 
-cf_units = pytest.importorskip("cf_units")
 
 G = 9.81  # the presets' cell.g [m/s^2]
 D_MM = 3.175  # the presets' ball diameter [mm]
@@ -134,14 +134,12 @@ def test_checker_catches_what_was_fixed(tmp_path, cf_check):
     assert math.isclose(cf_units.Unit("g").convert(1, "kg"), 1e-3)
 
 
-def test_checker_is_offline(tmp_path, monkeypatch):
+def test_checker_is_offline(tmp_path, cf_messages):
     """A file naming a standard-name table the checker has not packaged makes it try the
     network: the guard turns that into a failure, so the checks above ran on the packaged
     table, offline."""
-    from conftest import compliance_messages
-
     ds = xr.Dataset({"a": ("x", np.zeros(2), {"units": "K", "standard_name": "air_temperature"})},
                     attrs={"Conventions": CF_CONVENTIONS, "standard_name_vocabulary": "CF Standard Name Table v12"})
     ds.to_netcdf(tmp_path / "a.nc", engine="h5netcdf")
     with pytest.raises(AssertionError, match="standard name table"):
-        compliance_messages(tmp_path / "a.nc", monkeypatch)
+        cf_messages(tmp_path / "a.nc")

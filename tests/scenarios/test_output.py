@@ -9,8 +9,11 @@ REQUIRED = {"nu": ("time", "z"), "w": ("time", "z"), "T": ("time", "z"), "a_b": 
             "a_b_cm": ("time",), "flux": ("time",), "force_bottom": ("time",),
             "force_top": ("time",), "contact_bottom": ("time",), "contact_top": ("time",),
             "mass": ("time",)}
-UNITS = {"time": "s", "z": "mm", "w": "mm/s", "a_b": "g", "a_b_cm": "g", "flux": "1/s",
-         "force_bottom": "g", "force_top": "g", "z_plate": "mm", "nu": "1"}
+# values in g (accelerations, forces per unit mass) and g D (T) have units "1" and say so in
+# their long_name (CF: UDUNITS reads "g" as gram); docs/outputs.md
+UNITS = {"time": "s", "z": "mm", "w": "mm/s", "a_b": "1", "a_b_cm": "1", "flux": "1/s",
+         "force_bottom": "1", "force_top": "1", "z_plate": "mm", "nu": "1", "T": "1"}
+IN_UNITS_OF_G = ("a_b", "a_b_cm", "force_bottom", "force_top")
 
 
 @pytest.mark.parametrize("sc", ["freefall", "vibrated"])
@@ -25,6 +28,10 @@ def test_schema_roundtrip(runs, sc, tmp_path):
     for name, u in UNITS.items():
         if name in back:
             assert back[name].attrs["units"] == u
+    for name in IN_UNITS_OF_G:
+        assert back[name].attrs["long_name"].endswith("in units of g (the gravitational acceleration)")
+        assert back[name].attrs["in_units_of"] == "9.81 m s-2"
+    assert back["T"].attrs["long_name"].endswith("in units of g D")
     assert back.attrs["frame"] == ("lab" if sc == "freefall" else "boundary")
     for key in ("scenario", "bc", "N", "grid", "e0", "granflow_version", "steps",
                 "solver_wall_seconds"):
