@@ -90,8 +90,15 @@ def dem_command(
     from .config import load_config
     from .particles import run_repeats
 
-    s = run_repeats(load_config(preset_or_config, set_), repeats, out, workers)
+    cfg = load_config(preset_or_config, set_)
+    s = run_repeats(cfg, repeats, out, workers)
     typer.echo(f"{len(s.ran)} repeat(s) run, {len(s.skipped)} already done, in '{s.out_dir}'")
+    if cfg.scenario == "vibrated":
+        from .fields.run import transient_summary
+
+        line = transient_summary([s.out_dir / f"repeat-{k:04d}.parquet" for k in range(repeats)], cfg)
+        if line:
+            typer.echo(line)
 
 
 @app.command("fields")

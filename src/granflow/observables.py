@@ -1,12 +1,15 @@
 """Observables shared by continuum and particles (SPEC §7): one definition for both.
 
-Plain numpy functions over uniformly sampled time series, and ``last_cycle``, the one
-selection of a run dataset's last drive cycle.
+Plain numpy functions over uniformly sampled time series: flight events, tension intervals,
+passage times, the transient rule (:func:`transient_cycles`, the one rule of ``granflow
+dem``, ``granflow fields`` and ``granflow reproduce``), the statistics of per-cycle events
+(:func:`event_stats`), and ``last_cycle``, the one selection of a run dataset's last cycle.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -52,6 +55,104 @@ def flight_events(time: np.ndarray, a_b: np.ndarray, period: float, smoothing: f
         c = math.floor(t_off)
         rows.append((c, t_off - c, float("nan"), float("nan")))
     return pd.DataFrame(rows, columns=["cycle", "takeoff_phase", "landing_phase", "flight_fraction"])
+
+
+@dataclass(frozen=True)
+class Transient:
+    """Result of the transient rule on one record: cycles dropped, complete cycles, whether
+    the cycle-to-cycle change fell within the tolerance, and the changes [length unit]."""
+
+    dropped: int
+    n_cycles: int
+    settled: bool
+    changes: tuple[float, ...]
+
+    @property
+    def analysed(self) -> int:
+        return max(0, self.n_cycles - self.dropped)
+
+
+def cycle_means(time: np.ndarray, values: np.ndarray, frequency: float) -> np.ndarray:
+    """Mean of ``values`` over each complete drive cycle c (c/f <= t < (c+1)/f) of the record
+    (complete: sampled up to one sample interval before its end)."""
+    t = np.asarray(time, float)
+    v = np.asarray(values, float)
+    if t.size == 0:
+        return np.zeros(0)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    n = int(math.floor((t[-1] + dt) * frequency + 1e-6))  # cycle c complete if sampled to (c+1)/f - dt
+    c = np.floor(t * frequency + 1e-9).astype(np.int64)
+    ok = (c >= 0) & (c < n) & np.isfinite(v)
+    s = np.bincount(c[ok], weights=v[ok], minlength=n)[:n]
+    k = np.bincount(c[ok], minlength=n)[:n].astype(float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(k > 0, s / np.where(k > 0, k, 1.0), np.nan)
+
+
+def transient_cycles(time: np.ndarray, z_cm: np.ndarray, frequency: float, minimum: int,
+                     tolerance: float) -> Transient:
+    """The transient rule (SPEC §7; docs/analysis.md, "Transient").
+
+    h_c is the mean centre-of-mass height over complete cycle c (t = 0 where the drive
+    starts). The first periodic cycle is the first c >= 1 with |h_c - h_{c-1}| <=
+    ``tolerance`` (same unit as ``z_cm``); cycles 0 .. max(``minimum``, c) - 1 are dropped.
+    If no cycle meets the tolerance, ``minimum`` cycles are dropped and ``settled`` is False
+    (the caller reports it).
+    """
+    h = cycle_means(time, z_cm, frequency)
+    d = np.abs(np.diff(h))
+    hit = np.nonzero(d <= tolerance)[0]
+    settled = bool(hit.size)
+    first = int(hit[0]) + 1 if settled else 0
+    return Transient(max(int(minimum), first), int(h.size), settled, tuple(float(x) for x in d))
+
+
+def event_stats(values) -> dict[str, float]:
+    """mean, SD (ddof 1), SE = SD/sqrt(n) and n over the finite ``values`` (NaN where undefined)."""
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    n = int(v.size)
+    mean = float(v.mean()) if n else float("nan")
+    sd = float(v.std(ddof=1)) if n > 1 else float("nan")
+    return {"mean": mean, "sd": sd, "se": sd / math.sqrt(n) if n > 1 else float("nan"), "n": n}
+
+
+def tension_interval(phase: np.ndarray, a_b: np.ndarray) -> dict[str, float]:
+    """Where a wall pulls (a_b < 0) within one cycle sampled at ``phase`` [0, 1).
+
+    Returns ``tension_start`` and ``tension_end`` (phases of the longest run of a_b < 0,
+    cyclically; the end may exceed 1) and ``tension_fraction`` (the fraction of the samples,
+    i.e. of the cycle for uniform sampling, with a_b < 0); NaN start/end and 0 if none.
+    """
+    o = np.argsort(np.asarray(phase, float), kind="stable")
+    ph = np.asarray(phase, float)[o]
+    neg = np.asarray(a_b, float)[o] < 0.0
+    n = ph.size
+    out = {"tension_start": float("nan"), "tension_end": float("nan"),
+           "tension_fraction": float(neg.mean()) if n else float("nan")}
+    if n == 0 or not neg.any():
+        return out
+    if neg.all():
+        return dict(out, tension_start=0.0, tension_end=1.0)
+    # start the scan at a sample that is not in tension, so runs do not wrap
+    s0 = int(np.nonzero(~neg)[0][0])
+    idx = (np.arange(n) + s0) % n
+    best, run_start, best_len = None, None, 0
+    for k in range(n + 1):
+        inside = k < n and neg[idx[k]]
+        if inside and run_start is None:
+            run_start = k
+        elif not inside and run_start is not None:
+            if k - run_start > best_len:
+                best, best_len = (run_start, k - 1), k - run_start
+            run_start = None
+    a, b = idx[best[0]], idx[best[1]]
+    dph = 1.0 / n
+    start = ph[a] - 0.5 * dph
+    end = ph[b] + 0.5 * dph
+    if end < start:
+        end += 1.0
+    return dict(out, tension_start=float(start % 1.0), tension_end=float(end - (start - start % 1.0)))
 
 
 def passage_times(time: np.ndarray, flux: np.ndarray, total: float,

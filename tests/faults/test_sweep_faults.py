@@ -64,7 +64,10 @@ def test_killed_worker_sweep_completes(tmp_path, warm_numba):
     ds = load(out / "sweep.nc")
     assert ds.sizes == {"vibration.gamma": 2, "bc": 2}
     assert (ds.status.values == "done").all()
-    assert np.isfinite(ds.flight_fraction.values).all()
+    assert np.isfinite(ds.min_a_b.values).all()
+    # flight only where there is flight: the new wall releases and flies, the old one never does
+    assert np.isfinite(ds.flight_fraction.sel(bc="new").values).all()
+    assert (ds.released.sel(bc="old").values == 0).all() and np.isnan(ds.flight_fraction.sel(bc="old").values).all()
     killed = load(pts / f"{victim['point']}.nc")
     assert killed.attrs["sweep_resumed"] == 1, "the retried point did not resume from its checkpoint"
     assert not list(pts.glob("*.ckpt.npz")) and not list(pts.glob("*.worker"))

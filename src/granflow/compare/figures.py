@@ -180,3 +180,45 @@ def plate_figure(traces, frequency: float, drive, diameter: float, out: Path,
     paths = _save(fig, out, "plate")
     plt.close(fig)
     return paths, n
+
+
+def velocity_figure(vib: dict, out: Path) -> list[Path]:
+    """w(z, phase) and T(z, phase) of the vibrated cycle in the plate frame: rows w, T;
+    columns particles / new / old; one colour scale per row. Particles: the pooled
+    phase-binned field, shown where its nu >= 0.05 (the comparison's mask)."""
+    from .verdict import FIELD_NU_MIN
+
+    plt = gp.pyplot()
+    fig, axes = plt.subplots(2, 3, figsize=(14, 7.5), sharex=True, sharey=True, constrained_layout=True)
+    cyc = {s: gp.one_cycle(vib[s]) for s in SOURCES if s in vib and "T" in vib[s] and "w" in vib[s]}
+    lim_w = max([float(np.nanpercentile(np.abs(d.w.values), 99)) for d in cyc.values()] + [1.0])
+    lim_t = max([float(np.nanpercentile(d["T"].values, 99)) for d in cyc.values()] + [1e-3])
+    meshes = {}
+    for j, s in enumerate(SOURCES):
+        for i, (name, kw) in enumerate((("w", dict(cmap="RdBu_r", vmin=-lim_w, vmax=lim_w)),
+                                        ("T", dict(cmap="magma", vmin=0.0, vmax=lim_t)))):
+            ax = axes[i, j]
+            ax.set_title(f"{name}: {TITLE[s]}", fontsize=9)
+            if s not in cyc:
+                ax.text(0.5, 0.5, "not available", transform=ax.transAxes, ha="center")
+                continue
+            d = cyc[s]
+            o = np.argsort(d.phase.values, kind="stable")
+            v = np.asarray(d[name].values, float)[o]
+            if s == "experiment":
+                v = np.where(np.asarray(d.nu.values)[o] >= FIELD_NU_MIN, v, np.nan)
+            m = ax.pcolormesh(d.phase.values[o], d.z.values, v.T, shading="nearest", **kw)
+            m.set_rasterized(True)
+            meshes[name] = m
+            ax.set_ylim(-0.5, 30.0)
+            if i == 1:
+                ax.set_xlabel("phase of the drive cycle")
+            if j == 0:
+                ax.set_ylabel("height above the plate [mm]")
+    if "w" in meshes:
+        fig.colorbar(meshes["w"], ax=axes[0].tolist(), label="w [mm/s] (plate frame)", shrink=0.9)
+    if "T" in meshes:
+        fig.colorbar(meshes["T"], ax=axes[1].tolist(), label="T [g D]", shrink=0.9)
+    paths = _save(fig, out, "velocity")
+    plt.close(fig)
+    return paths

@@ -4,11 +4,12 @@ The fields pipeline reduces each repeat to additive per-bin sums
 (:func:`granflow.fields.pipeline.repeat_sums`); the pooled field is the sum over all
 repeats (the central value of every particle figure), and each repeat's own sums give the
 per-repeat summaries whose spread is the standard error. Each repeat's sums are cached in
-``DIR/repeat-XXXX.sums.pkl`` with a key (config digest of the DEM run, analysis settings,
-transient cycles), so adding repeats to a finished folder only analyses the new ones.
+``DIR/repeat-XXXX.sums.pkl`` with a key (config digest of the DEM run, analysis settings
+including the transient rule), so adding repeats to a finished folder only analyses the new
+ones.
 
-Vibrated repeats drop their first ``transient_cycles`` drive cycles before the analysis
-(docs/dem.md: the first impact on the settled layer throws it high).
+Vibrated repeats drop their transient cycles inside the fields pipeline, by the one rule
+that ``granflow fields`` uses too (``fields.pipeline.transient_of``; docs/analysis.md).
 """
 
 from __future__ import annotations
@@ -25,28 +26,12 @@ from ..pool import pool_map
 from ..fields.io import load_repeat
 from ..fields.pipeline import Settings, combine, repeat_sums, with_velocities
 
-SUMS_VERSION = 1
+SUMS_VERSION = 2
 
 
-def trim_transient(rep, transient_cycles: int):
-    """Drop the frames of the first ``transient_cycles`` drive cycles of a vibrated repeat."""
-    if rep.meta.scenario != "vibrated" or transient_cycles <= 0:
-        return rep
-    t0 = transient_cycles / float(rep.meta.frequency)
-    keep = rep.frames.index[rep.frames["time"].to_numpy(float) >= t0 - 1e-9]
-    if len(keep) < 3:
-        from ..errors import InputError
-
-        raise InputError(f"{rep.source}: fewer than 3 frames after {transient_cycles} transient cycle(s)")
-    rep.frames = rep.frames.loc[keep]
-    rep.tracks = rep.tracks[rep.tracks["frame"].isin(keep)].reset_index(drop=True)
-    return rep
-
-
-def sums_key(dem_digest: str, settings: Settings, transient_cycles: int) -> str:
-    """16-character key of a repeat's cached sums."""
-    return config_hash({"v": SUMS_VERSION, "dem": dem_digest, "settings": asdict(settings),
-                        "transient": int(transient_cycles)}, length=16)
+def sums_key(dem_digest: str, settings: Settings) -> str:
+    """16-character key of a repeat's cached sums (the transient rule is in ``settings``)."""
+    return config_hash({"v": SUMS_VERSION, "dem": dem_digest, "settings": asdict(settings)}, length=16)
 
 
 def _sums_path(track_path: Path) -> Path:
@@ -65,15 +50,14 @@ def _load_cached(track_path: Path, key: str):
     return obj["part"], obj["meta"]
 
 
-def _one(path: str, settings: Settings, transient_cycles: int, key: str):
-    rep = trim_transient(load_repeat(path), transient_cycles)
-    rep = with_velocities(rep)
+def _one(path: str, settings: Settings, key: str):
+    rep = with_velocities(load_repeat(path))
     part = repeat_sums(rep, settings)
     write_bytes(_sums_path(Path(path)), pickle.dumps({"key": key, "part": part, "meta": rep.meta}))
     return part, rep.meta
 
 
-def repeat_parts(paths: list[Path], settings: Settings, transient_cycles: int, key: str,
+def repeat_parts(paths: list[Path], settings: Settings, key: str,
                  workers: int = 1, update=None) -> tuple[list, list, int]:
     """Per-repeat sums of ``paths`` (cached ones reused); returns (parts, metas, n_cached)."""
     parts: list = [None] * len(paths)
@@ -97,7 +81,7 @@ def repeat_parts(paths: list[Path], settings: Settings, transient_cycles: int, k
         if update:
             update(n_done[0], len(paths))
 
-    pool_map(_one, [(str(paths[i]), settings, transient_cycles, key) for i in todo], workers, finished)
+    pool_map(_one, [(str(paths[i]), settings, key) for i in todo], workers, finished)
     return parts, metas, len(paths) - len(todo)
 
 

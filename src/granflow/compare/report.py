@@ -15,8 +15,14 @@ from .verdict import SOURCE_LABEL
 
 ROWS = (("experiment", "freefall"), ("new", "freefall"), ("old", "freefall"),
         ("experiment", "vibrated"), ("new", "vibrated"), ("old", "vibrated"), ("bouncing_ball", "vibrated"))
-COLS = (("takeoff_phase", "take-off phase", "{:.3f}", 1.0), ("landing_phase", "landing phase", "{:.3f}", 1.0),
-        ("flight_fraction", "flight fraction", "{:.3f}", 1.0), ("min_a_b", "min a_b [g]", "{:.3f}", 1.0),
+COLS = (("takeoff_phase", "take-off phase (per cycle)", "{:.3f}", 1.0),
+        ("landing_phase", "landing phase (per cycle)", "{:.3f}", 1.0),
+        ("flight_fraction", "flight fraction (per cycle)", "{:.3f}", 1.0),
+        ("takeoff_phase_pooled", "take-off (pooled)", "{:.3f}", 1.0),
+        ("landing_phase_pooled", "landing (pooled)", "{:.3f}", 1.0),
+        ("flight_fraction_pooled", "flight (pooled)", "{:.3f}", 1.0),
+        ("tension_fraction", "tension fraction (a_b < 0)", "{:.3f}", 1.0),
+        ("min_a_b", "min a_b [g]", "{:.3f}", 1.0),
         ("t50", "t50 [ms]", "{:.1f}", 1e3), ("t90", "t90 [ms]", "{:.1f}", 1e3),
         ("nu_plate_ratio", "ν at plate min/max", "{:.3f}", 1.0))
 CAPTIONS = {
@@ -28,6 +34,9 @@ CAPTIONS = {
     "a_b": "a_b, the reference wall's force on the grains per unit weight: free fall (lid, left) and the last "
            "vibrated cycle (plate, right); bottom row: expanded axis around zero where tension (a_b < 0) shows. "
            "Vertical lines: take-off and landing of each source.",
+    "velocity": "Vertical velocity w(z, phase) (top, plate frame) and granular temperature T(z, phase) (bottom, "
+                "in units of gD) of the vibrated cycle. Particles: mass-weighted from the same modified-Voronoi "
+                "cells and masked average as ν, shown where ν ≥ 0.05 (the mask of the L1 comparison).",
     "plate": "Plate trajectory of the vibrated DEM runs, all cycles overlaid against the drive phase, with the "
              "prescribed drive; the horizontal bar is one ball diameter. Bottom: deviation from the drive.",
 }
@@ -75,14 +84,25 @@ def _table(summary: dict) -> str:
 
 
 def _per_cycle(summary: dict) -> str:
-    pc = summary.get("experiment", {}).get("vibrated", {}).get("per_cycle")
+    s = summary.get("experiment", {}).get("vibrated", {})
+    pc = s.get("per_cycle")
     if not pc:
         return ""
     parts = [f"{html.escape(k.replace('_', ' '))} {_fmt(v.get('mean'), '{:.3f}', 1)} ± "
-             f"{_fmt(v.get('sd'), '{:.3f}', 1)} (sd, n = {v.get('n')})" for k, v in pc.items()]
-    return ("<p>Particles, per analysed cycle and repeat (not pooled): " + "; ".join(parts) +
-            ". The table's particle row is the pooled (phase-binned, all repeats) field, the paper's method; "
-            "± is the standard error of the per-repeat values.</p>")
+             f"{_fmt(v.get('sd'), '{:.3f}', 1)} (sd, n = {_fmt(v.get('n'), '{:.0f}', 1)})" for k, v in pc.items()]
+    cm = [f"{k.replace('_', ' ')} {_fmt(s.get(k + '_cm'), '{:.3f}', 1)} (force − CM "
+          f"{_fmt(s.get(k + '_force_minus_cm'), '{:+.3f}', 1)} ± {_fmt(s.get(k + '_force_minus_cm_sd'), '{:.3f}', 1)} sd)"
+          for k in ("takeoff_phase", "landing_phase", "flight_fraction")]
+    return ("<p><b>Which reduction the verdicts use.</b> The particles' take-off, landing and flight in the "
+            "table are the <i>per-cycle</i> means: each analysed cycle of each repeat is timed on its own a_b "
+            "(the plate force), and the ± is the standard error over those cycles. The continuum is "
+            "deterministic, so it is compared with the mean cycle; the <i>pooled</i> columns (events of the "
+            "phase-binned a_b, the paper's method) are shown beside it and are not used by the verdicts. "
+            "Scattered cycles make the pooled flight shorter than the mean cycle's.</p>"
+            "<p>Particles per cycle: " + "; ".join(parts) + ". From the centre-of-mass a_b (the camera-data "
+            "route) per cycle: " + html.escape("; ".join(cm)) + ". Take-off, landing and flight are blank for a "
+            "wall that never released (the old condition: its contact state stays 1); its tension interval "
+            "(a_b < 0) is reported instead.</p>")
 
 
 def _verdicts(summary: dict) -> str:
@@ -120,6 +140,20 @@ def _agreement(summary: dict) -> str:
     return "<table>" + "".join(rows) + "</table>"
 
 
+def _field_l1(summary: dict) -> str:
+    fl = summary.get("field_l1", {})
+    if not fl:
+        return ""
+    rows = ["<tr><th class='l'>scenario</th><th class='l'>model</th><th>ν</th><th>w</th><th>T</th></tr>"]
+    for scen, d in fl.items():
+        for bc in ("new", "old"):
+            v = d.get(f"{bc}_vs_experiment", {})
+            rows.append(f"<tr><td class='l'>{scen}</td><td class='l'>{bc}</td>" +
+                        "".join(f"<td>{_fmt(v.get(k), '{:.3f}', 1)}</td>" for k in ("nu", "w", "T")) + "</tr>")
+    return ("<p>Field distances: L1 of model − particles over the particles' (phase or time, z) grid, divided "
+            "by the particles' L1 (w and T where the particles' ν ≥ 0.05).</p><table>" + "".join(rows) + "</table>")
+
+
 def _run_info(summary: dict) -> str:
     m = summary.get("metadata", {})
     v = m.get("versions", {})
@@ -133,7 +167,8 @@ def _run_info(summary: dict) -> str:
     return (f"<p>Started {html.escape(str(m.get('started')))}; {m.get('repeats')} DEM repeats per scenario"
             f"{quick}; {m.get('workers')} worker process(es) on {m.get('cpu_count')} cores; "
             f"DEM master seed {m.get('dem_seed')} ({html.escape(str(m.get('seed_rule')))}); "
-            f"vibrated DEM: first {m.get('transient_cycles_dropped')} cycle(s) of each repeat dropped as transient. "
+            f"vibrated DEM: transient rule {html.escape(str((m.get('transient') or {}).get('rule')))}; cycles dropped "
+            f"per repeat {html.escape(str((m.get('transient') or {}).get('dropped_per_repeat')))}. "
             f"Wall time up to the report: {m.get('wall_seconds_before_report', float('nan')):.1f} s.</p>"
             f"<p>Versions: {ver}.</p>"
             f"<table><tr><th class='l'>stage</th><th class='l'>status</th><th>seconds</th><th class='l'>detail</th></tr>"
@@ -153,7 +188,7 @@ def build_html(summary: dict, figures: dict) -> str:
         "the lid and for a layer on the vibrated plate.</p>"
         f"<h2>Verdict per claim</h2>{_verdicts(summary)}"
         f"<h2>Key figures</h2>{_table(summary)}{_per_cycle(summary)}"
-        f"<h3>Agreement with the particles</h3>{_agreement(summary)}"
+        f"<h3>Agreement with the particles</h3>{_agreement(summary)}{_field_l1(summary)}"
         f"<h2>Figures</h2>{figs}"
         f"<h2>What was run</h2>{_run_info(summary)}"
         "</body></html>")

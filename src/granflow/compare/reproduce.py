@@ -6,7 +6,7 @@ figures, ``summary.json`` and a self-contained ``report.html``. Output folder::
     OUT/continuum/{freefall,vibrated}-{new,old}.nc   continuum runs (attr reproduce_config_hash)
     OUT/dem/{freefall,vibrated}/repeat-XXXX.*         DEM repeats (+ .sums.pkl: cached field sums)
     OUT/fields/{freefall,vibrated}.nc                 pooled particle fields (attr reproduce_config_hash)
-    OUT/figures/{spacetime,flux,a_b,plate}.{png,pdf}
+    OUT/figures/{spacetime,flux,a_b,velocity,plate}.{png,pdf}
     OUT/summary.json, OUT/report.html
 
 A rerun on the same folder reuses every finished piece whose stored hash matches.
@@ -30,20 +30,19 @@ from ..config import RunConfig, load_config
 from ..errors import GranflowError
 from ..hashing import config_hash as _hash
 from ..progress import progress_bar
-from ..analysis import event_settings, summarize
+from ..analysis import EVENTS, event_settings, summarize
 from ..observables import last_cycle
-from .verdict import Thresholds, agreement, closer, mean_sem_n, plate_emptying, verdicts
+from .verdict import (FIELD_NU_MIN, Thresholds, agreement, closer, field_distances, mean_sem_n,
+                      plate_emptying, verdicts)
 
 SCENARIOS = ("freefall", "vibrated")
-DEFAULT_REPEATS = 30
+DEFAULT_REPEATS = 16
 QUICK_REPEATS = 2
-TRANSIENT_CYCLES = 2
 
 #: exactly what --quick changes (docs/reproduce.md)
 QUICK_DEM = ["dem.fall_time=0.07", "dem.cycles=2", "dem.settle_time=0.05"]
 QUICK_CONTINUUM = {"freefall": ["freefall.fall_time=0.1"], "vibrated": ["vibration.cycles=3"]}
-QUICK_ANALYSIS = ["analysis.pixels_per_diameter=10"]
-QUICK_TRANSIENT = 1
+QUICK_ANALYSIS = ["analysis.pixels_per_diameter=10", "analysis.transient_min_cycles=1"]
 
 
 @dataclass
@@ -54,7 +53,6 @@ class Plan:
     repeats: int
     workers: int
     quick: bool = False
-    transient_cycles: int = TRANSIENT_CYCLES
     dem_overrides: list[str] = field(default_factory=list)
     continuum_overrides: dict = field(default_factory=lambda: {"freefall": [], "vibrated": []})
     progress: bool = True
@@ -69,7 +67,6 @@ class Plan:
         n = repeats or (QUICK_REPEATS if quick else DEFAULT_REPEATS)
         p = cls(Path(out), n, workers or os.cpu_count() or 1, quick, progress=progress)
         if quick:
-            p.transient_cycles = QUICK_TRANSIENT
             p.dem_overrides = QUICK_DEM + QUICK_ANALYSIS
             p.continuum_overrides = {k: v + QUICK_ANALYSIS for k, v in QUICK_CONTINUUM.items()}
         if extra:  # programmatic overrides for both the DEM and the continuum (tests, studies)
@@ -169,13 +166,12 @@ def run_fields(plan: Plan, scenario: str, cfg: RunConfig, paths: list[Path], sta
     from .particles import pooled_and_per_repeat, repeat_parts, sums_key
 
     settings = Settings.from_config(cfg)
-    key = sums_key(config_digest(cfg), settings, plan.transient_cycles)
+    key = sums_key(config_digest(cfg), settings)
     t = time.perf_counter()
     with progress_bar(f"fields {scenario}", unit="repeats", enabled=plan.progress) as bar:
-        parts, metas, cached = repeat_parts(paths, settings, plan.transient_cycles, key, plan.workers, bar)
+        parts, metas, cached = repeat_parts(paths, settings, key, plan.workers, bar)
     pooled, singles = pooled_and_per_repeat(parts, metas, settings)
     pooled.attrs["reproduce_config_hash"] = config_hash(key, [p.name for p in paths])
-    pooled.attrs["transient_cycles_dropped"] = int(plan.transient_cycles if scenario == "vibrated" else 0)
     pooled.attrs["config_json"] = cfg.model_dump_json()
     path = plan.out / "fields" / f"{scenario}.nc"
     write_netcdf(pooled, path)
@@ -225,27 +221,59 @@ def source_summary(ds, scenario: str, n_balls: float, layer: float = 1.0, events
 
 def particle_summary(pooled, singles, scenario: str, n_balls: int, layer: float,
                      events: dict | None = None) -> dict:
-    """source_summary() of the pooled field plus the spread over the repeats (``singles``);
-    ``events`` as in source_summary."""
+    """source_summary() of the pooled field plus the spread over the repeats (``singles``).
+
+    Vibrated: the central take-off, landing and flight are the per-cycle means over every
+    analysed cycle of every repeat, and their ``stderr`` is the per-cycle SE (SPEC §7); the
+    pooled (phase-binned) values are ``*_pooled``, with the SE of the per-repeat pooled values
+    in ``stderr``. Other keys: the pooled value with the SE over the repeats. ``events`` as
+    in source_summary.
+    """
     s = source_summary(pooled, scenario, n_balls, layer, events)
     per = [summarize(d, n_balls=n_balls, **(events or {})) for d in singles]
-    keys = ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b") if scenario == "vibrated" \
-        else ("t50", "t90", "min_a_b")
+    if scenario == "vibrated":
+        keys = ("min_a_b",) + tuple(f"{k}_pooled" for k in EVENTS)
+    else:
+        keys = ("t50", "t90", "min_a_b")
     s["stderr"], s["repeat_mean"], s["n_valid"] = {}, {}, {}
     for k in keys:
         mean, sem, n = mean_sem_n([p[k] for p in per])
         s["stderr"][k], s["repeat_mean"][k], s["n_valid"][k] = sem, mean, n
-    s["per_repeat"] = {k: [p[k] for p in per] for k in keys}
+    s["per_repeat"] = {k: [p[k] for p in per] for k in keys + (EVENTS if scenario == "vibrated" else ())}
     s["n_repeats"] = len(singles)
-    if scenario == "vibrated" and "takeoff_phase" in pooled:
-        ev = {}
-        for k in ("takeoff_phase", "landing_phase", "flight_fraction"):
-            v = pooled[k].values
-            v = v[np.isfinite(v)]
-            ev[k] = {"mean": float(v.mean()) if v.size else float("nan"),
-                     "sd": float(v.std(ddof=1)) if v.size > 1 else float("nan"), "n": int(v.size)}
-        s["per_cycle"] = ev
+    if scenario == "vibrated":
+        s["per_cycle"] = {}
+        for k in EVENTS:
+            s["stderr"][k] = s[f"{k}_se"]
+            s["per_cycle"][k] = {"mean": s[k], "sd": s[f"{k}_sd"], "se": s[f"{k}_se"], "n": s[f"{k}_n"]}
+        s["reduction"] = ("take-off, landing, flight: per-cycle mean (the continuum is deterministic; SPEC §7); "
+                          "*_pooled: the phase-binned a_b (the paper's method)")
     return s
+
+
+def transient_metadata(vib_fields, cfg) -> dict:
+    """The transient rule and what it dropped (from the pooled vibrated field's attributes)."""
+    a = vib_fields.attrs
+    return {"rule": a.get("transient_rule"), "min_cycles": cfg.analysis.transient_min_cycles,
+            "tolerance_D": cfg.analysis.transient_tolerance,
+            "dropped_per_repeat": json.loads(a.get("transient_cycles_dropped", "[]")),
+            "analysed_per_repeat": json.loads(a.get("analysed_cycles", "[]")),
+            "not_settled": a.get("transient_not_settled"), "dem_cycles": cfg.dem.cycles}
+
+
+def field_comparison(runs: dict, scenario: str) -> dict:
+    """L1 distances of nu, w, T between each model and the particles (normalised by the
+    particles' L1; ``verdict.field_distances``)."""
+    from ..plotting import one_cycle
+
+    p = runs["experiment"]
+    out = {}
+    for bc in ("new", "old"):
+        m = runs[bc]
+        win = one_cycle(m) if scenario == "vibrated" else m
+        out[f"{bc}_vs_experiment"] = field_distances(p, m, model_window=win)
+    out["nu_min_for_w_T"] = FIELD_NU_MIN
+    return out
 
 
 def bouncing_ball(cfg: RunConfig) -> dict:
@@ -326,6 +354,7 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
             ccfg = cfgs[f"continuum {scen} {bc}"]
             summary[bc][scen] = source_summary(runs[scen][bc], scen, ccfg.cell.n_balls, thresholds.plate_layer,
                                                event_settings(ccfg.analysis))
+    summary["field_l1"] = {scen: field_comparison(runs[scen], scen) for scen in SCENARIOS}
     summary["bouncing_ball"] = bouncing_ball(cfgs["continuum vibrated new"])
     summary["agreement"] = agreement(summary)
     summary["closer_to_particles"] = closer(summary)
@@ -345,6 +374,7 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
         "spacetime": F.spacetime_figure(runs["freefall"], runs["vibrated"], fig_dir),
         "flux": F.flux_figure(runs["freefall"], summary, fig_dir),
         "a_b": F.ab_figure(runs["freefall"], runs["vibrated"], summary, fig_dir),
+        "velocity": F.velocity_figure(runs["vibrated"], fig_dir),
     }
     plate_paths, n_cycles = F.plate_figure(plate_traces(dem_paths["vibrated"]), vcfg.vibration.frequency,
                                            drive_from_config(vcfg), vcfg.cell.diameter_mm, fig_dir)
@@ -354,7 +384,7 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
     # ----- metadata
     summary["metadata"] = {
         "started": started, "quick": plan.quick, "repeats": plan.repeats, "workers": plan.workers,
-        "cpu_count": os.cpu_count(), "transient_cycles_dropped": plan.transient_cycles,
+        "cpu_count": os.cpu_count(), "transient": transient_metadata(runs["vibrated"]["experiment"], vcfg),
         "dem_seed": int(vcfg.dem.seed),
         "seed_rule": "repeat k: numpy.random.SeedSequence(dem.seed, spawn_key=(k,))",
         "continuum_overrides": plan.continuum_overrides, "dem_overrides": plan.dem_overrides,

@@ -11,8 +11,10 @@ Claims (the paper's §Results):
   particles (t90 later by more than the tolerance) and pulls on the grains (min a_b below
   minus the tension tolerance).
 * ``vibrated_new``: vibrated, the new condition leaves the plate like the particles
-  (take-off and landing phase within the phase tolerance of the particles, and the layer
-  really leaves: the volume fraction next to the plate empties).
+  (take-off and landing phase within the phase tolerance of the particles' per-cycle mean,
+  SPEC §7: the continuum is deterministic, so it is compared with the mean cycle, the
+  pooled value shown beside it; and the layer really leaves: the volume fraction next to
+  the plate empties).
 * ``vibrated_old``: vibrated, the old condition sticks: the layer never empties the region
   next to the plate, and the plate pulls (min a_b below minus the tension tolerance).
 """
@@ -83,6 +85,61 @@ def plate_emptying(ds, layer_diameters: float = 1.0) -> dict:
             "nu_plate_ratio": lo / hi if hi > 0 else float("nan")}
 
 
+#: fields compared between each model and the particles (SPEC §10 names)
+FIELD_NAMES = ("nu", "w", "T")
+#: w and T are compared only where the particles' nu is at least this (in the dilute fringe
+#: the temperature is ill-determined in both models: docs/reproduce.md)
+FIELD_NU_MIN = 0.05
+
+
+def _on_grid(src, name: str, x_target: np.ndarray, z_target: np.ndarray, x_src: np.ndarray) -> np.ndarray:
+    """``src[name]`` (x, z) linearly interpolated onto (x_target, z_target); NaN outside."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    o = np.argsort(x_src, kind="stable")
+    xs, vals = x_src[o], np.asarray(src[name].values, float)[o]
+    xs, keep = np.unique(xs, return_index=True)
+    vals = vals[keep]
+    f = RegularGridInterpolator((xs, src.z.values), vals, bounds_error=False, fill_value=np.nan)
+    X, Z = np.meshgrid(x_target, z_target, indexing="ij")
+    return f(np.stack([X.ravel(), Z.ravel()], axis=1)).reshape(X.shape)
+
+
+def field_distances(particles, model, names=FIELD_NAMES, nu_min: float = FIELD_NU_MIN,
+                    model_window=None) -> dict:
+    """L1 distance of each field between a model and the particles, normalised by the
+    particles' L1: sum |model - particles| / sum |particles| over the particle grid.
+
+    Vibrated: over (phase, z) of the particles' phase bins, the model's ``model_window`` (its
+    last cycle, phase from that cycle's start) interpolated onto them; free fall: over (time, z)
+    where both exist. nu is compared wherever the particles have a value; w and T only where
+    the particles' nu >= ``nu_min``. NaN if a field is missing on either side.
+    """
+    vib = particles.attrs.get("scenario") == "vibrated"
+    m = model_window if model_window is not None else model
+    if vib:
+        xp = particles.phase.values
+        xm = m.phase.values
+    else:
+        xp = particles.time.values
+        xm = m.time.values
+    zp = particles.z.values
+    nu_p = np.asarray(particles.nu.values, float)
+    out: dict = {}
+    for name in names:
+        if name not in particles or name not in m:
+            out[name] = float("nan")
+            continue
+        p = np.asarray(particles[name].values, float)
+        q = _on_grid(m, name, xp, zp, xm)
+        ok = np.isfinite(p) & np.isfinite(q)
+        if name != "nu":
+            ok &= np.nan_to_num(nu_p) >= nu_min
+        den = float(np.abs(p[ok]).sum())
+        out[name] = float(np.abs(q[ok] - p[ok]).sum() / den) if ok.any() and den > 0 else float("nan")
+    return out
+
+
 def mean_sem_n(values) -> tuple[float, float, int]:
     """(mean, standard error of the mean, n) over the finite values (SE NaN for n < 2)."""
     v = np.asarray([_as_float(x) for x in values], float)
@@ -97,7 +154,8 @@ def mean_sem_n(values) -> tuple[float, float, int]:
 def agreement(summary: dict) -> dict:
     """Differences (model - particles) per scenario and key, for new and old."""
     keys = {"freefall": ("t50", "t90", "min_a_b"),
-            "vibrated": ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b")}
+            "vibrated": ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b",
+                         "takeoff_phase_pooled", "landing_phase_pooled", "flight_fraction_pooled")}
     out: dict = {}
     exp = summary.get("experiment", {})
     for src in ("new", "old"):
@@ -179,12 +237,13 @@ def verdicts(summary: dict, th: Thresholds = Thresholds()) -> list[dict]:
     checks = []
     for k, name in (("takeoff_phase", "take-off"), ("landing_phase", "landing")):
         e, n = value("experiment", "vibrated", k), value("new", "vibrated", k)
+        pooled = value("experiment", "vibrated", f"{k}_pooled")
         sem = particle_sem("vibrated", k)
         tol = max(th.phase_tol, th.n_stderr * sem) if _all_finite(sem) else th.phase_tol
         ok = abs(n - e) <= tol if _all_finite(e, n) else None
-        checks.append((f"{name} phase: new {_phase_text(n)} vs particles {_phase_text(e)} "
-                       f"(± {_phase_text(sem)} s.e.), |difference| {_phase_text(abs(n - e))} "
-                       f"{'<=' if ok else '>'} tolerance {_phase_text(tol)}", ok))
+        checks.append((f"{name} phase: new {_phase_text(n)} vs particles' per-cycle mean {_phase_text(e)} "
+                       f"(± {_phase_text(sem)} s.e.; pooled {_phase_text(pooled)}), |difference| "
+                       f"{_phase_text(abs(n - e))} {'<=' if ok else '>'} tolerance {_phase_text(tol)}", ok))
     rn, re_ = value("new", "vibrated", "nu_plate_ratio"), value("experiment", "vibrated", "nu_plate_ratio")
     ok = rn < th.release_ratio if _all_finite(rn) else None
     checks.append((f"the layer leaves the plate: min/max of nu within {th.plate_layer:g} D of the plate "
@@ -197,6 +256,11 @@ def verdicts(summary: dict, th: Thresholds = Thresholds()) -> list[dict]:
     ok = ro >= th.release_ratio if _all_finite(ro) else None
     checks.append((f"never releases: min/max of nu within {th.plate_layer:g} D of the plate old {ro:.3f} "
                    f"{'>=' if ok else '<'} {th.release_ratio:g}", ok))
+    rel = value("old", "vibrated", "released")
+    if _all_finite(rel):
+        checks.append((f"contact state: the old wall {'released' if rel else 'never released'} "
+                       f"(tension from phase {_phase_text(value('old', 'vibrated', 'tension_start'))} to "
+                       f"{_phase_text(value('old', 'vibrated', 'tension_end'))})", not bool(rel)))
     mo, me = value("old", "vibrated", "min_a_b"), value("experiment", "vibrated", "min_a_b")
     ok = mo < -th.tension_tol if _all_finite(mo) else None
     checks.append((f"tension: min a_b old {mo:.3f} g {'<' if ok else '>='} -{th.tension_tol:g} g "

@@ -125,6 +125,11 @@ class Analysis(_Section):
     smoothing: float = q(5e-3, "s", "top-hat width for a_b before timing", ge=0.0, le=1.0)
     takeoff_threshold: float = q(0.05, "g", "take-off where a_b drops below", ge=-10.0, le=10.0)
     landing_threshold: float = q(0.25, "g", "landing where a_b next rises above", ge=-10.0, le=10.0)
+    transient_min_cycles: int = q(4, "1", "vibrated particles: drive cycles always dropped as transient",
+                                  ge=0, le=100000)
+    transient_tolerance: float = q(0.5, "D", "vibrated particles: the first periodic cycle is the first whose "
+                                   "mean centre-of-mass height differs from the previous cycle's by at most this",
+                                   gt=0.0, le=100.0)
 
 
 class DEM(_Section):
@@ -159,7 +164,8 @@ class DEM(_Section):
     settle_time: float = q(0.15, "s", "vibrated: settling on the plate at rest before the drive starts",
                            ge=0.0, le=100.0)
     fall_time: float = q(0.15, "s", "free fall: time recorded after release", gt=0.0, le=100.0)
-    cycles: int = q(6, "1", "vibrated: drive cycles simulated", ge=1, le=100000)
+    cycles: int = q(12, "1", "vibrated: drive cycles simulated (analysis.transient_min_cycles of them dropped)",
+                    ge=1, le=100000)
     frame_rate: float = q(840.0, "Hz", "camera frame rate of the output", gt=0.0, le=1e7)
     initial_state: str | None = Field(
         None, description="CSV of initial ball centres (x [mm], z [mm]); replaces the generated packing",

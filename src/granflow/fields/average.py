@@ -37,6 +37,19 @@ def masked_average(nu: np.ndarray, mask: np.ndarray, size: int) -> np.ndarray:
     return out
 
 
+def masked_averages(images: np.ndarray, mask: np.ndarray, size: int) -> np.ndarray:
+    """:func:`masked_average` of each image of a stack (C, nz, nx) on one mask (K*M computed once)."""
+    if size <= 1:
+        return np.where(mask[None], images, 0.0)
+    num = ndimage.uniform_filter(np.where(mask[None], images, 0.0), size=(1, size, size),
+                                 mode="constant", cval=0.0)
+    den = ndimage.uniform_filter(mask.astype(float), size=size, mode="constant", cval=0.0)
+    ok = mask & (den > 1e-12)
+    out = np.zeros_like(num)
+    out[:, ok] = num[:, ok] / den[ok]
+    return out
+
+
 def horizontal_average(img: np.ndarray, h: float, width: float) -> np.ndarray:
     """nu(z) = sum_x img dx / W over the cell width W (zero pixels count) [per row]."""
     return img.sum(axis=1) * (h / width)

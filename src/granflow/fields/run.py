@@ -81,3 +81,27 @@ def cli_fields(paths, out, keep_2d=False, workers=1, drop_bad=False, time_bin=No
     ds = compute_fields(paths, s, workers, drop_bad, progress=True, out=out, **overrides)
     print(f"wrote '{out}': {ds.attrs['scenario']}, {ds.attrs['n_repeats']} repeat(s), "
           f"{ds.attrs['n_frames']} frames, {ds.sizes['time']} time bins x {ds.sizes['z']} z")
+
+
+def transient_summary(paths: list[str | Path], cfg) -> str:
+    """One line: what the transient rule (``pipeline.transient_of``, the one rule of ``granflow
+    dem``, ``fields`` and ``reproduce``) drops from each vibrated repeat, under ``cfg.analysis``."""
+    from .pipeline import transient_of
+
+    s = Settings.from_config(cfg)
+    res = [transient_of(load_repeat(p), s) for p in paths]
+    res = [r for r in res if r is not None]
+    if not res:
+        return ""
+    dropped = [r.dropped for r in res]
+    analysed = [r.analysed for r in res]
+    line = (f"transient rule (analysis.transient_min_cycles = {s.transient_min_cycles}, "
+            f"analysis.transient_tolerance = {s.transient_tolerance:g} D): cycles dropped per repeat "
+            f"{dropped}, analysed {min(analysed)}-{max(analysed)} per repeat")
+    unsettled = sum(not r.settled for r in res)
+    if unsettled:
+        line += (f"; warning: in {unsettled} repeat(s) no cycle-to-cycle change of the mean centre-of-mass "
+                 f"height fell within the tolerance (only the minimum was dropped)")
+    if min(analysed) < 8:
+        line += f"; warning: fewer than 8 analysed cycles in a repeat (raise dem.cycles)"
+    return line

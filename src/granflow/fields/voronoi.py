@@ -158,6 +158,37 @@ def _fill_kernel(label, value, out):
             out[i, j] = value[lab] if lab >= 0 else 0.0
 
 
+@numba.njit(cache=True)
+def _fill_many_kernel(label, values, out):
+    for i in range(label.shape[0]):
+        for j in range(label.shape[1]):
+            lab = label[i, j]
+            for c in range(values.shape[0]):
+                out[c, i, j] = values[c, lab] if lab >= 0 else 0.0
+
+
+def fill_cells(label: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Images (C, nz, nx) with cell k's value ``values[c, k]`` on its pixels, 0 outside (label -1)."""
+    values = np.ascontiguousarray(values, float)
+    out = np.empty((values.shape[0],) + label.shape)
+    _fill_many_kernel(label, values, out)
+    return out
+
+
+def row_window(grid: PixelGrid, z_lo: float, z_hi: float, diameter: float) -> tuple[int, int]:
+    """Rows [i0, i1) of ``grid`` that can hold a modified Voronoi cell of centres between
+    ``z_lo`` and ``z_hi``: every footprint pixel lies within sqrt(5)/2 D of a centre."""
+    reach = 0.5 * math.sqrt(5.0) * diameter * (1.0 + 1e-9) + grid.h
+    i0 = max(0, int(math.floor((z_lo - reach - grid.z0) / grid.h)))
+    i1 = min(grid.nz, int(math.floor((z_hi + reach - grid.z0) / grid.h)) + 1)
+    return i0, max(i0, i1)
+
+
+def sub_grid(grid: PixelGrid, i0: int, i1: int) -> PixelGrid:
+    """Rows [i0, i1) of ``grid`` as a grid of their own (the same pixel centres)."""
+    return PixelGrid(grid.x0, grid.z0 + i0 * grid.h, grid.h, grid.nx, i1 - i0)
+
+
 def raster_frame(points: np.ndarray, diameter: float, grid: PixelGrid,
                  container: tuple[float, float, float, float],
                  pairs: np.ndarray | None = None, scratch: dict | None = None):

@@ -32,13 +32,30 @@ from ..hashing import file_sha256
 from ..errors import GranflowError
 from .spec import Point, SweepSpec, load_sweep
 
-SUMMARY_KEYS = ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b", "t50", "t90")
+SUMMARY_KEYS = ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b", "t50", "t90",
+                "released", "tension_start", "tension_end", "tension_fraction",
+                "takeoff_phase_pooled", "landing_phase_pooled", "flight_fraction_pooled",
+                "takeoff_phase_sd", "landing_phase_sd", "flight_fraction_sd", "flight_fraction_n")
 COST_KEYS = ("solver_wall_seconds", "steps", "point_wall_seconds")
 UNITS = {"takeoff_phase": "1", "landing_phase": "1", "flight_fraction": "1", "min_a_b": "g",
-         "t50": "s", "t90": "s", "solver_wall_seconds": "s", "steps": "1", "point_wall_seconds": "s"}
-LONG_NAMES = {"takeoff_phase": "take-off phase of the last cycle",
-              "landing_phase": "landing phase of the last cycle",
-              "flight_fraction": "fraction of the cycle in flight",
+         "t50": "s", "t90": "s", "solver_wall_seconds": "s", "steps": "1", "point_wall_seconds": "s",
+         "released": "1", "tension_start": "1", "tension_end": "1", "tension_fraction": "1",
+         "takeoff_phase_pooled": "1", "landing_phase_pooled": "1", "flight_fraction_pooled": "1",
+         "takeoff_phase_sd": "1", "landing_phase_sd": "1", "flight_fraction_sd": "1", "flight_fraction_n": "1"}
+LONG_NAMES = {"takeoff_phase": "take-off phase (per-cycle mean; continuum: last cycle; NaN if the wall never released)",
+              "landing_phase": "landing phase (per-cycle mean; continuum: last cycle; NaN if the wall never released)",
+              "flight_fraction": "fraction of the cycle in flight (NaN if the wall never released)",
+              "released": "1 if the reference wall released (contact state; particles: a_b events)",
+              "tension_start": "phase where the longest interval of a_b < 0 starts",
+              "tension_end": "phase where the longest interval of a_b < 0 ends",
+              "tension_fraction": "fraction of the cycle with a_b < 0 (tension)",
+              "takeoff_phase_pooled": "take-off phase of the phase-binned a_b (pooled)",
+              "landing_phase_pooled": "landing phase of the phase-binned a_b (pooled)",
+              "flight_fraction_pooled": "flight fraction of the phase-binned a_b (pooled)",
+              "takeoff_phase_sd": "standard deviation of the per-cycle take-off phase",
+              "landing_phase_sd": "standard deviation of the per-cycle landing phase",
+              "flight_fraction_sd": "standard deviation of the per-cycle flight fraction",
+              "flight_fraction_n": "number of cycles in the per-cycle flight statistics",
               "min_a_b": "minimum boundary acceleration of the last cycle",
               "t50": "time at which 50 % of the mass has passed the flux line",
               "t90": "time at which 90 % of the mass has passed the flux line",
@@ -236,7 +253,7 @@ def combine(spec: SweepSpec, results: dict[tuple, dict], errors: dict[tuple, str
         if r is not None:
             status[p.index] = "done"
             for k in data:
-                data[k][p.index] = r[k]
+                data[k][p.index] = r.get(k, math.nan)  # older receipts lack newer keys
     dims = spec.dims
     coords = {}
     for k, vals in spec.grid.items():
