@@ -77,7 +77,10 @@ def _particles_vibrated(ds, a, f, smoothing, takeoff, landing, out: dict) -> Non
     out["released"] = 1.0 if (len(pooled) or has_cycles) else 0.0
     if len(pooled):
         _set_events(out, pooled.iloc[-1], "_pooled")
-    if has_cycles:
+    if not has_cycles:
+        for k in EVENTS:
+            out[f"{k}_n"] = 0.0
+    else:
         for k in EVENTS:
             st = event_stats(ds[k].values)
             out[k], out[f"{k}_sd"], out[f"{k}_se"], out[f"{k}_n"] = st["mean"], st["sd"], st["se"], float(st["n"])

@@ -94,8 +94,9 @@ def transient_cycles(time: np.ndarray, z_cm: np.ndarray, frequency: float, minim
     """The transient rule (SPEC §7; docs/analysis.md, "Transient").
 
     h_c is the mean centre-of-mass height over complete cycle c (t = 0 where the drive
-    starts). The first periodic cycle is the first c >= 1 with |h_c - h_{c-1}| <=
-    ``tolerance`` (same unit as ``z_cm``); cycles 0 .. max(``minimum``, c) - 1 are dropped.
+    starts). The first periodic cycle is the first c with |h_{c+1} - h_c| <= ``tolerance``
+    (same unit as ``z_cm``): the first of two consecutive cycles that agree; cycles
+    0 .. max(``minimum``, c) - 1 are dropped.
     If no cycle meets the tolerance, ``minimum`` cycles are dropped and ``settled`` is False
     (the caller reports it).
     """
@@ -103,7 +104,7 @@ def transient_cycles(time: np.ndarray, z_cm: np.ndarray, frequency: float, minim
     d = np.abs(np.diff(h))
     hit = np.nonzero(d <= tolerance)[0]
     settled = bool(hit.size)
-    first = int(hit[0]) + 1 if settled else 0
+    first = int(hit[0]) if settled else 0
     return Transient(max(int(minimum), first), int(h.size), settled, tuple(float(x) for x in d))
 
 

@@ -94,4 +94,4 @@ def test_synthetic_report_renders(tmp_path):
 
 def test_reproduce_report_renders(quick_run, tmp_path):
     out, _ = quick_run
-    assert check_renders(out / "report.html", tmp_path) == 4
+    assert check_renders(out / "report.html", tmp_path) == 5

@@ -64,7 +64,7 @@ def stubbed(monkeypatch):
     def fig(name):
         return lambda *a, **k: [a[-1] / f"{name}.png"]
 
-    for name in ("spacetime", "flux", "ab"):
+    for name in ("spacetime", "flux", "ab", "velocity"):
         monkeypatch.setattr(figures, f"{name}_figure", fig(name))
     monkeypatch.setattr(figures, "plate_figure", lambda *a, **k: ([a[4] / "plate.png"], 0))
     monkeypatch.setattr(particles, "plate_traces", lambda paths: [])
@@ -85,10 +85,12 @@ def test_default_analysis_gives_the_default_numbers(stubbed, tmp_path):
     s = _run(tmp_path, None)
     for src, kind in (("new", "continuum"), ("old", "continuum"), ("experiment", "particles")):
         want = summarize(stubbed["vibrated", kind])
+        # the synthetic particle field has no per-cycle events: its pooled events are compared
         for k in ("takeoff_phase", "landing_phase", "flight_fraction"):
+            k = k + "_pooled" if kind == "particles" else k
             assert s[src]["vibrated"][k] == pytest.approx(want[k], rel=0, abs=0)
-    assert s["experiment"]["vibrated"]["per_repeat"]["takeoff_phase"] == \
-        [pytest.approx(summarize(stubbed["vibrated", "particles"])["takeoff_phase"], rel=0, abs=0)] * 3
+    assert s["experiment"]["vibrated"]["per_repeat"]["takeoff_phase_pooled"] == \
+        [pytest.approx(summarize(stubbed["vibrated", "particles"])["takeoff_phase_pooled"], rel=0, abs=0)] * 3
 
 
 def test_analysis_override_changes_the_verdict_inputs(stubbed, tmp_path):
@@ -99,10 +101,11 @@ def test_analysis_override_changes_the_verdict_inputs(stubbed, tmp_path):
     for src, kind in (("new", "continuum"), ("old", "continuum"), ("experiment", "particles")):
         want = summarize(stubbed["vibrated", kind], **OVERRIDE)
         for k in ("takeoff_phase", "landing_phase"):
+            k = k + "_pooled" if kind == "particles" else k
             assert s[src]["vibrated"][k] == pytest.approx(want[k], rel=0, abs=0)
             assert abs(s[src]["vibrated"][k] - default[src]["vibrated"][k]) > 0.02
-    per = s["experiment"]["vibrated"]["per_repeat"]["takeoff_phase"]
-    assert per == [pytest.approx(summarize(stubbed["vibrated", "particles"], **OVERRIDE)["takeoff_phase"],
+    per = s["experiment"]["vibrated"]["per_repeat"]["takeoff_phase_pooled"]
+    assert per == [pytest.approx(summarize(stubbed["vibrated", "particles"], **OVERRIDE)["takeoff_phase_pooled"],
                                  rel=0, abs=0)] * 3
     # the verdict quotes the numbers it was computed from
     new = s["new"]["vibrated"]["takeoff_phase"]

@@ -39,7 +39,7 @@ def test_quick_run_writes_everything_and_rerun_reuses(quick_run, run_reproduce):
         for ext in ("png", "pdf"):
             assert (out / "figures" / f"{stem}.{ext}").stat().st_size > 5000, (stem, ext)
     html = (out / "report.html").read_text()
-    assert html.count("src='data:image/png;base64,") == 4
+    assert html.count("src='data:image/png;base64,") == 5
     for scen in ("freefall", "vibrated"):
         assert len(list((out / "dem" / scen).glob("repeat-????.parquet"))) == 2
         for bc in ("new", "old"):

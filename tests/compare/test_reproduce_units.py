@@ -149,14 +149,35 @@ def test_vibrated_summary_and_standard_error_over_repeats():
     singles = [_vib_particles(t, 0.6) for t in tk]
     pooled = _vib_particles(0.24, 0.6)
     s = particle_summary(pooled, singles, "vibrated", 85, 1.0)
-    per = s["per_repeat"]["takeoff_phase"]
+    per = s["per_repeat"]["takeoff_phase_pooled"]
     # each repeat's take-off follows its synthetic a_b step (5 ms top-hat = 2 bins of smoothing)
     assert np.all(np.diff(per) > 0)
     assert np.allclose(per, tk, atol=0.05)  # 2 phase bins
-    assert s["stderr"]["takeoff_phase"] == pytest.approx(np.std(per, ddof=1) / 2)
-    assert s["takeoff_phase"] == pytest.approx(0.24, abs=0.05)
-    assert s["landing_phase"] == pytest.approx(0.6, abs=0.05)
+    assert s["stderr"]["takeoff_phase_pooled"] == pytest.approx(np.std(per, ddof=1) / 2)
+    assert s["takeoff_phase_pooled"] == pytest.approx(0.24, abs=0.05)
+    assert s["landing_phase_pooled"] == pytest.approx(0.6, abs=0.05)
     assert s["n_repeats"] == 4 and s["nu_plate_ratio"] < 0.1
+    # no per-cycle events in these datasets: the per-cycle reduction is undefined, not the pooled one
+    assert math.isnan(s["takeoff_phase"]) and s["per_cycle"]["takeoff_phase"]["n"] == 0
+
+
+def test_per_cycle_reduction_is_mean_sd_se_n_over_cycles_and_pooled_beside():
+    """Per-cycle events (mean, SD, SE, n over all cycles) are the central values; the pooled
+    phase-binned curve's events are reported beside them."""
+    pooled = _vib_particles(0.24, 0.6)
+    tk = np.array([0.20, 0.22, 0.24, 0.30, np.nan])
+    la = np.array([0.62, 0.58, 0.60, 0.64, 0.61])
+    pooled = pooled.assign(takeoff_phase=("cycle", tk, {"source": "wall force"}),
+                           landing_phase=("cycle", la, {"source": "wall force"}),
+                           flight_fraction=("cycle", la - tk, {"source": "wall force"}))
+    s = particle_summary(pooled, [pooled], "vibrated", 85, 1.0)
+    # by hand: take-off 0.20, 0.22, 0.24, 0.30 -> mean 0.24, SD sqrt(0.0056/3) = 0.043205
+    assert s["takeoff_phase"] == pytest.approx(0.24)
+    assert s["per_cycle"]["takeoff_phase"]["sd"] == pytest.approx(0.0432049, rel=1e-5)
+    assert s["stderr"]["takeoff_phase"] == pytest.approx(0.0432049 / 2, rel=1e-5)
+    assert s["per_cycle"]["takeoff_phase"]["n"] == 4 and s["per_cycle"]["landing_phase"]["n"] == 5
+    assert s["landing_phase"] == pytest.approx(0.61)
+    assert s["takeoff_phase_pooled"] == pytest.approx(0.24, abs=0.05)
 
 
 def _ff(t0, tau, n=85, with_tension=False):

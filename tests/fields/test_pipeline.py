@@ -48,7 +48,7 @@ def test_freefall_dataset_contract_and_physics(freefall):
 
 def test_vibrated_boundary_frame_and_events(vibrated):
     tr, fr, meta, truth = vibrated
-    ds = fields_from_repeats([validate(tr, fr, meta)], Settings(phase_bins=20))
+    ds = fields_from_repeats([validate(tr, fr, meta)], Settings(phase_bins=20, transient_min_cycles=0))
     assert ds.attrs["frame"] == "boundary"
     assert np.all((ds.phase >= 0) & (ds.phase < 1)) and ds.sizes["time"] == 20
     assert np.allclose(ds.time.values, ds.phase.values / meta.frequency)
@@ -148,10 +148,10 @@ def test_repeats_combine_and_file_written(vibrated, tmp_path):
     tr, fr, meta = _good(vibrated)
     paths = [write_tracks(tmp_path / f"r{k}.parquet", tr, meta, fr) for k in range(2)]
     out = tmp_path / "f.nc"
-    ds = compute_fields(paths, Settings(phase_bins=10), workers=2, out=out)
+    ds = compute_fields(paths, Settings(phase_bins=10, transient_min_cycles=0), workers=2, out=out)
     back = xr.open_dataset(out, engine="h5netcdf")
     assert back.attrs["n_repeats"] == 2 and back.sizes["time"] == 10
     assert np.allclose(back.nu.values, ds.nu.values, equal_nan=True)
-    one = fields_from_repeats([validate(tr, fr, meta)], Settings(phase_bins=10))
+    one = fields_from_repeats([validate(tr, fr, meta)], Settings(phase_bins=10, transient_min_cycles=0))
     assert np.allclose(one.nu.values, ds.nu.values, equal_nan=True)  # identical repeats: same mean
     assert int(back.n_samples.sum()) == 2 * len(fr)

@@ -116,6 +116,8 @@ def field_distances(particles, model, names=FIELD_NAMES, nu_min: float = FIELD_N
     the particles' nu >= ``nu_min``. NaN if a field is missing on either side.
     """
     vib = particles.attrs.get("scenario") == "vibrated"
+    if "z" not in particles.coords or "nu" not in particles:
+        return {name: float("nan") for name in names}
     m = model_window if model_window is not None else model
     if vib:
         xp = particles.phase.values
@@ -127,7 +129,7 @@ def field_distances(particles, model, names=FIELD_NAMES, nu_min: float = FIELD_N
     nu_p = np.asarray(particles.nu.values, float)
     out: dict = {}
     for name in names:
-        if name not in particles or name not in m:
+        if name not in particles or name not in m or "z" not in m.coords:
             out[name] = float("nan")
             continue
         p = np.asarray(particles[name].values, float)

@@ -81,6 +81,11 @@ def cli_fields(paths, out, keep_2d=False, workers=1, drop_bad=False, time_bin=No
     ds = compute_fields(paths, s, workers, drop_bad, progress=True, out=out, **overrides)
     print(f"wrote '{out}': {ds.attrs['scenario']}, {ds.attrs['n_repeats']} repeat(s), "
           f"{ds.attrs['n_frames']} frames, {ds.sizes['time']} time bins x {ds.sizes['z']} z")
+    if "transient_cycles_dropped" in ds.attrs:
+        print(f"transient rule: {ds.attrs['transient_rule']}; cycles dropped per repeat "
+              f"{ds.attrs['transient_cycles_dropped']}, analysed {ds.attrs['analysed_cycles']}"
+              + (f"; warning: {ds.attrs['transient_not_settled']} repeat(s) never met the tolerance"
+                 if ds.attrs["transient_not_settled"] else ""))
 
 
 def transient_summary(paths: list[str | Path], cfg) -> str:
