@@ -15,10 +15,10 @@ from granflow.tracks import write_tracks
 def test_fields_cli_and_reproduce_give_the_same_events(tmp_path, capsys):
     import granflow.compare.reproduce as rp
 
-    # 5 cycles with a different noise per repeat; the default rule drops 4 (transient_min_cycles)
+    # 6 cycles with a different noise per repeat; the default rule drops 4 (transient_min_cycles)
     paths = []
     for k in range(2):
-        tr, fr, meta, _ = vibrated_tracks(n=51, cycles=5, noise=0.01, seed=k)
+        tr, fr, meta, _ = vibrated_tracks(n=51, cycles=6, noise=0.01, seed=k)
         paths.append(write_tracks(tmp_path / f"repeat-{k:04d}.parquet", tr, meta, fr))
     cli_fields(paths, tmp_path / "cli.nc")
     assert "cycles dropped per repeat [4, 4]" in capsys.readouterr().out
@@ -28,7 +28,7 @@ def test_fields_cli_and_reproduce_give_the_same_events(tmp_path, capsys):
     cfg = load_config("vibrated")
     pooled, singles = rp.run_fields(plan, "vibrated", cfg, paths, rp.Stages())
     a, b = summarize(via_cli), rp.particle_summary(pooled, singles, "vibrated", 51, 1.0)
-    assert a["takeoff_phase_n"] == 2  # 1 analysed cycle x 2 repeats
+    assert a["takeoff_phase_n"] == 4  # 2 analysed cycles x 2 repeats
     for k in EVENTS + tuple(f"{e}_pooled" for e in EVENTS):
         assert np.isfinite(a[k]), k
         assert b[k] == pytest.approx(a[k], rel=0, abs=1e-12), k
