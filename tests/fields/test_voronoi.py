@@ -83,3 +83,20 @@ def test_masked_average_smooths_a_step():
     out = masked_average(nu, mask, 11)
     assert 0.0 < out[30, 29] < 1.0 and 0.0 < out[30, 30] < 1.0
     assert abs(horizontal_average(out, 1.0, 60.0)[30] - 0.5) < 1e-12
+
+
+def test_cell_averages_equal_masked_average_of_each_filled_image():
+    """The pipeline's fused fill + box sums + division is the masked average of SPEC §8.2."""
+    from granflow.fields.average import cell_averages
+
+    pts = hex_packing(17 * 6 - 3, D, W, jitter=0.05 * D, seed=2)
+    _, label, area = raster_frame(pts, D, GRID, BOX)
+    rng = np.random.default_rng(4)
+    vals = rng.normal(size=(3, len(pts)))
+    size = kernel_size(2 * D, GRID.h)
+    got = cell_averages(label, vals, size)
+    for c in range(3):
+        img = np.where(label >= 0, vals[c][np.maximum(label, 0)], 0.0)
+        want = masked_average(img, label >= 0, size)
+        np.testing.assert_allclose(got[c], want, rtol=0, atol=1e-12)
+    assert np.all(got[:, label < 0] == 0.0)

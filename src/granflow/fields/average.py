@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from scipy import ndimage
 
@@ -37,16 +38,65 @@ def masked_average(nu: np.ndarray, mask: np.ndarray, size: int) -> np.ndarray:
     return out
 
 
-def masked_averages(images: np.ndarray, mask: np.ndarray, size: int) -> np.ndarray:
-    """:func:`masked_average` of each image of a stack (C, nz, nx) on one mask (K*M computed once)."""
-    if size <= 1:
-        return np.where(mask[None], images, 0.0)
-    num = ndimage.uniform_filter(np.where(mask[None], images, 0.0), size=(1, size, size),
-                                 mode="constant", cval=0.0)
-    den = ndimage.uniform_filter(mask.astype(float), size=size, mode="constant", cval=0.0)
-    ok = mask & (den > 1e-12)
-    out = np.zeros_like(num)
-    out[:, ok] = num[:, ok] / den[ok]
+@numba.njit(cache=True)
+def _box_sums(img, half, out, tmp):
+    """Sums over the (2 half + 1)^2 box around each pixel of each image of ``img`` (C, nz, nx),
+    pixels beyond the image counting as 0 (running sums: O(pixels), independent of the box)."""
+    nc, nz, nx = img.shape
+    for c in range(nc):
+        for i in range(nz):  # along x
+            acc = 0.0
+            for j in range(min(half, nx)):
+                acc += img[c, i, j]
+            for j in range(nx):
+                if j + half < nx:
+                    acc += img[c, i, j + half]
+                if j - half - 1 >= 0:
+                    acc -= img[c, i, j - half - 1]
+                tmp[i, j] = acc
+        for j in range(nx):  # along z, row by row
+            out[c, 0, j] = 0.0
+        for i in range(min(half + 1, nz)):
+            for j in range(nx):
+                out[c, 0, j] += tmp[i, j]
+        for i in range(1, nz):
+            for j in range(nx):
+                v = out[c, i - 1, j]
+                if i + half < nz:
+                    v += tmp[i + half, j]
+                if i - half - 1 >= 0:
+                    v -= tmp[i - half - 1, j]
+                out[c, i, j] = v
+
+
+@numba.njit(cache=True)
+def _cell_average_kernel(label, values, half, out, tmp):
+    nc = values.shape[0]
+    nz, nx = label.shape
+    img = np.empty((nc + 1, nz, nx))
+    for i in range(nz):
+        for j in range(nx):
+            lab = label[i, j]
+            for c in range(nc):
+                img[c, i, j] = values[c, lab] if lab >= 0 else 0.0
+            img[nc, i, j] = 1.0 if lab >= 0 else 0.0
+    sums = np.empty_like(img)
+    _box_sums(img, half, sums, tmp)
+    for i in range(nz):
+        for j in range(nx):
+            den = sums[nc, i, j]
+            ok = label[i, j] >= 0 and den > 0.5
+            inv = 1.0 / den if ok else 0.0
+            for c in range(nc):
+                out[c, i, j] = sums[c, i, j] * inv
+
+
+def cell_averages(label: np.ndarray, values: np.ndarray, size: int) -> np.ndarray:
+    """:func:`masked_average` of each of the images that hold cell k's ``values[c, k]`` on the pixels
+    labelled k (mask: label >= 0), filled, box-summed and divided in one compiled pass."""
+    values = np.ascontiguousarray(values, float)
+    out = np.empty((values.shape[0],) + label.shape)
+    _cell_average_kernel(np.ascontiguousarray(label), values, max(size, 1) // 2, out, np.empty(label.shape))
     return out
 
 

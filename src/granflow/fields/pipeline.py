@@ -29,7 +29,7 @@ from ..units import G_SI
 from . import average as avg
 from .io import Repeat
 from .kinematics import a_b_from_cm, a_b_from_forces, line_crossings, track_velocities
-from .voronoi import PixelGrid, close_pairs, fill_cells, raster_frame, row_window, sub_grid
+from .voronoi import PixelGrid, close_pairs, raster_frame, row_window, sub_grid
 
 
 @dataclass
@@ -187,7 +187,7 @@ def repeat_sums(rep: Repeat, s: Settings, progress: Callable[[int], None] | None
             continue
         sub = sub_grid(grid, i0, i1)
         container = (0.0, meta.cell_width, zlow[n_f], meta.cell_height - zb[n_f])
-        _, label, area = raster_frame(pts, D, sub, container, close_pairs(pts, D), scratch)
+        _, label, area = raster_frame(pts, D, sub, container, close_pairs(pts, D), scratch, fill=False)
         with np.errstate(divide="ignore"):
             nu_c = np.where(area > 0, area0 / np.maximum(area, 1e-300), 0.0)
         vx = vxs[sl]
@@ -199,7 +199,7 @@ def repeat_sums(rep: Repeat, s: Settings, progress: Callable[[int], None] | None
         all_ok = bool(ok.all())
         if not all_ok:
             vals.append(w)
-        sm = avg.masked_averages(fill_cells(label, np.vstack(vals)), label >= 0, size)
+        sm = avg.cell_averages(label, np.vstack(vals), size)
         prof = sm.sum(axis=2) * hw  # horizontal average, per channel
         k = b[n_f]
         nu_sum[k, i0:i1] += prof[0]

@@ -158,23 +158,6 @@ def _fill_kernel(label, value, out):
             out[i, j] = value[lab] if lab >= 0 else 0.0
 
 
-@numba.njit(cache=True)
-def _fill_many_kernel(label, values, out):
-    for i in range(label.shape[0]):
-        for j in range(label.shape[1]):
-            lab = label[i, j]
-            for c in range(values.shape[0]):
-                out[c, i, j] = values[c, lab] if lab >= 0 else 0.0
-
-
-def fill_cells(label: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """Images (C, nz, nx) with cell k's value ``values[c, k]`` on its pixels, 0 outside (label -1)."""
-    values = np.ascontiguousarray(values, float)
-    out = np.empty((values.shape[0],) + label.shape)
-    _fill_many_kernel(label, values, out)
-    return out
-
-
 def row_window(grid: PixelGrid, z_lo: float, z_hi: float, diameter: float) -> tuple[int, int]:
     """Rows [i0, i1) of ``grid`` that can hold a modified Voronoi cell of centres between
     ``z_lo`` and ``z_hi``: every footprint pixel lies within sqrt(5)/2 D of a centre."""
@@ -191,12 +174,13 @@ def sub_grid(grid: PixelGrid, i0: int, i1: int) -> PixelGrid:
 
 def raster_frame(points: np.ndarray, diameter: float, grid: PixelGrid,
                  container: tuple[float, float, float, float],
-                 pairs: np.ndarray | None = None, scratch: dict | None = None):
+                 pairs: np.ndarray | None = None, scratch: dict | None = None, fill: bool = True):
     """Rasterised modified Voronoi field of one frame.
 
     ``points`` (N, 2) centres (x, z); ``container`` = (xmin, xmax, zmin, zmax) in the
     grid's frame. Returns ``(nu, label, area)``: volume fraction image (nz, nx) [1], cell
-    index per pixel (-1 outside F or the container), and each cell's area [length^2].
+    index per pixel (-1 outside F or the container), and each cell's area [length^2]
+    (``fill=False``: nu is None, not filled).
     """
     pts = np.ascontiguousarray(points, dtype=float)
     if pairs is None:
@@ -214,6 +198,8 @@ def raster_frame(points: np.ndarray, diameter: float, grid: PixelGrid,
     area = counts * grid.h**2
     with np.errstate(divide="ignore"):
         value = np.where(counts > 0, 0.25 * math.pi * diameter**2 / np.maximum(area, 1e-300), 0.0)
+    if not fill:  # the caller fills its own images from ``label`` and ``area``
+        return None, label, area
     nu = scratch["nu"]
     _fill_kernel(label, value, nu)
     return nu, label, area
