@@ -128,7 +128,7 @@ class Analysis(_Section):
     transient_min_cycles: int = q(4, "1", "vibrated particles: drive cycles always dropped as transient",
                                   ge=0, le=100000)
     transient_tolerance: float = q(0.5, "D", "vibrated particles: the first periodic cycle is the first whose "
-                                   "mean centre-of-mass height differs from the previous cycle's by at most this",
+                                   "mean centre-of-mass height differs from the next cycle's by at most this",
                                    gt=0.0, le=100.0)
 
 

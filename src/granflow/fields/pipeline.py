@@ -365,8 +365,9 @@ def combine(parts: list[dict], s: Settings, meta) -> "xarray.Dataset":  # noqa: 
         tr = [p.get("transient") for p in parts]
         if all(x is not None for x in tr):
             ds.attrs.update(
-                transient_rule=(f"drop max({s.transient_min_cycles}, first cycle whose mean centre-of-mass "
-                                f"height differs from the previous cycle's by <= {s.transient_tolerance:g} D)"),
+                transient_rule=(f"drop cycles before max({s.transient_min_cycles}, the first cycle whose mean "
+                                f"centre-of-mass height differs from the next cycle's by <= "
+                                f"{s.transient_tolerance:g} D)"),
                 transient_min_cycles=int(s.transient_min_cycles),
                 transient_tolerance_D=float(s.transient_tolerance),
                 transient_cycles_dropped=json.dumps([int(x["dropped"]) for x in tr]),
