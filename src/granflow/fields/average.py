@@ -70,17 +70,15 @@ def _box_sums(img, half, out, tmp):
 
 
 @numba.njit(cache=True)
-def _cell_average_kernel(label, values, half, out, tmp):
+def _cell_average_kernel(label, values, half, out, tmp, img, sums):
     nc = values.shape[0]
     nz, nx = label.shape
-    img = np.empty((nc + 1, nz, nx))
     for i in range(nz):
         for j in range(nx):
             lab = label[i, j]
             for c in range(nc):
                 img[c, i, j] = values[c, lab] if lab >= 0 else 0.0
             img[nc, i, j] = 1.0 if lab >= 0 else 0.0
-    sums = np.empty_like(img)
     _box_sums(img, half, sums, tmp)
     for i in range(nz):
         for j in range(nx):
@@ -91,12 +89,30 @@ def _cell_average_kernel(label, values, half, out, tmp):
                 out[c, i, j] = sums[c, i, j] * inv
 
 
-def cell_averages(label: np.ndarray, values: np.ndarray, size: int) -> np.ndarray:
+def _buffer(scratch: dict, key: str, shape: tuple) -> np.ndarray:
+    """A contiguous float array of ``shape`` from a growing buffer kept in ``scratch``
+    (no fresh allocation, hence no page faults, per frame)."""
+    n = int(np.prod(shape))
+    buf = scratch.get(key)
+    if buf is None or buf.size < n:
+        buf = scratch[key] = np.empty(max(n, 1))
+    return buf[:n].reshape(shape)
+
+
+def cell_averages(label: np.ndarray, values: np.ndarray, size: int, scratch: dict | None = None) -> np.ndarray:
     """:func:`masked_average` of each of the images that hold cell k's ``values[c, k]`` on the pixels
-    labelled k (mask: label >= 0), filled, box-summed and divided in one compiled pass."""
+    labelled k (mask: label >= 0), filled, box-summed and divided in one compiled pass.
+
+    ``scratch``: a dict kept between calls to reuse the work arrays (the result is one of them,
+    valid until the next call with the same ``scratch``)."""
     values = np.ascontiguousarray(values, float)
-    out = np.empty((values.shape[0],) + label.shape)
-    _cell_average_kernel(np.ascontiguousarray(label), values, max(size, 1) // 2, out, np.empty(label.shape))
+    sc = {} if scratch is None else scratch
+    nc = values.shape[0]
+    shape = label.shape
+    out = _buffer(sc, "avg_out", (nc,) + shape)
+    _cell_average_kernel(np.ascontiguousarray(label), values, max(size, 1) // 2, out,
+                         _buffer(sc, "avg_tmp", shape), _buffer(sc, "avg_img", (nc + 1,) + shape),
+                         _buffer(sc, "avg_sums", (nc + 1,) + shape))
     return out
 
 

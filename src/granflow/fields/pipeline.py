@@ -176,6 +176,7 @@ def repeat_sums(rep: Repeat, s: Settings, progress: Callable[[int], None] | None
     area0 = 0.25 * math.pi * D * D
     hw = grid.h / meta.cell_width
     scratch: dict = {}
+    avg_scratch: dict = {}
     for n_f, f in enumerate(kf):
         sl = slice(bounds[f], bounds[f + 1])
         pz = zs[sl] - zb[n_f]
@@ -199,7 +200,7 @@ def repeat_sums(rep: Repeat, s: Settings, progress: Callable[[int], None] | None
         all_ok = bool(ok.all())
         if not all_ok:
             vals.append(w)
-        sm = avg.cell_averages(label, np.vstack(vals), size)
+        sm = avg.cell_averages(label, np.vstack(vals), size, avg_scratch)
         prof = sm.sum(axis=2) * hw  # horizontal average, per channel
         k = b[n_f]
         nu_sum[k, i0:i1] += prof[0]
