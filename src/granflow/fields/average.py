@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from scipy import ndimage
 
@@ -34,6 +35,84 @@ def masked_average(nu: np.ndarray, mask: np.ndarray, size: int) -> np.ndarray:
     out = np.zeros_like(num)
     ok = mask & (den > 1e-12)
     out[ok] = num[ok] / den[ok]
+    return out
+
+
+@numba.njit(cache=True)
+def _box_sums(img, half, out, tmp):
+    """Sums over the (2 half + 1)^2 box around each pixel of each image of ``img`` (C, nz, nx),
+    pixels beyond the image counting as 0 (running sums: O(pixels), independent of the box)."""
+    nc, nz, nx = img.shape
+    for c in range(nc):
+        for i in range(nz):  # along x
+            acc = 0.0
+            for j in range(min(half, nx)):
+                acc += img[c, i, j]
+            for j in range(nx):
+                if j + half < nx:
+                    acc += img[c, i, j + half]
+                if j - half - 1 >= 0:
+                    acc -= img[c, i, j - half - 1]
+                tmp[i, j] = acc
+        for j in range(nx):  # along z, row by row
+            out[c, 0, j] = 0.0
+        for i in range(min(half + 1, nz)):
+            for j in range(nx):
+                out[c, 0, j] += tmp[i, j]
+        for i in range(1, nz):
+            for j in range(nx):
+                v = out[c, i - 1, j]
+                if i + half < nz:
+                    v += tmp[i + half, j]
+                if i - half - 1 >= 0:
+                    v -= tmp[i - half - 1, j]
+                out[c, i, j] = v
+
+
+@numba.njit(cache=True)
+def _cell_average_kernel(label, values, half, out, tmp, img, sums):
+    nc = values.shape[0]
+    nz, nx = label.shape
+    for i in range(nz):
+        for j in range(nx):
+            lab = label[i, j]
+            for c in range(nc):
+                img[c, i, j] = values[c, lab] if lab >= 0 else 0.0
+            img[nc, i, j] = 1.0 if lab >= 0 else 0.0
+    _box_sums(img, half, sums, tmp)
+    for i in range(nz):
+        for j in range(nx):
+            den = sums[nc, i, j]
+            ok = label[i, j] >= 0 and den > 0.5
+            inv = 1.0 / den if ok else 0.0
+            for c in range(nc):
+                out[c, i, j] = sums[c, i, j] * inv
+
+
+def _buffer(scratch: dict, key: str, shape: tuple) -> np.ndarray:
+    """A contiguous float array of ``shape`` from a growing buffer kept in ``scratch``
+    (no fresh allocation, hence no page faults, per frame)."""
+    n = int(np.prod(shape))
+    buf = scratch.get(key)
+    if buf is None or buf.size < n:
+        buf = scratch[key] = np.empty(max(n, 1))
+    return buf[:n].reshape(shape)
+
+
+def cell_averages(label: np.ndarray, values: np.ndarray, size: int, scratch: dict | None = None) -> np.ndarray:
+    """:func:`masked_average` of each of the images that hold cell k's ``values[c, k]`` on the pixels
+    labelled k (mask: label >= 0), filled, box-summed and divided in one compiled pass.
+
+    ``scratch``: a dict kept between calls to reuse the work arrays (the result is one of them,
+    valid until the next call with the same ``scratch``)."""
+    values = np.ascontiguousarray(values, float)
+    sc = {} if scratch is None else scratch
+    nc = values.shape[0]
+    shape = label.shape
+    out = _buffer(sc, "avg_out", (nc,) + shape)
+    _cell_average_kernel(np.ascontiguousarray(label), values, max(size, 1) // 2, out,
+                         _buffer(sc, "avg_tmp", shape), _buffer(sc, "avg_img", (nc + 1,) + shape),
+                         _buffer(sc, "avg_sums", (nc + 1,) + shape))
     return out
 
 

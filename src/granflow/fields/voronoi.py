@@ -158,14 +158,29 @@ def _fill_kernel(label, value, out):
             out[i, j] = value[lab] if lab >= 0 else 0.0
 
 
+def row_window(grid: PixelGrid, z_lo: float, z_hi: float, diameter: float) -> tuple[int, int]:
+    """Rows [i0, i1) of ``grid`` that can hold a modified Voronoi cell of centres between
+    ``z_lo`` and ``z_hi``: every footprint pixel lies within sqrt(5)/2 D of a centre."""
+    reach = 0.5 * math.sqrt(5.0) * diameter * (1.0 + 1e-9) + grid.h
+    i0 = max(0, int(math.floor((z_lo - reach - grid.z0) / grid.h)))
+    i1 = min(grid.nz, int(math.floor((z_hi + reach - grid.z0) / grid.h)) + 1)
+    return i0, max(i0, i1)
+
+
+def sub_grid(grid: PixelGrid, i0: int, i1: int) -> PixelGrid:
+    """Rows [i0, i1) of ``grid`` as a grid of their own (the same pixel centres)."""
+    return PixelGrid(grid.x0, grid.z0 + i0 * grid.h, grid.h, grid.nx, i1 - i0)
+
+
 def raster_frame(points: np.ndarray, diameter: float, grid: PixelGrid,
                  container: tuple[float, float, float, float],
-                 pairs: np.ndarray | None = None, scratch: dict | None = None):
+                 pairs: np.ndarray | None = None, scratch: dict | None = None, fill: bool = True):
     """Rasterised modified Voronoi field of one frame.
 
     ``points`` (N, 2) centres (x, z); ``container`` = (xmin, xmax, zmin, zmax) in the
     grid's frame. Returns ``(nu, label, area)``: volume fraction image (nz, nx) [1], cell
-    index per pixel (-1 outside F or the container), and each cell's area [length^2].
+    index per pixel (-1 outside F or the container), and each cell's area [length^2]
+    (``fill=False``: nu is None, not filled).
     """
     pts = np.ascontiguousarray(points, dtype=float)
     if pairs is None:
@@ -183,6 +198,8 @@ def raster_frame(points: np.ndarray, diameter: float, grid: PixelGrid,
     area = counts * grid.h**2
     with np.errstate(divide="ignore"):
         value = np.where(counts > 0, 0.25 * math.pi * diameter**2 / np.maximum(area, 1e-300), 0.0)
+    if not fill:  # the caller fills its own images from ``label`` and ``area``
+        return None, label, area
     nu = scratch["nu"]
     _fill_kernel(label, value, nu)
     return nu, label, area
