@@ -46,3 +46,62 @@ def test_missing_and_invalid_files(tmp_path):
     p.write_text("this is = = not toml")
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_config(str(p))
+
+
+@pytest.mark.parametrize("ov,needles", [
+    # the issue's probes and the cross-field rules: each message names both keys
+    (["solver.dt_min=0.1", "solver.dt_max=0.001"], ["solver.dt_min = 0.1", "solver.dt_max = 0.001"]),
+    (["material.jam_nu=0.85"], ["material.jam_nu = 0.85", "material.nu_c = 0.82"]),
+    (["material.nu_f=0.83"], ["material.nu_f = 0.83", "material.nu_c = 0.82"]),
+    (["solver.nu_max=0.83"], ["solver.nu_max = 0.83", "material.nu_c = 0.82"]),
+    (["vibration.frequency=1000"], ["vibration.sample_rate = 840", "vibration.frequency = 1000",
+                                    ">= 20000 Hz"]),
+    (["vibration.frequency=50", "vibration.sample_rate=5000"], ["vibration.output_rate = 840", "vibration.frequency = 50",
+                                  ">= 1000 Hz"]),
+    (["vibration.smoothing=0.002"], ["vibration.smoothing = 0.002", "vibration.sample_rate = 840"]),
+    (["analysis.smoothing=0.002"], ["analysis.smoothing = 0.002", "vibration.output_rate = 840"]),
+    (["vibration.frequency=50", "vibration.sample_rate=5000", "vibration.output_rate=5000"],
+     ["dem.frame_rate = 840"]),
+])
+def test_cross_field_errors_name_both_keys(ov, needles):
+    with pytest.raises(ConfigError) as e:
+        load_config("vibrated", ov)
+    msg = str(e.value)
+    assert "\n" not in msg
+    for n in needles:
+        assert n in msg, msg
+
+
+def test_cross_field_boundaries_accepted():
+    """Exactly 20 samples per cycle and a top-hat exactly 2 samples wide are allowed; 0 is off."""
+    c = load_config("vibrated", ["vibration.frequency=42", "vibration.smoothing=0",
+                                 "analysis.smoothing=0.002380952380952381"])
+    assert c.vibration.frequency == 42.0
+    load_config("freefall", ["solver.dt_min=1e-4", "solver.dt_max=2e-4"])  # free fall: no drive
+    with pytest.raises(ConfigError, match="freefall.output_rate = 50 Hz"):
+        load_config("freefall", ["freefall.output_rate=50"])  # 12 frames in 0.25 s
+
+
+@pytest.mark.parametrize("ov,needle", [
+    (["vibration.gamma=true"], "vibration.gamma = True: must be a number"),
+    (["grid.nz=true"], "grid.nz = True: must be a whole number"),
+    (["grid.nz=81.0"], "grid.nz = 81.0: must be a whole number"),
+    (["vibration.gamma='3'"], "vibration.gamma = '3': must be a number"),
+    (["vibration.gamma=nan"], "vibration.gamma = nan: must be a finite number"),
+    (["vibration.gamma=-inf"], "vibration.gamma = -inf: must be a finite number"),
+    (["bc=1"], "bc = 1"),
+    (["vibration.trajectory_csv=3"], "vibration.trajectory_csv = 3: must be a string"),
+    ([f"dem.seed={2**63}"], "<= 9223372036854775807"),
+    ([f"vibration.noise_seed={10**40}"], "<= 9223372036854775807"),
+    (["cell.n_balls=" + "9" * 200], "..."),  # a huge integer stays one short line
+])
+def test_strict_types(ov, needle):
+    with pytest.raises(ConfigError) as e:
+        load_config("vibrated", ov)
+    assert needle in str(e.value) and len(str(e.value)) < 200, str(e.value)
+
+
+def test_ints_accepted_for_floats_and_int64_seed():
+    c = load_config("vibrated", ["vibration.gamma=3", f"dem.seed={2**63 - 1}"])
+    assert isinstance(c.vibration.gamma, float) and c.vibration.gamma == 3.0
+    assert c.dem.seed == 2**63 - 1

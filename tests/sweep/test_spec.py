@@ -89,8 +89,11 @@ def test_bad_sweeps_are_one_line_errors(data, needle):
 
 
 def test_same_config_twice_is_an_error():
-    """2 and 2.0 are distinct grid values but the same configuration."""
+    """2 and 2.0 are distinct grid values but the same configuration (an int is accepted
+    for a float; a float is not accepted for an integer: strict types)."""
     with pytest.raises(GranflowError, match="same configuration|repeat"):
+        parse_sweep({"base": "vibrated", "grid": {"vibration.gamma": [2, 2.0]}})
+    with pytest.raises(GranflowError, match="whole number"):
         parse_sweep({"base": "vibrated", "grid": {"cell.n_balls": [85, 85.0]}})
 
 

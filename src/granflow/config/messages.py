@@ -47,6 +47,8 @@ def range_text(model: type[BaseModel], loc: tuple) -> str:
 def format_error(err: ValidationError, model: type[BaseModel]) -> str:
     """The first error of ``err`` as one line naming the dotted key, the value and the range."""
     e = err.errors()[0]
+    if e["type"] == "granflow_cross_field":  # names both keys itself
+        return e["msg"]
     loc = tuple(str(p) for p in e["loc"])
     key = ".".join(loc) or "<config>"
     if e["type"] == "extra_forbidden":
@@ -54,6 +56,22 @@ def format_error(err: ValidationError, model: type[BaseModel]) -> str:
     value = e.get("input")
     rng = range_text(model, loc)
     msg = e["msg"]
+    shown = _short(value)
+    kind = _TYPE_WORDS.get(e["type"])
+    if kind:
+        return f"invalid value {key} = {shown}: must be {kind}" + (f" ({rng})" if rng else "")
     if rng:
-        return f"invalid value {key} = {value!r}: {rng}"
-    return f"invalid value {key} = {value!r}: {msg}"
+        return f"invalid value {key} = {shown}: {rng}"
+    return f"invalid value {key} = {shown}: {msg}"
+
+
+_TYPE_WORDS = {"float_type": "a number", "int_type": "a whole number", "string_type": "a string",
+               "bool_type": "true or false", "finite_number": "a finite number",
+               "int_from_float": "a whole number", "dict_type": "a table of keys",
+               "model_type": "a table of keys"}
+
+
+def _short(value: Any, limit: int = 60) -> str:
+    """``repr`` of a value, cut to ``limit`` characters (a huge integer stays one short line)."""
+    r = repr(value)
+    return r if len(r) <= limit else r[: limit - 3] + "..."

@@ -9,7 +9,8 @@ from __future__ import annotations
 import math
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic_core import PydanticCustomError
 
 from ..units import G_SI, STEEL_DENSITY, time_unit
 from .dotted import flatten
@@ -20,8 +21,26 @@ def q(default: Any, unit: str, description: str = "", **ranges: Any) -> Any:
     return Field(default, description=description, json_schema_extra={"unit": unit}, **ranges)
 
 
+#: the largest integer a config value may take: every integer ends up in a NetCDF attribute
+#: or a numpy array as int64 (``config_json`` keeps the config; seeds go to numpy)
+INT64_MAX = 2**63 - 1
+
+#: samples (of the plate position, of the output frames) per drive cycle, at least
+MIN_SAMPLES_PER_CYCLE = 20
+#: samples a top-hat smoothing window must span, at least (narrower is no smoothing)
+MIN_SAMPLES_PER_WINDOW = 2
+
+
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+    # strict: a boolean is not a number and a string is not a number (ints are still
+    # accepted for floats); NaN and +-inf are refused everywhere
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False, strict=True,
+                              allow_inf_nan=False)
+
+
+def cross_field_error(text: str) -> PydanticCustomError:
+    """A check across two keys: ``text`` names both (``config.messages`` prints it as is)."""
+    return PydanticCustomError("granflow_cross_field", text)
 
 
 class Cell(_Section):
@@ -107,7 +126,7 @@ class Vibration(_Section):
     sample_rate: float = q(840.0, "Hz", "position sampling rate (camera)", gt=0.0, le=1e7)
     smoothing: float = q(5e-3, "s", "top-hat width applied to the acceleration", ge=0.0, le=1.0)
     noise_mm: float = q(0.0, "mm", "rms noise added to the sampled position", ge=0.0, le=100.0)
-    noise_seed: int = q(0, "1", "seed of the position noise", ge=0)
+    noise_seed: int = q(0, "1", "seed of the position noise", ge=0, le=INT64_MAX)
     trajectory_csv: str | None = Field(
         None, description="measured plate trajectory CSV (time [s], position [mm])",
         json_schema_extra={"unit": "path"},
@@ -152,7 +171,7 @@ class DEM(_Section):
     neighbor_skin: float = q(0.3, "D", "neighbour-list skin", gt=0.0, le=10.0)
     jitter_position: float = q(1e-3, "D", "rms random displacement of the initial positions", ge=0.0, le=0.05)
     jitter_velocity: float = q(1.0, "mm/s", "rms random initial velocity", ge=0.0, le=1000.0)
-    seed: int = q(12345, "1", "master seed; repeat k uses a seed derived from it", ge=0)
+    seed: int = q(12345, "1", "master seed; repeat k uses a seed derived from it", ge=0, le=INT64_MAX)
     withdraw_accel: float = q(4.0, "g", "plunger withdrawal acceleration (free fall)", gt=0.0, le=1000.0)
     hold_time: float = q(0.01, "s", "free fall: plunger holds the packing before release (recorded, t < 0)",
                          ge=0.0, le=100.0)
@@ -182,6 +201,59 @@ class RunConfig(_Section):
     analysis: Analysis = Field(default_factory=Analysis)
     dem: DEM = Field(default_factory=DEM)
 
+    @model_validator(mode="after")
+    def _cross_fields(self) -> "RunConfig":
+        for text in cross_field_problems(self):
+            raise cross_field_error(text)
+        return self
+
     def flat(self) -> dict[str, Any]:
         """Flattened ``{"section.key": value}`` (None dropped) for NetCDF attributes."""
         return flatten(self.model_dump(), drop_none=True)
+
+
+def _g(x: float) -> str:
+    return f"{x:.6g}"
+
+
+def cross_field_problems(cfg: RunConfig) -> list[str]:
+    """Checks across keys, each a one-line text naming both keys, their values and the rule
+    (docs/inputs.md). Ordering of volume fractions; time-step bounds; for the vibrated
+    scenario, rates that resolve the drive: ``MIN_SAMPLES_PER_CYCLE`` samples per cycle and
+    top-hat windows ``MIN_SAMPLES_PER_WINDOW`` samples wide."""
+    out: list[str] = []
+    s, m = cfg.solver, cfg.material
+    if not s.dt_min < s.dt_max:
+        out.append(f"solver.dt_min = {_g(s.dt_min)} s must be < solver.dt_max = {_g(s.dt_max)} s")
+    for key, v in (("material.jam_nu", m.jam_nu), ("material.nu_f", m.nu_f),
+                   ("solver.nu_max", s.nu_max)):
+        if not v < m.nu_c:
+            out.append(f"{key} = {_g(v)} must be < material.nu_c = {_g(m.nu_c)}")
+    if not m.nu0 < m.nu_f:
+        out.append(f"material.l0 = {_g(m.l0)} gives nu0 = {_g(m.nu0)}, which must be < "
+                   f"material.nu_f = {_g(m.nu_f)} (raise material.l0)")
+    if cfg.scenario == "vibrated":
+        v, f = cfg.vibration, cfg.vibration.frequency
+        need = MIN_SAMPLES_PER_CYCLE * f
+        for key, rate in (("vibration.sample_rate", v.sample_rate),
+                          ("vibration.output_rate", v.output_rate), ("dem.frame_rate", cfg.dem.frame_rate)):
+            if rate < need:
+                out.append(f"{key} = {_g(rate)} Hz does not resolve vibration.frequency = {_g(f)} Hz: "
+                           f"allowed: >= {_g(need)} Hz ({MIN_SAMPLES_PER_CYCLE} samples per cycle)")
+        for key, width, rkey, rate in (
+                ("vibration.smoothing", v.smoothing, "vibration.sample_rate", v.sample_rate),
+                ("analysis.smoothing", cfg.analysis.smoothing, "vibration.output_rate", v.output_rate)):
+            if 0.0 < width * rate < MIN_SAMPLES_PER_WINDOW:
+                out.append(f"{key} = {_g(width)} s is narrower than {MIN_SAMPLES_PER_WINDOW} samples "
+                           f"at {rkey} = {_g(rate)} Hz: allowed: 0 (off) or >= "
+                           f"{_g(MIN_SAMPLES_PER_WINDOW / rate)} s")
+    else:
+        ff = cfg.freefall
+        if ff.flux_line_depth >= cfg.cell.height:
+            out.append(f"freefall.flux_line_depth = {_g(ff.flux_line_depth)} D must be < "
+                       f"cell.height = {_g(cfg.cell.height)} D")
+        if ff.output_rate * ff.fall_time < MIN_SAMPLES_PER_CYCLE:
+            out.append(f"freefall.output_rate = {_g(ff.output_rate)} Hz gives fewer than "
+                       f"{MIN_SAMPLES_PER_CYCLE} frames in freefall.fall_time = {_g(ff.fall_time)} s: "
+                       f"allowed: >= {_g(MIN_SAMPLES_PER_CYCLE / ff.fall_time)} Hz")
+    return out
