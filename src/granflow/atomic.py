@@ -94,3 +94,65 @@ def write_netcdf(ds, path: str | Path) -> Path:
         if exc.filename is None:
             exc.filename = str(path)
         raise
+
+
+class OutputLocked(OSError):
+    """Another live process holds the lock of an output path (see ``output_lock``)."""
+
+
+def lock_path(path: str | Path) -> Path:
+    """The lock file of output ``path``: ``.NAME.lock`` beside it."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.lock")
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # alive, another user's
+        return True
+    return True
+
+
+class output_lock:
+    """Hold an exclusive lock on output ``path`` while it is written: ``.NAME.lock`` beside
+    it is created with O_EXCL and holds the pid; it is removed on exit, also on error.
+
+    A second writer gets :class:`OutputLocked` naming the holder's pid. A lock whose pid no
+    longer runs (a killed writer) is stale: it is removed and taken. The folder is created.
+    """
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.lock = lock_path(self.path)
+        self._held = False
+
+    def __enter__(self) -> "output_lock":
+        self.lock.parent.mkdir(parents=True, exist_ok=True)
+        for _ in range(2):
+            try:
+                fd = os.open(self.lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                try:
+                    pid = int(self.lock.read_text().split()[0])
+                except (OSError, ValueError, IndexError):
+                    pid = -1  # unreadable or half-written: treat as stale
+                if pid == os.getpid() or _pid_alive(pid):
+                    raise OutputLocked(f"'{self.path}' is being written by another granflow "
+                                       f"process (pid {pid}; lock file '{self.lock}')") from None
+                self.lock.unlink(missing_ok=True)  # stale: its writer is gone
+                continue
+            with os.fdopen(fd, "w") as fh:
+                fh.write(f"{os.getpid()}\n")
+            self._held = True
+            return self
+        raise OutputLocked(f"cannot take the lock '{self.lock}' of '{self.path}'")
+
+    def __exit__(self, *exc) -> None:
+        if self._held:
+            self.lock.unlink(missing_ok=True)
+            self._held = False

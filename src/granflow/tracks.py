@@ -56,6 +56,32 @@ def _stem(path: Path) -> Path:
     return path
 
 
+SIDE_SUFFIXES = (".frames.parquet", ".frames.csv")
+
+
+def side_file_of(path: str | Path) -> Path | None:
+    """The main tracks file whose per-frame side file ``path`` is (``NAME.frames.parquet`` ->
+    ``NAME.parquet``), or None if ``path`` is not named like a side file."""
+    path = Path(path)
+    for suf in SIDE_SUFFIXES:
+        if path.name.endswith(suf) and len(path.name) > len(suf):
+            return path.with_name(path.name[: -len(suf)] + suf[len(".frames"):])
+    return None
+
+
+def main_tracks_files(paths: list[str | Path]) -> list[Path]:
+    """The tracks files among ``paths``, without per-frame side files whose main file exists
+    (a shell glob ``repeat-*.parquet`` also matches ``repeat-0000.frames.parquet``); a side
+    file without its main file is kept, so that reading it gives its own one-line error."""
+    out: list[Path] = []
+    for p in map(Path, paths):
+        main = side_file_of(p)
+        if main is not None and main.exists():
+            continue  # read together with its main file
+        out.append(p)
+    return out
+
+
 def write_tracks(path: str | Path, tracks: pd.DataFrame, meta: TracksMeta,
                  frames: pd.DataFrame | None = None) -> Path:
     """Write tracks (+ per-frame table, + JSON sidecar) atomically; format from the suffix."""

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
+from typing import Callable
 
-from ..atomic import probe_writable, write_netcdf
+from ..atomic import output_lock, probe_writable, write_netcdf
 from ..config import RunConfig, load_config
+from ..errors import GranflowError
+from .estimate import Budget, Estimate, check_budget, estimate_run
 from .observers import ProgressBar
 from .runner import prepare, run
 
@@ -14,32 +18,63 @@ def default_output(cfg: RunConfig) -> Path:
     return Path(f"{cfg.scenario}-{cfg.bc}.nc")
 
 
+def _stderr(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def check_output_path(path: Path, flag: str = "--out") -> None:
+    """One-line errors for an output path that cannot be a file: a folder, or a path
+    under a regular file (``a.nc/b.nc``)."""
+    if path.exists() and path.is_dir():
+        raise GranflowError(f"{flag} '{path}' is a folder; give a file name ending in .nc")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise GranflowError(f"{flag} '{path}': '{parent}' is a file, not a folder")
+            break
+
+
 def check_writable(path: Path) -> None:
     """Fail early (before a long run) if ``path`` cannot be written: a one-line error."""
-    from ..errors import GranflowError
-
+    check_output_path(path)
     try:
         probe_writable(path.parent)
     except OSError as exc:
         raise GranflowError(f"cannot write --out '{path}': {exc.strerror or exc}") from None
 
 
+def plan_run(preset_or_config: str, bc: str | None = None, overrides: list[str] | None = None,
+             budget: Budget = Budget(), cfg: RunConfig | None = None) -> tuple[RunConfig, Estimate]:
+    """Resolve and validate the config, estimate the run, check the budget (one-line errors)."""
+    cfg = cfg or load_config(preset_or_config, overrides, bc=bc)
+    est = estimate_run(cfg)
+    check_budget(est, cfg, budget)
+    return cfg, est
+
+
 def run_to_file(preset_or_config: str, bc: str | None = None, overrides: list[str] | None = None,
                 out: Path | None = None, resume: bool = False, progress: bool = True,
-                cfg: RunConfig | None = None):
-    """Resolve the config, run with a progress bar and a checkpoint beside OUT, write OUT."""
-    cfg = cfg or load_config(preset_or_config, overrides, bc=bc)
+                cfg: RunConfig | None = None, budget: Budget = Budget(),
+                say: Callable[[str], None] = _stderr):
+    """Resolve the config, check the estimate against ``budget``, run with a progress bar
+    and a checkpoint beside OUT, write OUT. OUT is locked while it is written (a second
+    writer gets a one-line error). ``say`` gets the one-line notes (resume, compiling)."""
+    cfg, _ = plan_run(preset_or_config, bc, overrides, budget, cfg)
     out = Path(out) if out is not None else default_output(cfg)
-    if out.exists() and out.is_dir():
-        from ..errors import GranflowError
-
-        raise GranflowError(f"--out '{out}' is a folder; give a file name ending in .nc")
     check_writable(out)
     ckpt = out.with_name(out.name + ".ckpt.npz")
     prepared = prepare(cfg)  # validates before any output or progress bar appears
-    bar = ProgressBar(f"{cfg.scenario} bc={cfg.bc}", enabled=progress)
-    ds, _ = run(cfg, checkpoint=ckpt, resume=resume, prepared=prepared, observers=[bar])
-    write_netcdf(ds, out)
-    if ckpt.exists():
-        ckpt.unlink()
+    with output_lock(out):
+        if resume:
+            say(f"granflow: resuming from checkpoint '{ckpt}'" if ckpt.exists() else
+                f"granflow: --resume: no checkpoint '{ckpt}'; starting from the beginning")
+        from .compiling import COMPILING_MESSAGE, kernels_will_compile
+
+        if kernels_will_compile():
+            say(COMPILING_MESSAGE)
+        bar = ProgressBar(f"{cfg.scenario} bc={cfg.bc}", enabled=progress)
+        ds, _ = run(cfg, checkpoint=ckpt, resume=resume, prepared=prepared, observers=[bar])
+        write_netcdf(ds, out)
+        if ckpt.exists():
+            ckpt.unlink()
     return out, ds

@@ -40,7 +40,8 @@ from .setups import Setup
 @dataclass
 class RunContext:
     """What observers see of a run: solver, set-up, output times [t0], the state being
-    advanced, ``t0`` [s] (the time unit) and ``frame``, the next frame to compute."""
+    advanced, ``t0`` [s] (the time unit), ``frame``, the next frame to compute, and
+    ``wall_seconds``, the solver wall time so far (across resumes: kept in the checkpoint)."""
 
     solver: ContinuumSolver
     setup: Setup
@@ -48,6 +49,7 @@ class RunContext:
     state: State
     t0: float
     frame: int = 0
+    wall_seconds: float = 0.0
 
 
 class Observer(Protocol):
@@ -174,14 +176,15 @@ class Recorder(BaseObserver):
 
 
 def save_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Recorder,
-                    frame: int, config_key: str = "") -> None:
+                    frame: int, config_key: str = "", wall_seconds: float = 0.0) -> None:
     """Write the fields, the solver's controller state, the recorder and ``frame`` (the
     next frame to compute) to ``path`` (.npz, atomically)."""
     def put(tmp: Path) -> None:  # to a file object: savez would append .npz to a name
         with open(tmp, "wb") as fh:
             np.savez(fh, rho=state.rho, u=state.u, w=state.w, T=state.T, t=np.array([state.t]),
                      solver=solver.controller_state(),
-                     frame=np.array([frame]), config=np.array(config_key), **rec.arrays())
+                     frame=np.array([frame]), config=np.array(config_key),
+                     wall_seconds=np.array([wall_seconds]), **rec.arrays())
 
     atomic_write(path, put)  # no half-written checkpoint left behind (e.g. disk full)
 
@@ -203,7 +206,10 @@ def load_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Reco
         rec.restore(d)
         return int(d["frame"][0])
     except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise GranflowError(f"checkpoint '{path}' is unreadable ({exc}); delete it to start afresh") from None
+        # numpy's own texts talk of pickles and zip members: say what is wrong instead
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else \
+            "damaged or not a granflow checkpoint"
+        raise GranflowError(f"checkpoint '{path}' is unreadable ({why}); delete it to start afresh") from None
 
 
 class Checkpoint(BaseObserver):
@@ -227,6 +233,8 @@ class Checkpoint(BaseObserver):
         if self.resume and self.path.exists():
             run.frame = load_checkpoint(self.path, run.state, run.solver, self.recorder,
                                         self.config_key)
+            with np.load(self.path) as d:  # solver time of the runs before (older files: 0)
+                run.wall_seconds = float(d["wall_seconds"][0]) if "wall_seconds" in d.files else 0.0
         self._last = time.monotonic()
 
     def handle(self, state: State, frame: int) -> None:
@@ -239,7 +247,8 @@ class Checkpoint(BaseObserver):
             self._save(state, self.recorder.n)
 
     def _save(self, state: State, frame: int) -> None:
-        save_checkpoint(self.path, state, self._run.solver, self.recorder, frame, self.config_key)
+        save_checkpoint(self.path, state, self._run.solver, self.recorder, frame, self.config_key,
+                        self._run.wall_seconds)
 
 
 class ProgressCallback(BaseObserver):

@@ -68,7 +68,6 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
         for o in obs:
             o.step(st, dt, report)
 
-    wall_elapsed = 0.0
     started: list[Observer] = []
     try:
         for o in obs:
@@ -82,7 +81,7 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
         for j in range(ctx.frame, times.size):
             ts = time.perf_counter()
             solver.advance(state, times[j], setup.body_force, on_step)
-            wall_elapsed += time.perf_counter() - ts
+            ctx.wall_seconds += time.perf_counter() - ts  # kept across resumes
             ctx.frame = j + 1
             for o in obs:
                 o.handle(state, j)
@@ -96,6 +95,6 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
     for o in obs:
         o.finish(state, None)
     cost = {"steps": solver.steps, "retries": solver.retries,
-            "solver_wall_seconds": wall_elapsed, "total_wall_seconds": time.perf_counter() - t_sim0}
+            "solver_wall_seconds": ctx.wall_seconds, "total_wall_seconds": time.perf_counter() - t_sim0}
     ds = build_dataset(cfg, setup, solver, rec, times, cost)
     return ds, cost

@@ -1,0 +1,38 @@
+"""Whether the continuum kernels will compile on this run (numba ``cache=True``).
+
+A first run (or the first after an edit of the kernels, or with a fresh cache folder)
+compiles the numba kernels, which takes tens of seconds (README); later runs load them
+from the cache. ``kernels_will_compile()`` reads numba's cache index of each top-level
+kernel: an index that is missing, or whose recorded source stamp no longer matches the
+kernel module, is empty, and numba then compiles. The CLI prints one line then.
+"""
+
+from __future__ import annotations
+
+
+def _dispatchers():
+    from ..continuum import closures, kernels
+
+    return [kernels.imex_step, kernels.stable_dt, kernels.thomas, closures.cell_closures]
+
+
+def kernels_will_compile() -> bool:
+    """True if some top-level continuum kernel is neither compiled in this process nor in
+    numba's cache (so the next run compiles it). False when unsure."""
+    try:
+        for d in _dispatchers():
+            if d.signatures:  # compiled (or loaded) in this process already
+                continue
+            cache = getattr(d, "_cache", None)
+            cache_file = getattr(cache, "_cache_file", None)
+            if cache_file is None:  # caching off: compiles every process
+                return True
+            if not cache_file._load_index():  # no index, or a stale one (source changed)
+                return True
+        return False
+    except Exception:  # numba internals moved: say nothing rather than something wrong
+        return False
+
+
+COMPILING_MESSAGE = ("granflow: compiling the solver's numba kernels (first run only; "
+                     "about a minute, cached for later runs) ...")
