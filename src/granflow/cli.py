@@ -41,7 +41,8 @@ class OneLineErrors(TyperGroup):
                 if standalone_mode:
                     sys.exit(2)
                 raise
-            where = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+            path = " ".join(["granflow", *ctx.command_path.split()[1:]]) if ctx is not None else ""
+            where = f" (see '{path} --help')" if path else ""
             msg = " ".join(f"granflow: error: {exc.format_message()}{where}".split())
             typer.echo(msg, err=True)
             if standalone_mode:

@@ -59,6 +59,20 @@ def _as_number(name: str, v, integer: bool = False):
     return x
 
 
+#: largest |frame| or |particle| number: exact in float64 (times are frame / frame_rate)
+MAX_ID = 2.0**53
+#: frames present vs the span of frame numbers: the analysis resamples every frame of the
+#: span, so a span far beyond the frames present is refused (docs/inputs.md)
+MAX_SPAN_FACTOR = 10
+MAX_SPAN_SLACK = 1000
+
+
+def _nonfinite(v: np.ndarray) -> str:
+    """'NaN', 'inf' or 'NaN and inf': which non-finite values ``v`` holds."""
+    nan, inf = bool(np.isnan(v).any()), bool(np.isinf(v).any())
+    return "NaN and inf" if nan and inf else ("inf" if inf else "NaN")
+
+
 _NUMERIC_META = ("frame_rate", "diameter", "cell_width", "cell_height", "frequency", "gamma")
 
 
@@ -123,14 +137,18 @@ def validate(tracks: pd.DataFrame, frames: pd.DataFrame | None, meta: TracksMeta
     drop = _Dropper(name, drop_bad)
     for c in ("frame", "particle"):
         v = df[c].to_numpy(float)
-        df = drop.check(df, ~np.isfinite(v), f"NaN {c}", f"NaN in column '{c}'")
+        df = drop.check(df, ~np.isfinite(v), f"non-finite {c}", f"{_nonfinite(v)} in column '{c}'")
         v = df[c].to_numpy(float)
         df = drop.check(df, v != np.round(v), f"non-integer {c}", f"non-integer values in column '{c}'")
+        v = df[c].to_numpy(float)
+        df = drop.check(df, np.abs(v) > MAX_ID, f"{c} out of range",
+                        f"{c} numbers beyond +-{MAX_ID:.0f} (allowed: |{c}| <= 2^53)")
     df["frame"] = df["frame"].astype(np.int64)
     df["particle"] = df["particle"].astype(np.int64)
     for c in ("x", "z"):
         df[c] = df[c].astype(float) * scale
-        df = drop.check(df, ~np.isfinite(df[c].to_numpy()), "NaN position", f"NaN in column '{c}'")
+        v = df[c].to_numpy()
+        df = drop.check(df, ~np.isfinite(v), "non-finite position", f"{_nonfinite(v)} in column '{c}'")
     for c, hi in (("x", meta.cell_width), ("z", meta.cell_height)):
         v = df[c].to_numpy()
         bad = (v < 0.0) | (v > hi)
@@ -147,6 +165,13 @@ def validate(tracks: pd.DataFrame, frames: pd.DataFrame | None, meta: TracksMeta
 
     # per-frame table
     fr_all = np.unique(df["frame"].to_numpy())
+    if len(fr_all):
+        span = int(fr_all[-1]) - int(fr_all[0]) + 1  # the pipeline resamples every frame between
+        if span > MAX_SPAN_FACTOR * len(fr_all) + MAX_SPAN_SLACK:
+            raise InputError(
+                f"tracks '{name}': frame numbers span {span} frames ({int(fr_all[0])} to "
+                f"{int(fr_all[-1])}) but only {len(fr_all)} are present (allowed: a span of at "
+                f"most {MAX_SPAN_FACTOR} x the frames present + {MAX_SPAN_SLACK})")
     if frames is not None and len(frames):
         if "frame" not in frames.columns:
             raise InputError(f"per-frame table of '{name}': missing column 'frame'")

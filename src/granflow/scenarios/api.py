@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 from typing import Callable
@@ -10,7 +11,7 @@ from ..atomic import output_lock, probe_writable, write_netcdf
 from ..config import RunConfig, load_config
 from ..errors import GranflowError
 from .estimate import Budget, Estimate, check_budget, estimate_run
-from .observers import ProgressBar
+from .observers import BaseObserver, ProgressBar
 from .runner import prepare, run
 
 
@@ -52,6 +53,25 @@ def plan_run(preset_or_config: str, bc: str | None = None, overrides: list[str] 
     return cfg, est
 
 
+class WorkBudget(BaseObserver):
+    """Stops a run whose solver work passes ``budget.max_cell_steps`` (the estimate can be
+    too low, e.g. for a stiff config that forces small steps): a one-line GranflowError
+    naming the flag, instead of a run with no end in sight."""
+
+    def __init__(self, budget: Budget, cfg: RunConfig):
+        self.max_steps = (math.inf if budget.allow_large else
+                          budget.max_cell_steps / (cfg.grid.nx * cfg.grid.nz))
+        self.steps = 0
+
+    def step(self, state, dt, report) -> None:
+        self.steps += 1
+        if self.steps > self.max_steps:
+            raise GranflowError(
+                f"the run passed the work budget after {self.steps} steps (--max-cell-steps / "
+                f"cells); it takes smaller steps than estimated: raise --max-cell-steps or give "
+                f"--allow-large")
+
+
 def run_to_file(preset_or_config: str, bc: str | None = None, overrides: list[str] | None = None,
                 out: Path | None = None, resume: bool = False, progress: bool = True,
                 cfg: RunConfig | None = None, budget: Budget = Budget(),
@@ -73,7 +93,8 @@ def run_to_file(preset_or_config: str, bc: str | None = None, overrides: list[st
         if kernels_will_compile():
             say(COMPILING_MESSAGE)
         bar = ProgressBar(f"{cfg.scenario} bc={cfg.bc}", enabled=progress)
-        ds, _ = run(cfg, checkpoint=ckpt, resume=resume, prepared=prepared, observers=[bar])
+        ds, _ = run(cfg, checkpoint=ckpt, resume=resume, prepared=prepared,
+                    observers=[bar, WorkBudget(budget, cfg)])
         write_netcdf(ds, out)
         if ckpt.exists():
             ckpt.unlink()
