@@ -58,7 +58,7 @@ class OneLineErrors(TyperGroup):
         return rv
 
 
-app = typer.Typer(cls=OneLineErrors, add_completion=False, no_args_is_help=True,
+app = typer.Typer(cls=OneLineErrors, add_completion=False, no_args_is_help=True, rich_markup_mode=None,
                   pretty_exceptions_enable=False,
                   help="granflow: granular-fluid continuum, particles and experiment analysis.")
 

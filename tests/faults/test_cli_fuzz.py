@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
@@ -166,6 +166,7 @@ def test_run_fuzz(scenario, sets):
         before = files_in(d)
         res, err = invoke(args)
         after = files_in(d)
+        event(f"run exit {res.exit_code}")
         if res.exit_code == 2:
             assert_refusal(err, before, after)
             return
@@ -227,6 +228,7 @@ def test_fields_fuzz(tracks, scenario, with_plate, drop, suffix):
         before = files_in(d)
         res, err = invoke(args)
         after = files_in(d)
+        event(f"fields exit {res.exit_code}")
         if res.exit_code == 2:
             assert_refusal(err, before, after)
             return

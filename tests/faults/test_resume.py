@@ -50,12 +50,13 @@ def killed(tmp_path_factory, warm_numba):
     assert not out.exists(), "the run finished before it was killed"
     shutil.copy(ckpt, d / "killed.ckpt.npz")
     frame = int(np.load(ckpt)["frame"][0])
-    granflow(*ARGS, "--out", out, "--resume", check=True)
-    return d, ref, frame, xr.load_dataset(out, engine="h5netcdf")
+    assert (d / ".run.nc.lock").exists()  # the killed writer's lock: stale, taken over below
+    r = granflow(*ARGS, "--out", out, "--resume", check=True)
+    return d, ref, frame, xr.load_dataset(out, engine="h5netcdf"), r.stderr
 
 
 def test_resume_after_kill9_is_bit_identical(killed):
-    d, ref, frame, resumed = killed
+    d, ref, frame, resumed, _ = killed
     assert 1 < frame < ref.sizes["time"], f"checkpoint at frame {frame} is not mid-run"
     assert not (d / "run.nc.ckpt.npz").exists(), "checkpoint left behind after a finished run"
     assert _identical(ref, resumed) == []
@@ -65,7 +66,7 @@ def test_resume_after_kill9_is_bit_identical(killed):
 def test_resume_really_uses_the_checkpoint(killed):
     """Negative control: a perturbed checkpoint changes the resumed output, so the
     bit-identity above is not a from-scratch rerun in disguise."""
-    d, ref, _, _ = killed
+    d, ref, _, _, _ = killed
     z = dict(np.load(d / "killed.ckpt.npz"))
     z["T"] = z["T"] * (1.0 + 1e-6)
     np.savez(d / "bent.nc.ckpt.npz", **z)
@@ -82,6 +83,22 @@ def test_resume_refuses_a_checkpoint_of_another_config(killed):
     assert not (d / "other.nc").exists()
 
 
+def test_resume_says_so_and_accumulates_solver_time(killed):
+    d, _, _, ds, stderr = killed
+    assert "resuming from checkpoint" in stderr
+    wall_before = float(np.load(d / "killed.ckpt.npz")["wall_seconds"][0])
+    assert wall_before > 0.0
+    # the resumed run's own solver time comes on top of the killed run's
+    assert ds.attrs["solver_wall_seconds"] > wall_before
+    assert not (d / ".run.nc.lock").exists()
+
+
+def test_resume_without_checkpoint_says_it_starts_over(tmp_path):
+    p = granflow("run", "vibrated", "--set", "vibration.cycles=1", "--set", "grid.nz=41", "--quiet",
+                 "--out", tmp_path / "x.nc", "--resume", check=True)
+    assert "no checkpoint" in p.stderr and "starting from the beginning" in p.stderr
+
+
 @pytest.mark.parametrize("damage", ["truncate", "garbage"])
 def test_damaged_checkpoint_is_a_one_line_error(killed, damage):
     d = killed[0]
@@ -89,5 +106,6 @@ def test_damaged_checkpoint_is_a_one_line_error(killed, damage):
     raw = (d / "killed.ckpt.npz").read_bytes()
     target.write_bytes(raw[: len(raw) // 2] if damage == "truncate" else b"\x00garbage" * 100)
     p = granflow(*ARGS, "--out", d / f"{damage}.nc", "--resume")
-    assert_one_line_error(p, "checkpoint", "unreadable")
+    line = assert_one_line_error(p, "checkpoint", "unreadable")
+    assert "pickle" not in line.lower()  # numpy's text is not passed on
     assert not (d / f"{damage}.nc").exists()
