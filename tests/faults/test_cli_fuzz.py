@@ -205,10 +205,19 @@ def tracks_table(draw):
         {"frame": "int64", "particle": "int64", "x": float, "z": float})
 
 
+option_value = st.sampled_from(["0", "-1", "1e-12", "1e-300", "1e300", "nan", "inf", "2", "40",
+                                "100000000", "x", "0.005", "3.175", "840"])
+options = st.lists(st.tuples(st.sampled_from(["--time-bin", "--phase-bins", "--frame-rate", "--diameter",
+                                              "--cell-width", "--cell-height", "--frequency",
+                                              "--workers", "--scenario"]), option_value),
+                   max_size=2)
+
+
 @SETTINGS
 @given(tracks=tracks_table(), scenario=st.sampled_from(["vibrated", "freefall"]),
-       with_plate=st.booleans(), drop=st.booleans(), suffix=st.sampled_from([".parquet", ".csv"]))
-def test_fields_fuzz(tracks, scenario, with_plate, drop, suffix):
+       with_plate=st.booleans(), drop=st.booleans(), suffix=st.sampled_from([".parquet", ".csv"]),
+       opts=options)
+def test_fields_fuzz(tracks, scenario, with_plate, drop, suffix, opts):
     import xarray as xr
 
     from granflow.tracks import TracksMeta, write_tracks
@@ -225,6 +234,8 @@ def test_fields_fuzz(tracks, scenario, with_plate, drop, suffix):
         args = ["fields", *sorted(map(str, d.glob(f"repeat-*{suffix}"))), "--out", out]
         if drop:
             args.append("--drop-bad")
+        for flag, v in opts:
+            args += [flag, v]
         before = files_in(d)
         res, err = invoke(args)
         after = files_in(d)

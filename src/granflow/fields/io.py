@@ -73,6 +73,29 @@ def _nonfinite(v: np.ndarray) -> str:
     return "NaN and inf" if nan and inf else ("inf" if inf else "NaN")
 
 
+#: (name, low, high, unit) of metadata values; the same ranges as the config's keys
+#: (dem.frame_rate, cell.diameter_mm, vibration.frequency); a cell at most 1000 D wide/tall
+META_RANGES = (("frame_rate", 1e-3, 1e7, "Hz"), ("diameter", 0.01, 1000.0, "mm"),
+               ("frequency", 1e-6, 1e4, "Hz"))
+MAX_CELL_DIAMETERS = 1000
+#: most time or phase bins a fields dataset may have (each bin holds a profile of ~400 z)
+MAX_BINS = 20000
+
+
+def check_bins(rep: "Repeat", time_bin: float | None, phase_bins: int) -> None:
+    """One-line InputError if the binning of ``rep`` gives more than ``MAX_BINS`` bins
+    (e.g. ``--time-bin 1e-12``), before any array of that size is made."""
+    if rep.meta.scenario == "vibrated":
+        n, what = phase_bins, f"--phase-bins = {phase_bins}"
+    else:
+        t = rep.frames["time"].to_numpy(float)
+        width = time_bin or 1.0 / rep.meta.frame_rate
+        n = (float(t.max() - t.min()) / width + 1.0) if t.size else 1.0
+        what = f"--time-bin = {width:.6g} s over {float(t.max() - t.min()) if t.size else 0:.6g} s"
+    if not n <= MAX_BINS:
+        raise InputError(f"tracks '{rep.source}': {what} gives {n:.3g} bins: allowed: at most {MAX_BINS}")
+
+
 _NUMERIC_META = ("frame_rate", "diameter", "cell_width", "cell_height", "frequency", "gamma")
 
 
@@ -86,6 +109,10 @@ def resolve_meta(meta: TracksMeta, **overrides) -> TracksMeta:
         v = getattr(m, name)
         if v is None or not math.isfinite(float(v)) or float(v) <= lo:
             raise InputError(f"metadata {name} = {v!r}: must be a finite number > {lo:g}")
+    for name, lo, hi, unit in META_RANGES:  # the ranges of the config's matching keys
+        v = getattr(m, name)
+        if v is not None and not lo <= float(v) <= hi:
+            raise InputError(f"metadata {name} = {_fmt(v)}: allowed: {lo:g} to {hi:g} {unit}")
     if m.scenario not in SCENARIOS:
         raise InputError(f"metadata scenario = {m.scenario!r}: allowed: {', '.join(SCENARIOS)}")
     if m.length_unit not in ("mm", "D"):
@@ -93,6 +120,9 @@ def resolve_meta(meta: TracksMeta, **overrides) -> TracksMeta:
     if m.scenario == "vibrated" and (m.frequency is None or not float(m.frequency) > 0):
         raise InputError(f"metadata frequency = {m.frequency!r}: vibrated runs need a drive "
                          "frequency > 0 Hz (give --frequency)")
+    if max(m.cell_width, m.cell_height) > MAX_CELL_DIAMETERS * m.diameter:
+        raise InputError(f"cell {m.cell_width:g} x {m.cell_height:g} mm is larger than "
+                         f"{MAX_CELL_DIAMETERS} ball diameters ({m.diameter:g} mm)")
     if m.cell_width < 2 * m.diameter or m.cell_height < 2 * m.diameter:
         raise InputError(f"cell {m.cell_width:g} x {m.cell_height:g} mm is smaller than 2 ball "
                          f"diameters ({m.diameter:g} mm)")

@@ -9,12 +9,14 @@ from ..atomic import write_netcdf
 from ..errors import InputError
 from ..pool import pool_map
 from ..progress import progress_bar
-from .io import load_repeat
+from .io import check_bins, load_repeat
 from .pipeline import Settings, combine, repeat_sums, with_velocities
 
 
 def _one(path: str, settings: Settings, drop_bad: bool, overrides: dict):
-    rep = with_velocities(load_repeat(path, drop_bad=drop_bad, **overrides))
+    rep = load_repeat(path, drop_bad=drop_bad, **overrides)
+    check_bins(rep, settings.time_bin, settings.phase_bins)  # before arrays of that size
+    rep = with_velocities(rep)
     return repeat_sums(rep, settings), rep.meta
 
 
