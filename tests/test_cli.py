@@ -187,9 +187,9 @@ def test_help_has_an_example_units_and_defaults(command):
             assert opt in flat
         assert flat.count("[mm]") >= 3 and "[Hz]" in flat
     if command == "run":
-        assert "default: the preset's, new" in flat and "[MB]" in flat
+        assert "default: the preset's, new" in flat and "[MB] [default: 2000.0]" in flat
     if command == "track":
-        assert "ball diameter [mm] (default 3.175)" in flat
+        assert "ball diameter [mm] [default: 3.175]" in flat
 
 
 def test_reproduce_summary_line_printed_once(monkeypatch, tmp_path):
@@ -228,3 +228,14 @@ def test_compile_notice_only_when_compiling(tmp_path):
     code, _, err = invoke("run", "vibrated", "--quiet", "--set", "vibration.cycles=1", "--set",
                           "grid.nz=41", "--out", tmp_path / "w2.nc")
     assert "compiling" not in err
+
+
+def test_sweep_points_estimated_before_any_runs(tmp_path):
+    sw = tmp_path / "s.toml"
+    sw.write_text('base = "vibrated"\n[grid]\n"grid.nz" = [41, 10000]\n')
+    code, _, err = invoke("sweep", sw, "--out", tmp_path / "out", "--quiet")
+    one_line_error(code, err, "sweep point", "estimated work", "--max-cell-steps")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]  # nothing started
+    sw.write_text('base = "vibrated"\n[grid]\n"vibration.noise_seed" = [0, 99999999999999999999]\n')
+    code, _, err = invoke("sweep", sw, "--out", tmp_path / "out", "--quiet")
+    one_line_error(code, err, "vibration.noise_seed", "9223372036854775807")

@@ -133,6 +133,7 @@ WORKERS_HELP = "worker processes, >= 1 (default: all cores)"
 def _main() -> None:
     """granflow: granular-fluid continuum, particles and experiment analysis.
 
+    \b
     Example: granflow run vibrated --bc new --out vib-new.nc
     """
 
@@ -151,17 +152,17 @@ def run_command(
     quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
     dry_run: bool = typer.Option(False, "--dry-run", help="validate, print the estimate "
                                  "(frames, steps, memory, disk) and stop"),
-    max_memory: float = typer.Option(2000.0, "--max-memory", help="memory budget [MB] (default 2000)"),
-    max_disk: float = typer.Option(2000.0, "--max-disk", help="disk budget, output + checkpoint "
-                                   "[MB] (default 2000)"),
-    max_cell_steps: float = typer.Option(5e9, "--max-cell-steps", help="solver work budget "
-                                         "[steps x cells] (default 5e9, ~20 min here)"),
+    max_memory: float = typer.Option(2000.0, "--max-memory", help="memory budget [MB]"),
+    max_disk: float = typer.Option(2000.0, "--max-disk", help="disk budget, output + checkpoint [MB]"),
+    max_cell_steps: float = typer.Option(5e9, "--max-cell-steps", help="solver work budget [steps x cells] "
+                                         "(5e9: ~20 min on a 2-core machine)"),
     allow_large: bool = typer.Option(False, "--allow-large", help="lift every budget"),
 ) -> None:
     """One continuum run -> NetCDF (SPEC §10 variables).
 
     The run's memory, disk and solver work are estimated before it starts; a run over a budget is refused (raise it with --max-memory, --max-disk, --max-cell-steps or --allow-large).
 
+    \b
     Example: granflow run vibrated --bc old --set vibration.gamma=2.5 --out vib-old.nc
     """
     from .scenarios.api import plan_run, run_to_file
@@ -193,6 +194,7 @@ def plot_command(
 ) -> None:
     """Figures of runs: space-time nu(z,t), a_b(t), flux(t); sweeps: flight fraction vs Gamma.
 
+    \b
     Example: granflow plot vib-new.nc --out figures
     """
     from .plotting import plot_file
@@ -206,14 +208,15 @@ def plot_command(
 @user_errors
 def dem_command(
     preset_or_config: str = typer.Argument(..., help="preset (freefall, vibrated) or TOML config"),
-    repeats: int = typer.Option(1, "--repeats", min=1, help="number of seeded repeats, >= 1 (default 1)"),
-    out: Path = typer.Option(Path("dem-out"), "--out", help="folder for repeat-XXXX.parquet (default: dem-out)"),
+    repeats: int = typer.Option(1, "--repeats", min=1, help="number of seeded repeats, >= 1"),
+    out: Path = typer.Option(Path("dem-out"), "--out", help="folder for repeat-XXXX.parquet"),
     set_: Optional[List[str]] = typer.Option(None, "--set", help="override KEY=VALUE, e.g. dem.youngs_modulus=2e9"),
     workers: Optional[int] = typer.Option(None, "--workers", help=WORKERS_HELP),
     dry_run: bool = typer.Option(False, "--dry-run", help="validate, print the estimate and stop"),
 ) -> None:
     """Particle simulation of the experiment (LAMMPS) -> tracks, one file per repeat.
 
+    \b
     Example: granflow dem vibrated --repeats 4 --out dem-vib
     """
     from .config import load_config
@@ -244,7 +247,7 @@ def dem_command(
 def fields_command(
     tracks: List[Path] = typer.Argument(..., help="tracks files (.parquet/.csv), one per repeat; "
                                         "side files NAME.frames.* given with NAME.* are skipped"),
-    out: Path = typer.Option(Path("fields.nc"), "--out", help="output NetCDF (default: fields.nc)"),
+    out: Path = typer.Option(Path("fields.nc"), "--out", help="output NetCDF"),
     keep_2d: bool = typer.Option(False, "--keep-2d", help="also store nu2d(time, z, x)"),
     frame_rate: Optional[float] = typer.Option(None, "--frame-rate", help="camera frame rate [Hz] "
                                                "(default: from the metadata)"),
@@ -261,11 +264,12 @@ def fields_command(
     time_bin: Optional[float] = typer.Option(None, "--time-bin", help="free-fall bin [s] (default: one frame)"),
     phase_bins: Optional[int] = typer.Option(None, "--phase-bins", help="vibrated: bins per cycle, "
                                              ">= 2 (default 40)"),
-    workers: int = typer.Option(1, "--workers", help="processes, parallel over repeats, >= 1 (default 1)"),
+    workers: int = typer.Option(1, "--workers", help="processes, parallel over repeats, >= 1"),
     drop_bad: bool = typer.Option(False, "--drop-bad", help="drop bad rows and report them"),
 ) -> None:
     """Tracks -> modified-Voronoi nu(z, t), flux and a_b (NetCDF).
 
+    \b
     Example: granflow fields dem-vib/repeat-*.parquet --out vib-particles.nc
     """
     from .fields.run import cli_fields
@@ -284,13 +288,13 @@ def track_command(
     frames: List[Path] = typer.Argument(..., help="image files (one frame each, or stacks), in order"),
     calibration: str = typer.Option(..., "--calibration",
                                     help="JSON file or 'mm_per_pixel=..,origin_col=..,origin_row=..'"),
-    out: Path = typer.Option(Path("tracks.parquet"), "--out", help="tracks file (.parquet/.csv; "
-                             "default: tracks.parquet)"),
-    diameter: float = typer.Option(3.175, "--diameter", help="ball diameter [mm] (default 3.175)"),
-    frame_rate: float = typer.Option(840.0, "--frame-rate", help="camera frame rate [Hz] (default 840)"),
+    out: Path = typer.Option(Path("tracks.parquet"), "--out", help="tracks file (.parquet/.csv)"),
+    diameter: float = typer.Option(3.175, "--diameter", help="ball diameter [mm]"),
+    frame_rate: float = typer.Option(840.0, "--frame-rate", help="camera frame rate [Hz]"),
 ) -> None:
     """Camera frames -> tracks (trackpy locate + link).
 
+    \b
     Example: granflow track frames/*.png --calibration mm_per_pixel=0.1,origin_col=0,origin_row=480
     """
     from .fields.camera import cli_track
@@ -307,14 +311,15 @@ def sweep_command(
     workers: Optional[int] = typer.Option(None, "--workers", help="local cluster " + WORKERS_HELP),
     out: Optional[Path] = typer.Option(None, "--out", help="output folder (default: the sweep file's stem)"),
     quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
-    max_memory: float = typer.Option(2000.0, "--max-memory", help="memory budget per point [MB] (default 2000)"),
-    max_disk: float = typer.Option(2000.0, "--max-disk", help="disk budget per point [MB] (default 2000)"),
+    max_memory: float = typer.Option(2000.0, "--max-memory", help="memory budget per point [MB]"),
+    max_disk: float = typer.Option(2000.0, "--max-disk", help="disk budget per point [MB]"),
     max_cell_steps: float = typer.Option(5e9, "--max-cell-steps", help="solver work budget per "
-                                         "point [steps x cells] (default 5e9)"),
+                                         "point [steps x cells]"),
     allow_large: bool = typer.Option(False, "--allow-large", help="lift every budget"),
 ) -> None:
     """Parameter sweep on dask.distributed -> DIR/points/*.nc and DIR/sweep.nc (resumable).
 
+    \b
     Example: granflow sweep examples/flight-time-vs-gamma.toml --out sweep-gamma
     """
     from .scenarios.estimate import Budget, check_budget, estimate_run
@@ -337,8 +342,7 @@ def sweep_command(
 @app.command("reproduce")
 @user_errors
 def reproduce_command(
-    out: Path = typer.Option(Path("reproduce"), "--out", help="output folder, reused pieces are skipped "
-                             "(default: reproduce)"),
+    out: Path = typer.Option(Path("reproduce"), "--out", help="output folder, reused pieces are skipped"),
     repeats: Optional[int] = typer.Option(None, "--repeats", min=1, help="DEM repeats per scenario, "
                                           ">= 1 (default 30; paper: 100)"),
     quick: bool = typer.Option(False, "--quick", help="smoke run in under a minute (docs/reproduce.md)"),
@@ -347,6 +351,7 @@ def reproduce_command(
 ) -> None:
     """The paper's comparison end to end: DEM vs new vs old -> figures, summary.json, report.html.
 
+    \b
     Example: granflow reproduce --quick --out results-quick
     """
     from .compare.reproduce import reproduce
