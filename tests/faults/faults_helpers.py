@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import datetime as dt
+import json
+import math
 import os
 import subprocess
 import sys
@@ -58,3 +61,29 @@ def ensure_warm_cache():
     from granflow.scenarios.runner import run
 
     run(load_config("vibrated", ["vibration.cycles=1"]))
+
+
+def toml_str(s: str) -> str:
+    return json.dumps(s)  # JSON string escapes are valid TOML basic strings (mostly)
+
+
+def toml_value_text(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        return toml_str(v)
+    if isinstance(v, (dt.date, dt.datetime, dt.time)):
+        return v.isoformat()
+    if isinstance(v, list):
+        return "[" + ", ".join(toml_value_text(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{toml_str(k)} = {toml_value_text(x)}" for k, x in v.items()) + "}"
+    raise TypeError(type(v))

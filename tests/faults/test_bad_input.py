@@ -22,6 +22,8 @@ from hypothesis import strategies as st
 from granflow.config import RunConfig, load_config
 from granflow.errors import GranflowError
 
+from faults_helpers import toml_str, toml_value_text
+
 pytestmark = pytest.mark.timeout(300)
 
 #: GRANFLOW_BAD_INPUT_EXAMPLES=2000 for a deeper search; the deadline turns a hang into a failure
@@ -76,32 +78,6 @@ class Scratch:
 
 
 # ----------------------------------------------------------------------------- TOML text
-
-def toml_str(s: str) -> str:
-    return json.dumps(s)  # JSON string escapes are valid TOML basic strings (mostly)
-
-
-def toml_value_text(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return toml_str(v)
-    if isinstance(v, (dt.date, dt.datetime, dt.time)):
-        return v.isoformat()
-    if isinstance(v, list):
-        return "[" + ", ".join(toml_value_text(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{" + ", ".join(f"{toml_str(k)} = {toml_value_text(x)}" for k, x in v.items()) + "}"
-    raise TypeError(type(v))
-
 
 scalars = st.one_of(
     st.integers(min_value=-(2 ** 63), max_value=2 ** 63 - 1),

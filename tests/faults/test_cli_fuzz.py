@@ -37,6 +37,8 @@ from typer.testing import CliRunner
 from granflow.cli import app
 from granflow.config import RunConfig
 
+from faults_helpers import toml_value_text
+
 pytestmark = pytest.mark.timeout(600)
 
 N_EXAMPLES = int(os.environ.get("GRANFLOW_FUZZ_EXAMPLES", "12"))
@@ -78,21 +80,6 @@ def bounds(info):
     return lo, hi
 
 
-def toml(v) -> str:
-    """A value as the TOML text ``--set`` parses."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    return str(v)
-
-
 @st.composite
 def value_for(draw, key):
     info = LEAVES[key]
@@ -120,7 +107,7 @@ def value_for(draw, key):
 @st.composite
 def overrides(draw):
     keys = draw(st.lists(st.sampled_from(sorted(LEAVES)), min_size=1, max_size=3, unique=True))
-    return [f"{k}={toml(draw(value_for(k)))}" for k in keys]
+    return [f"{k}={toml_value_text(draw(value_for(k)))}" for k in keys]
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -150,6 +137,20 @@ def assert_refusal(err: str, before: set[str], after: set[str]):
     assert not new, f"left behind after a refusal: {new} ({lines[0]})"
 
 
+def run_case(command: str, args, d: Path, made: str) -> bool:
+    """Invoke; on 2 check the refusal and return False; on 0 check that exactly ``made``
+    was added to ``d`` (no lock, no checkpoint, no temp file left) and return True."""
+    before = files_in(d)
+    res, err = invoke(args)
+    after = files_in(d)
+    event(f"{command} exit {res.exit_code}")
+    if res.exit_code == 2:
+        assert_refusal(err, before, after)
+        return False
+    assert after - before == {made}, after - before
+    return True
+
+
 # ----------------------------------------------------------------------------- run
 
 @SETTINGS
@@ -163,14 +164,8 @@ def test_run_fuzz(scenario, sets):
         args = ["run", scenario, "--quiet", "--out", out, *BUDGET]
         for s in TINY[scenario] + sets:
             args += ["--set", s]
-        before = files_in(d)
-        res, err = invoke(args)
-        after = files_in(d)
-        event(f"run exit {res.exit_code}")
-        if res.exit_code == 2:
-            assert_refusal(err, before, after)
+        if not run_case("run", args, d, "out.nc"):
             return
-        assert after - before == {"out.nc"}, after - before  # no lock, no checkpoint left
         with xr.open_dataset(out, engine="h5netcdf") as ds:
             cfg = json.loads(ds.attrs["config_json"])
             mass = ds["mass"].values
@@ -236,14 +231,8 @@ def test_fields_fuzz(tracks, scenario, with_plate, drop, suffix, opts):
             args.append("--drop-bad")
         for flag, v in opts:
             args += [flag, v]
-        before = files_in(d)
-        res, err = invoke(args)
-        after = files_in(d)
-        event(f"fields exit {res.exit_code}")
-        if res.exit_code == 2:
-            assert_refusal(err, before, after)
+        if not run_case("fields", args, d, "fields.nc"):
             return
-        assert after - before == {"fields.nc"}, after - before
         with xr.open_dataset(out, engine="h5netcdf") as ds:
             nu = ds["nu"].values
             ok = nu[np.isfinite(nu)]
