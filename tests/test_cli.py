@@ -239,3 +239,12 @@ def test_sweep_points_estimated_before_any_runs(tmp_path):
     sw.write_text('base = "vibrated"\n[grid]\n"vibration.noise_seed" = [0, 99999999999999999999]\n')
     code, _, err = invoke("sweep", sw, "--out", tmp_path / "out", "--quiet")
     one_line_error(code, err, "vibration.noise_seed", "9223372036854775807")
+
+
+def test_dem_dry_run_estimate(tmp_path, monkeypatch):
+    """Frames as the protocol makes them (6 cycles at 840 Hz from t = 0: 505), no LAMMPS run."""
+    monkeypatch.chdir(tmp_path)
+    code, out, err = invoke("dem", "vibrated", "--repeats", "4", "--dry-run")
+    assert code == 0, err
+    assert "4 repeat(s) of 505 frames x 85 balls" in out and "steps each" in out
+    assert not list(tmp_path.iterdir())
