@@ -78,8 +78,9 @@ def test_cross_field_boundaries_accepted():
                                  "analysis.smoothing=0.002380952380952381"])
     assert c.vibration.frequency == 42.0
     load_config("freefall", ["solver.dt_min=1e-4", "solver.dt_max=2e-4"])  # free fall: no drive
-    with pytest.raises(ConfigError, match="freefall.output_rate = 50 Hz"):
-        load_config("freefall", ["freefall.output_rate=50"])  # 12 frames in 0.25 s
+    load_config("freefall", ["freefall.output_rate=50"])  # 12 frames in 0.25 s: allowed
+    with pytest.raises(ConfigError, match="freefall.output_rate = 4 Hz gives fewer than 2 frames"):
+        load_config("freefall", ["freefall.output_rate=4"])  # 1 frame after the flip
 
 
 @pytest.mark.parametrize("ov,needle", [

@@ -27,6 +27,8 @@ INT64_MAX = 2**63 - 1
 
 #: samples (of the plate position, of the output frames) per drive cycle, at least
 MIN_SAMPLES_PER_CYCLE = 20
+#: output frames after the flip of gravity (free fall), at least
+MIN_FALL_FRAMES = 2
 #: samples a top-hat smoothing window must span, at least (narrower is no smoothing)
 MIN_SAMPLES_PER_WINDOW = 2
 
@@ -252,8 +254,8 @@ def cross_field_problems(cfg: RunConfig) -> list[str]:
         if ff.flux_line_depth >= cfg.cell.height:
             out.append(f"freefall.flux_line_depth = {_g(ff.flux_line_depth)} D must be < "
                        f"cell.height = {_g(cfg.cell.height)} D")
-        if ff.output_rate * ff.fall_time < MIN_SAMPLES_PER_CYCLE:
+        if ff.output_rate * ff.fall_time < MIN_FALL_FRAMES:
             out.append(f"freefall.output_rate = {_g(ff.output_rate)} Hz gives fewer than "
-                       f"{MIN_SAMPLES_PER_CYCLE} frames in freefall.fall_time = {_g(ff.fall_time)} s: "
-                       f"allowed: >= {_g(MIN_SAMPLES_PER_CYCLE / ff.fall_time)} Hz")
+                       f"{MIN_FALL_FRAMES} frames in freefall.fall_time = {_g(ff.fall_time)} s: "
+                       f"allowed: >= {_g(MIN_FALL_FRAMES / ff.fall_time)} Hz")
     return out

@@ -31,7 +31,7 @@ def check_output_path(path: Path, flag: str = "--out") -> None:
     for parent in path.parents:
         if parent.exists():
             if not parent.is_dir():
-                raise GranflowError(f"{flag} '{path}': '{parent}' is a file, not a folder")
+                raise GranflowError(f"cannot write {flag} '{path}': '{parent}' is a file, not a folder")
             break
 
 
