@@ -4,13 +4,14 @@ The ```bash block under "## Quick tour" is parsed, and each line runs with bash 
 folder (holding a copy of ``examples/``), with ``.venv/bin/granflow`` a wrapper around the
 interpreter running the tests. Three variants:
 
-- ``test_quick_tour_ci`` (fast set): every line with the commands' own options that make it
-  small appended (typer takes the last value of a repeated option), except that the
-  ``dem`` line's LAMMPS repeats are replaced by two synthetic repeats written in the tracks
-  format to the same folder (so the ``fields`` line's glob meets real side files), and the
-  ``sweep`` line (a dask cluster) is left to the slow variants;
-- ``test_quick_tour_fast`` (slow): every line, small options, the sweep on a two-point
-  copy of the example;
+- ``test_quick_tour_ci`` (fast set): in-process (``granflow.cli.app``, the console
+  script's entry point; globs expanded as bash does), every line with the commands' own
+  options that make it small appended (typer takes the last value of a repeated option),
+  except that the ``dem`` line's LAMMPS repeats are replaced by two synthetic repeats
+  written in the tracks format to the same folder (so the ``fields`` line's glob meets real
+  side files), and the ``sweep`` line (a dask cluster) is left to the slow variants;
+- ``test_quick_tour_fast`` (slow): every line in bash with the venv's granflow, small
+  options, the sweep on a two-point copy of the example;
 - ``test_quick_tour_as_written`` (slow): the lines exactly as written.
 """
 
@@ -116,8 +117,32 @@ def test_tour_block_is_found_and_uses_the_glob():
     assert any("repeat-*.parquet" in ln for ln in lines if ln.split()[1] == "fields")
 
 
-def test_quick_tour_ci(tmp_path):
-    ran = run_tour(tmp_path, fast=True, ci=True)
+def test_quick_tour_ci(tmp_path, monkeypatch):
+    import glob
+    import shlex
+
+    from typer.testing import CliRunner
+
+    from granflow.cli import app
+
+    shutil.copytree(ROOT / "examples", tmp_path / "examples")
+    monkeypatch.chdir(tmp_path)
+    ran = []
+    for line in tour_lines():
+        words = shlex.split(line)
+        assert words[0] == ".venv/bin/granflow", line
+        cmd = words[1]
+        if cmd == "dem":
+            synthetic_repeats(tmp_path, line)
+            continue
+        if cmd == "sweep":
+            continue
+        args = []
+        for w in words[1:] + FAST.get(cmd, []):
+            args += sorted(glob.glob(w)) if any(c in w for c in "*?[") else [w]
+        r = CliRunner().invoke(app, args)
+        assert r.exit_code == 0, f"README tour line failed: {line}\n{r.stderr}\n{r.exception!r}"
+        ran.append(cmd)
     assert {"run", "plot", "fields"} <= set(ran) and not {"dem", "sweep"} & set(ran)
     with xr.open_dataset(tmp_path / "vib-particles.nc", engine="h5netcdf") as ds:
         assert ds.attrs["n_repeats"] == 2  # both repeats read, the side files skipped
