@@ -34,5 +34,7 @@ def kernels_will_compile() -> bool:
         return False
 
 
-COMPILING_MESSAGE = ("granflow: compiling the solver's numba kernels (first run only; "
-                     "about a minute, cached for later runs) ...")
+#: measured cold first run (benchmarks/first_run.py): 79 s at load 11-12 on 2 cores; the
+#: issue measured 13 s on a quiet machine
+COMPILING_MESSAGE = ("granflow: compiling the solver's numba kernels (first run only, 10-80 s; "
+                     "cached for later runs) ...")
