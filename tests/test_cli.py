@@ -242,9 +242,9 @@ def test_sweep_points_estimated_before_any_runs(tmp_path):
 
 
 def test_dem_dry_run_estimate(tmp_path, monkeypatch):
-    """Frames as the protocol makes them (6 cycles at 840 Hz from t = 0: 505), no LAMMPS run."""
+    """Frames as the protocol makes them (12 cycles of 0.1 s at 840 Hz from t = 0: 1009), no LAMMPS run."""
     monkeypatch.chdir(tmp_path)
     code, out, err = invoke("dem", "vibrated", "--repeats", "4", "--dry-run")
     assert code == 0, err
-    assert "4 repeat(s) of 505 frames x 85 balls" in out and "steps each" in out
+    assert "4 repeat(s) of 1009 frames x 85 balls" in out and "steps each" in out
     assert not list(tmp_path.iterdir())

@@ -29,7 +29,7 @@ def datasets():
                                progress=None)[0]}
     tr, fr, meta = freefall_tracks(n=117, t_before=0.01, t_after=0.03)
     out["freefall-particles"] = fields_from_repeats([validate(tr, fr, meta)])
-    tr, fr, meta, _ = vibrated_tracks(n=85, cycles=1)
+    tr, fr, meta, _ = vibrated_tracks(n=85, cycles=6)  # the transient rule drops 4
     out["vibrated-particles"] = fields_from_repeats([validate(tr, fr, meta)])
     return out
 
@@ -63,7 +63,9 @@ def test_ab_axis_shows_the_pull_and_marks_the_impulses(datasets):
     assert any(t.startswith("off the axis: up to +") for t in texts)
     assert any(t.startswith("$a_b$ = 0") for t in texts)
     assert any(t.startswith("minimum on this axis: -0.") for t in texts)
-    assert "take-off / landing" in texts
+    # the old wall never releases: no flight, so no take-off / landing lines
+    assert math.isnan(summarize(ds)["takeoff_phase"])
+    assert "take-off / landing" not in texts
     assert ax.get_xlim() == (0.0, 1.0)
     plt.close(fig)
 

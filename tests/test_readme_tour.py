@@ -33,7 +33,7 @@ README = ROOT / "README.md"
 #: options appended per command in the fast variant (the commands' own flags)
 FAST = {
     "run": ["--set", "grid.nz=41", "--quiet"],
-    "dem": ["--repeats", "2", "--set", "dem.cycles=1", "--set", "dem.settle_time=0.02",
+    "dem": ["--repeats", "2", "--set", "dem.cycles=5", "--set", "dem.settle_time=0.02",
             "--set", "cell.n_balls=20"],
     "sweep": ["--quiet", "--workers", "1"],
 }
@@ -69,7 +69,7 @@ def synthetic_repeats(tmp: Path, line: str) -> None:
     folder = tmp / words[words.index("--out") + 1]
     folder.mkdir(parents=True, exist_ok=True)
     for k in range(2):
-        tr, fr, meta, _ = vibrated_tracks(n=20, cycles=2, seed=k)
+        tr, fr, meta, _ = vibrated_tracks(n=20, cycles=6, seed=k)  # 4 transient cycles are dropped
         write_tracks(folder / f"repeat-{k:04d}.parquet", tr, meta, fr)
 
 

@@ -61,7 +61,9 @@ def test_killed_worker_sweep_completes(tmp_path, warm_numba):
         if p.poll() is None:
             p.kill()
     assert p.returncode == 0, stderr
-    ds = load(out / "sweep.nc")
+    from granflow.atomic import labels_as_index
+
+    ds = labels_as_index(load(out / "sweep.nc"))
     assert ds.sizes == {"vibration.gamma": 2, "bc": 2}
     assert (ds.status.values == "done").all()
     assert np.isfinite(ds.min_a_b.values).all()

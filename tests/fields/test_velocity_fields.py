@@ -46,7 +46,9 @@ def test_uniform_temperature_comes_back_in_units_of_gD():
     one, p0 = _static_layer(lambda rng, p: (rng.normal(0, sigma, len(p)), rng.normal(0, sigma, len(p))))
     for v in ("u", "w", "T", "T_x", "T_z"):
         assert v in one and one[v].attrs["units"]
-    assert one["w"].attrs["units"] == "mm/s" and one["T"].attrs["units"] == "g*D"
+    # T is in units of g D: CF units "1", the reduced unit named in the long_name
+    assert one["w"].attrs["units"] == "mm/s" and one["T"].attrs["units"] == "1"
+    assert "in units of g D" in one["T"].attrs["long_name"]
     k = _interior(one, p0)
     # by hand: T = sigma^2 / (g D) = 2500 / (9806.65 * 3.175) = 2500 / 31136.1 = 0.080293
     t_ref = 0.080293
