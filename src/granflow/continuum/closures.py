@@ -8,7 +8,9 @@ Dense limit (SPEC §3, a model decision, see docs/continuum.md): the kinetic pre
 complemented by a *jammed-state* pressure ``p_jam = K (nu - nu_j)^2 / (nu_c - nu)`` for
 ``nu > nu_j``: it carries the weight of a packed, cold layer (where kinetic theory has no
 state) and diverges at nu_c, so nu stays below nu_c without a temperature floor. It does
-no work on the granular temperature (it models enduring elastic contacts).
+no work on the granular temperature (it models enduring elastic contacts). No closure is
+clamped: g, p_jam and c2 are evaluated at the cell's own nu, which the kernels keep below
+nu_c (the dense cap of the mass update is the safety net behind the diverging p_jam).
 """
 
 from __future__ import annotations
@@ -94,11 +96,10 @@ def cell_closures(rho, T, par, out):
     out = [p_kin, p_jam, c2, lambda, mu, kappa, gamma/T, e]; c2 = dp/drho at fixed T.
     """
     nu_f, nu_c, g_f = par[P_NUF], par[P_NUC], par[P_GF]
+    # no clamp: the caller guarantees 0 <= nu < nu_c (closure_fields turns nu >= nu_c into
+    # an error; empty cells, rho < rho_floor, never get here), so g, p_jam and c2 diverge
+    # as nu -> nu_c and resist the flux that would overfill a cell
     nu = 0.25 * PI * rho
-    if nu > par[P_NUMAX]:
-        nu = par[P_NUMAX]
-    if nu < 0.0:
-        nu = 0.0
     g = radial_distribution(nu, nu_f, nu_c, g_f)
     gp = radial_distribution_slope(nu, nu_f, nu_c, g_f)
     G = nu * g
@@ -131,8 +132,11 @@ def cell_closures(rho, T, par, out):
 
 
 def closures_numpy(rho: np.ndarray, T: np.ndarray, par: np.ndarray) -> dict[str, np.ndarray]:
-    """Vectorised convenience wrapper (tests, diagnostics): closures of arrays of cells."""
+    """Vectorised convenience wrapper (tests, diagnostics): closures of arrays of cells.
+    A density at or above nu_c (no state of the model) is a ValueError."""
     rho = np.atleast_1d(np.asarray(rho, float))
+    if (0.25 * PI * rho >= par[P_NUC]).any():
+        raise ValueError(f"nu = {0.25 * PI * rho.max():.6g} >= nu_c = {par[P_NUC]}: no state of the model")
     T = np.broadcast_to(np.asarray(T, float), rho.shape)
     out = np.empty((rho.size, 8))
     buf = np.empty(8)

@@ -36,7 +36,7 @@ import numpy as np
 from numba import njit
 
 from .closures import (
-    FASTMATH, P_CFL, P_CW, P_DX, P_DZ, P_EW, P_MUW, P_NUMAX, P_NUV, P_RHOFLOOR, P_TFLOOR,
+    FASTMATH, P_CFL, P_CW, P_DX, P_DZ, P_EW, P_MUW, P_NUC, P_NUMAX, P_NUV, P_RHOFLOOR, P_TFLOOR,
     cell_closures,
 )
 
@@ -51,6 +51,8 @@ OK = 0
 BAD_DENSITY = 1
 BAD_TEMPERATURE = 2
 NOT_FINITE = 3
+DENSE = 4  # nu >= nu_c reached a closure: no state of the model (not retried)
+CAP_NOT_CONVERGED = 5  # the dense cap's fixed point did not converge in its pass budget
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -147,8 +149,10 @@ INFO_FORCE_BOT = 8     # total bottom-wall force, sum over columns of S_bot dx [
 INFO_FORCE_TOP = 9     # total top-wall force [m g]
 INFO_FRAC_BOT = 10     # fraction of columns in contact with the bottom wall [1]
 INFO_FRAC_TOP = 11     # fraction of columns in contact with the top wall [1]
-INFO_CAP = 12          # dense-cap activations (cells)
-INFO_SIZE = 13
+INFO_CAP = 12          # dense-cap activations (cells, summed over the fixed-point passes)
+INFO_NU_MAX = 13       # max nu of the new state [1] (on DENSE: nu of the failing cell)
+INFO_CAP_PASSES = 14   # passes of the dense cap's fixed point (1: nothing to cap)
+INFO_SIZE = 15
 
 
 # The phase functions are inlined into imex_step by numba (inline="always"): compiled as
@@ -157,26 +161,38 @@ INFO_SIZE = 13
 
 # ------------------------------------------------------------------------- 1. closures
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def closure_fields(rho, T, par, cl):
+def closure_fields(rho, T, par, cl, info):
     """Closures at every cell from (rho [m/sigma^2], T [g sigma]) into cl (nx, nz, 8).
 
     Slots as ``cell_closures``: p, p_jam [m g/sigma], c^2 = dp/drho [g sigma], lambda, mu,
     kappa [m/t0], gamma/T [m/(sigma^2 t0)], e [1]. Empty cells (rho < rho_floor) get no
-    pressure and no transport (slots 0-6 zero, e = 1).
+    pressure and no transport (slots 0-6 zero, e = 1). A cell at nu >= nu_c (no state of
+    the model; the closures diverge there) writes DENSE, i, k and nu to info and stops.
+    Returns (status, number of empty cells).
     """
     nx, nz = rho.shape
     rfl = par[P_RHOFLOOR]
+    rho_c = par[P_NUC] * 4.0 / PI
     buf = np.empty(8)
+    empty = 0.0
     for i in range(nx):
         for k in range(nz):
             if rho[i, k] < rfl:  # empty cell: no pressure, no transport
                 for q in range(7):
                     cl[i, k, q] = 0.0
                 cl[i, k, 7] = 1.0
+                empty += 1.0
                 continue
+            if not rho[i, k] < rho_c:
+                info[INFO_STATUS] = DENSE
+                info[INFO_COLUMN] = i
+                info[INFO_CELL] = k
+                info[INFO_NU_MAX] = 0.25 * PI * rho[i, k]
+                return DENSE, empty
             cell_closures(rho[i, k], T[i, k], par, buf)
             for q in range(8):
                 cl[i, k, q] = buf[q]
+    return OK, empty
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -483,16 +499,36 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
                 sc[i, k] = rho[i, k] / out
                 lim_count += 1.0
     _scale_faces(Fz, Fx, sc, True, has_x)
-    # dense cap: scale each cell's incoming fluxes so nu <= nu_max (receiver-based)
-    for i in range(nx):
-        for k in range(nz):
-            inn, out = _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x)
-            sc[i, k] = 1.0
-            room = rho_max - rho[i, k] + out
-            if inn > room and inn > 0.0:
-                sc[i, k] = max(room, 0.0) / inn
-                cap_count += 1.0
-    _scale_faces(Fz, Fx, sc, False, has_x)
+    # dense cap: scale each cell's incoming fluxes so nu <= nu_max (receiver-based),
+    # repeated to a fixed point: capping a receiver leaves the mass in its donors, which
+    # may then overfill and are capped in the next pass. Fluxes only shrink (so the
+    # positivity above still holds and the passes converge); at the end no cell exceeds
+    # nu_max and no mass has left the domain (one flux per shared face).
+    passes = 0
+    max_passes = 4 * (nx + nz) + 8
+    while True:
+        active = 0.0
+        for i in range(nx):
+            for k in range(nz):
+                inn, out = _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x)
+                sc[i, k] = 1.0
+                room = rho_max - rho[i, k] + out
+                if inn > room * (1.0 + 1e-13) and inn > 0.0:
+                    sc[i, k] = max(room, 0.0) / inn
+                    active += 1.0
+        passes += 1
+        if active == 0.0:
+            break
+        cap_count += active
+        if passes >= max_passes:
+            info[INFO_STATUS] = CAP_NOT_CONVERGED
+            info[INFO_COLUMN] = 0
+            info[INFO_CELL] = 0
+            info[INFO_CAP_PASSES] = passes
+            return CAP_NOT_CONVERGED, lim_count, cap_count
+        _scale_faces(Fz, Fx, sc, False, has_x)
+    info[INFO_CAP_PASSES] = passes
+    rmax = 0.0
     for i in range(nx):
         ip = (i + 1) % nx
         for k in range(nz):
@@ -506,7 +542,10 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
                     info[INFO_CELL] = k
                     return BAD_DENSITY, lim_count, cap_count
                 r = 0.0
+            if r > rmax:
+                rmax = r
             rho_n[i, k] = r
+    info[INFO_NU_MAX] = 0.25 * PI * rmax
     return OK, lim_count, cap_count
 
 
@@ -725,7 +764,9 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     nf = nz + 1
     # 1. closures at cells from (rho, T)^n, gradients of step n
     cl = np.empty((nx, nz, 8))
-    closure_fields(rho, T, par, cl)
+    status, n_empty = closure_fields(rho, T, par, cl, info)
+    if status != OK:
+        return status
     p = cl[:, :, 0]
     pj = cl[:, :, 1]
     c2 = cl[:, :, 2]
@@ -786,8 +827,11 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
 def stable_dt(rho, u, w, T, par):
     """Stability limit [t0] of a step from (rho, u, w, T): ``step_limit`` with the closures
     of this state (the limit ``imex_step`` reports for the step after it; used before the
-    first step)."""
+    first step). A state the closures reject (nu >= nu_c) gives -DENSE."""
     nx, nz = rho.shape
     cl = np.empty((nx, nz, 8))
-    closure_fields(rho, T, par, cl)
+    info = np.zeros(INFO_SIZE)
+    status, _ = closure_fields(rho, T, par, cl, info)
+    if status != OK:
+        return -float(status)
     return step_limit(rho, u, w, cl[:, :, 2], cl[:, :, 3], cl[:, :, 4], cl[:, :, 5], par)

@@ -19,7 +19,7 @@ from .grid import StaggeredGrid, State
 from .kernels import (
     INFO_AMAX, INFO_CAP, INFO_CELL, INFO_COLUMN, INFO_DT_STABLE, INFO_FLOOR_COUNT,
     INFO_FLOOR_ENERGY, INFO_FORCE_BOT, INFO_FORCE_TOP, INFO_FRAC_BOT, INFO_FRAC_TOP,
-    INFO_LIMITER, INFO_SIZE, OK, imex_step, stable_dt,
+    INFO_CAP_PASSES, INFO_LIMITER, INFO_NU_MAX, INFO_SIZE, OK, DENSE, CAP_NOT_CONVERGED, imex_step, stable_dt,
 )
 from .walls import JenkinsWall, NormalCondition
 
@@ -51,7 +51,7 @@ class Numerics:
     growth: float = 1.25
     rho_floor: float = 1e-10
     T_floor: float = 1e-8
-    nu_max: float = 0.815
+    nu_max: float = 0.8195
 
 
 @dataclass
@@ -146,6 +146,9 @@ class ContinuumSolver:
         num = self.num
         if self._dt_stable is None:
             self._dt_stable = stable_dt(state.rho, state.u, state.w, state.T, self.par)
+            if self._dt_stable < 0.0:
+                self._raise_dense(state, np.unravel_index(int(np.argmax(state.rho)), state.rho.shape),
+                                  float(state.rho.max()) * math.pi / 4.0)
         dt = self._dt_stable
         if self.amax > 0.0:
             dt = min(dt, num.accel_c * math.sqrt(self.grid.dz / self.amax))
@@ -167,6 +170,12 @@ class ContinuumSolver:
             status = self.try_step(state, dt, gx, gz)
             if status == OK:
                 break
+            if status == DENSE:  # the input state itself: a smaller step cannot help
+                self._raise_dense(state, (int(self._info[INFO_COLUMN]), int(self._info[INFO_CELL])),
+                                  float(self._info[INFO_NU_MAX]))
+            if status == CAP_NOT_CONVERGED:
+                raise SolverError(f"step failed at t = {state.t:.6g} t0: the dense cap did not "
+                                  f"converge in {int(self._info[INFO_CAP_PASSES])} passes")
             self.retries += 1
             if dt <= self.num.dt_min * 1.0000001:
                 info = self._info
@@ -197,6 +206,12 @@ class ContinuumSolver:
             self.dt_last = dt
         self.steps += 1
         return dt
+
+    def _raise_dense(self, state: State, cell: tuple[int, int], nu: float) -> None:
+        raise SolverError(
+            f"nu = {nu:.6g} >= nu_c = {self.model.nu_c} at t = {state.t:.6g} t0, column "
+            f"{cell[0]}, cell {cell[1]}: the model has no state there (solver.nu_max = "
+            f"{self.num.nu_max} caps the mass fluxes below it)")
 
     def advance(self, state: State, t_end: float, body_force: BodyForce,
                 on_step: Callable[[State, float, StepReport], None] | None = None) -> None:
