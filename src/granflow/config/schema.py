@@ -86,6 +86,12 @@ class Solver(_Section):
     nu_max: float = q(0.8195, "1", "safety net behind the diverging p_jam: mass fluxes keep nu <= this (< nu_c)",
                       gt=0.1, lt=0.9)
     T_floor: float = q(1e-8, "g*D", "temperature floor (energy added is reported)", gt=0.0, le=1.0)
+    net_budget_warn: float = q(1e-5, "1", "safety nets that move mass/energy/momentum: warn past this "
+                               "fraction of cell-steps", ge=0.0, le=1.0)
+    net_budget_fail: float = q(1e-3, "1", "... and stop with an error past this fraction", ge=0.0, le=1.0)
+    fringe_budget_warn: float = q(1e-2, "1", "positivity limiter / dropped T MUSCL correction (dilute "
+                                  "fringe): warn past this fraction of cell-steps", ge=0.0, le=1.0)
+    fringe_budget_fail: float = q(0.2, "1", "... and stop with an error past this fraction", ge=0.0, le=1.0)
     checkpoint_seconds: float = q(60.0, "s (wall)", "checkpoint interval", gt=0.0, le=1e6)
 
 

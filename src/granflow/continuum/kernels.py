@@ -152,7 +152,40 @@ INFO_FRAC_TOP = 11     # fraction of columns in contact with the top wall [1]
 INFO_CAP = 12          # dense-cap activations (cells, summed over the fixed-point passes)
 INFO_NU_MAX = 13       # max nu of the new state [1] (on DENSE: nu of the failing cell)
 INFO_CAP_PASSES = 14   # passes of the dense cap's fixed point (1: nothing to cap)
-INFO_SIZE = 15
+# counters of the remaining safety nets (activations in this step; see NETS)
+INFO_EMPTY = 15         # cells below rho_floor whose closures are zeroed (vacuum)
+INFO_INERTIA_FLOOR = 16  # faces whose inertia rho_face was raised to rho_floor
+INFO_REST = 17          # interior z-faces with no mass on either side set to rest
+INFO_FRICTION_CAP = 18  # wall faces where Coulomb friction was capped (slip stopped)
+INFO_LIMITER_DENSE = 19  # positivity-limiter activations in cells with nu >= 0.01
+INFO_NEG_DENSITY = 20   # round-off negative densities (> -1e-12 rho) set to 0
+INFO_T_RHS_CLIP = 21    # cells whose explicit T right-hand side was clipped to 0
+INFO_MUSCL_DROP = 22    # cells whose deferred MUSCL correction of T was dropped
+INFO_LIMITER_NU = 23    # densest cell (nu [1]) the positivity limiter acted in (0: none)
+INFO_MUSCL_NU = 24      # densest cell (nu [1]) whose T MUSCL correction was dropped
+INFO_SIZE = 25
+
+# Every safety net of the step: (name, info slot, group). Groups (docs/continuum.md):
+# "vacuum": acts only where rho < rho_floor by construction (no mass to move);
+# "fringe": acts in the dilute fringe (the positivity limiter, the dropped T MUSCL
+#   correction; the densest cell each acted in is reported, INFO_LIMITER_NU /
+#   INFO_MUSCL_NU, and limiter activations at nu >= 0.01 are counted as limiter_dense);
+# "net": moves mass, energy or momentum where there is matter - zero in the default runs;
+# "model": friction_cap is the stick branch of Coulomb friction (the traction stops the
+#   slip, never reverses it), part of the wall model, counted but not budgeted.
+NETS = (
+    ("empty_cell", INFO_EMPTY, "vacuum"),
+    ("inertia_floor", INFO_INERTIA_FLOOR, "vacuum"),
+    ("rest_face", INFO_REST, "vacuum"),
+    ("limiter", INFO_LIMITER, "fringe"),
+    ("muscl_drop", INFO_MUSCL_DROP, "fringe"),
+    ("limiter_dense", INFO_LIMITER_DENSE, "fringe"),
+    ("cap", INFO_CAP, "net"),
+    ("negative_density", INFO_NEG_DENSITY, "net"),
+    ("T_rhs_clip", INFO_T_RHS_CLIP, "net"),
+    ("T_floor", INFO_FLOOR_COUNT, "net"),
+    ("friction_cap", INFO_FRICTION_CAP, "model"),
+)
 
 
 # The phase functions are inlined into imex_step by numba (inline="always"): compiled as
@@ -229,7 +262,7 @@ def velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c):
 # ------------------------------------------------------------------------- 2. u momentum
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
-               u_n, a_, b_, c_, d_, x_):
+               u_n, a_, b_, c_, d_, x_, info):
     """x-momentum: u^n [sqrt(g sigma)] -> u_n over dt [t0] under body force gx [g].
 
     Explicit x-stresses (P_xx at cells, shear at corners) and x-advection; implicit
@@ -257,6 +290,7 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 rf = 0.5 * (rho[im, k] + rho[i, k])
                 if rf < rfl:
                     rf = rfl
+                    info[INFO_INERTIA_FLOOR] += 1.0
                 # explicit shear part at corners (dw/dx), top corner k+1, bottom corner k
                 sx_top = -mu_c[i, k + 1] * dwdx_c[i, k + 1]
                 sx_bot = -mu_c[i, k] * dwdx_c[i, k]
@@ -291,6 +325,7 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                     cap = rf * abs(uu) / dt
                     if fr > cap:
                         fr = cap
+                        info[INFO_FRICTION_CAP] += 1.0
                     d_[k] -= fr * (1.0 if uu > 0.0 else -1.0)
             thomas(a_, b_, c_, d_, x_, nz)
             for k in range(nz):
@@ -366,7 +401,7 @@ def wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
-               a_, b_, c_, d_, x_):
+               a_, b_, c_, d_, x_, info):
     """z-momentum: w^n [sqrt(g sigma)] -> w_n over dt [t0] under body force gz [g].
 
     Explicit forces (gravity, shear, x-advection, explicit part of P_zz); implicit
@@ -410,6 +445,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             rf = 0.5 * (rho[i, k - 1] + rho[i, k])  # face inertia (arithmetic)
             if rf < rfl:
                 rf = rfl
+                info[INFO_INERTIA_FLOOR] += 1.0
             ww = w[i, k]
             force = rf * gz
             advx = 0.0
@@ -442,11 +478,15 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             d_[k] = rf / dt * ww + force - advx - (Pe[k] - Pe[k - 1]) / dz
         # wall rows, free (zero wall stress)
         r0 = rho[i, 0] if rho[i, 0] > rfl else rfl
+        if rho[i, 0] <= rfl:
+            info[INFO_INERTIA_FLOOR] += 1.0
         b_[0] = r0 / dt + 2.0 * eta[0] / (dz * dz)
         c_[0] = -2.0 * (dt * c2[i, 0] * rh[1] + eta[0]) / (dz * dz)
         a_[0] = 0.0
         d_[0] = r0 / dt * w[i, 0] + r0 * gz - 2.0 * Pe[0] / dz
         rN = rho[i, nz - 1] if rho[i, nz - 1] > rfl else rfl
+        if rho[i, nz - 1] <= rfl:
+            info[INFO_INERTIA_FLOOR] += 1.0
         b_[nz] = rN / dt + 2.0 * eta[nz - 1] / (dz * dz)
         a_[nz] = -2.0 * (dt * c2[i, nz - 1] * rh[nz - 1] + eta[nz - 1]) / (dz * dz)
         c_[nz] = 0.0
@@ -456,6 +496,8 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
         for k in range(nf):
             # empty faces (no mass on either side) carry no momentum: vacuum is at rest
             if k >= 1 and k < nz and rho[i, k - 1] + rho[i, k] < 2.0 * rfl:
+                if x_[k] != 0.0:
+                    info[INFO_REST] += 1.0
                 x_[k] = 0.0
             w_n[i, k] = x_[k]
             acc = abs(x_[k] - w[i, k]) / dt
@@ -480,6 +522,7 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
     dx = par[P_DX]
     dz = par[P_DZ]
     rho_max = par[P_NUMAX] * 4.0 / PI
+    rho_dilute = 0.01 * 4.0 / PI  # the positivity limiter is expected only below nu = 0.01
     has_x = nx > 1
     for i in range(nx):
         for k in range(1, nz):
@@ -496,8 +539,13 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
         for k in range(nz):
             inn, out = _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x)
             if out > rho[i, k]:
-                sc[i, k] = rho[i, k] / out
+                # (1 - 1e-12): round-off in the update cannot make rho_n negative
+                sc[i, k] = rho[i, k] / out * (1.0 - 1e-12)
                 lim_count += 1.0
+                if rho[i, k] >= rho_dilute:
+                    info[INFO_LIMITER_DENSE] += 1.0
+                if 0.25 * PI * rho[i, k] > info[INFO_LIMITER_NU]:
+                    info[INFO_LIMITER_NU] = 0.25 * PI * rho[i, k]
     _scale_faces(Fz, Fx, sc, True, has_x)
     # dense cap: scale each cell's incoming fluxes so nu <= nu_max (receiver-based),
     # repeated to a fixed point: capping a receiver leaves the mass in its donors, which
@@ -542,6 +590,7 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
                     info[INFO_CELL] = k
                     return BAD_DENSITY, lim_count, cap_count
                 r = 0.0
+                info[INFO_NEG_DENSITY] += 1.0
             if r > rmax:
                 rmax = r
             rho_n[i, k] = r
@@ -608,6 +657,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 rhs -= (min(fxr, 0.0) * (T[ip, k] - TT) + max(fxl, 0.0) * (TT - T[im, k])) / dx
                 if rhs < 0.0:
                     rhs = 0.0
+                    info[INFO_T_RHS_CLIP] += 1.0
             fzt = Fz[i, k + 1]
             fzb = Fz[i, k]
             at = -min(fzt, 0.0) / dz
@@ -621,6 +671,10 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 corr -= fzb * (0.5 * sT[k - 1] if fzb > 0.0 else -0.5 * sT[k]) / dz
             if rhs - corr >= 0.0:
                 rhs -= corr
+            else:
+                info[INFO_MUSCL_DROP] += 1.0
+                if 0.25 * PI * rho_n[i, k] > info[INFO_MUSCL_NU]:
+                    info[INFO_MUSCL_NU] = 0.25 * PI * rho_n[i, k]
             diag = rn / dt + gamT[i, k]
             if div < 0.0:
                 rhs += -p[i, k] * div
@@ -762,11 +816,14 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     """
     nx, nz = rho.shape
     nf = nz + 1
+    for q in range(INFO_EMPTY, INFO_SIZE):  # counters accumulate over the phases
+        info[q] = 0.0
     # 1. closures at cells from (rho, T)^n, gradients of step n
     cl = np.empty((nx, nz, 8))
     status, n_empty = closure_fields(rho, T, par, cl, info)
     if status != OK:
         return status
+    info[INFO_EMPTY] = n_empty
     p = cl[:, :, 0]
     pj = cl[:, :, 1]
     c2 = cl[:, :, 2]
@@ -788,12 +845,12 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     x_ = np.empty(nf)
     # 2. u
     x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
-               u_n, a_, b_, c_, d_, x_)
+               u_n, a_, b_, c_, d_, x_, info)
     # 3. w and the walls
     Rh = np.zeros((nx, nf))
     amax = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                       mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
-                      a_, b_, c_, d_, x_)
+                      a_, b_, c_, d_, x_, info)
     # 4. mass
     Fz = np.zeros((nx, nf))
     Fx = np.zeros((nx, nz))

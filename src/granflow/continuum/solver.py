@@ -19,7 +19,8 @@ from .grid import StaggeredGrid, State
 from .kernels import (
     INFO_AMAX, INFO_CAP, INFO_CELL, INFO_COLUMN, INFO_DT_STABLE, INFO_FLOOR_COUNT,
     INFO_FLOOR_ENERGY, INFO_FORCE_BOT, INFO_FORCE_TOP, INFO_FRAC_BOT, INFO_FRAC_TOP,
-    INFO_CAP_PASSES, INFO_LIMITER, INFO_NU_MAX, INFO_SIZE, OK, DENSE, CAP_NOT_CONVERGED, imex_step, stable_dt,
+    INFO_CAP_PASSES, INFO_LIMITER, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_NU_MAX, INFO_SIZE, NETS, OK, DENSE, CAP_NOT_CONVERGED,
+    imex_step, stable_dt,
 )
 from .walls import JenkinsWall, NormalCondition
 
@@ -112,6 +113,15 @@ class StepReport:
     force_top: float = 0.0
     frac_bot: float = 1.0  # fraction of columns in contact
     frac_top: float = 1.0
+    nu_max: float = 0.0  # max nu of the new state (cells) [1]
+    limiter_nu: float = 0.0  # densest cell the positivity limiter acted in [1] (0: none)
+    muscl_nu: float = 0.0  # densest cell whose T MUSCL correction was dropped [1] (0: none)
+    nets: np.ndarray = field(default_factory=lambda: np.zeros(len(NETS)))  # activations, NETS order
+
+
+NET_NAMES = tuple(n for n, _, _ in NETS)
+NET_GROUPS = tuple(g for _, _, g in NETS)  # "vacuum", "fringe", "net", "model" (kernels.NETS)
+_NET_SLOTS = np.array([s for _, s, _ in NETS])
 
 
 class ContinuumSolver:
@@ -202,6 +212,10 @@ class ContinuumSolver:
         r.floor_count, r.floor_energy = info[INFO_FLOOR_COUNT], info[INFO_FLOOR_ENERGY]
         r.force_bot, r.force_top = info[INFO_FORCE_BOT], info[INFO_FORCE_TOP]
         r.frac_bot, r.frac_top = info[INFO_FRAC_BOT], info[INFO_FRAC_TOP]
+        r.nu_max = info[INFO_NU_MAX]
+        r.limiter_nu = info[INFO_LIMITER_NU]
+        r.muscl_nu = info[INFO_MUSCL_NU]
+        r.nets[:] = info[_NET_SLOTS]
         if dt < dt_cap * 0.999999 or dt_cap == math.inf:
             self.dt_last = dt
         self.steps += 1

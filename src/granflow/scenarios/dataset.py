@@ -27,6 +27,47 @@ def centre_intervals(x: np.ndarray) -> np.ndarray:
     return out
 
 
+_NET_LONG = {
+    "empty_cell": "cells below rho_floor with zeroed closures (vacuum)",
+    "inertia_floor": "faces whose inertia was raised to rho_floor (vacuum)",
+    "rest_face": "interior z-faces with no mass on either side set to rest (vacuum)",
+    "limiter": "positivity-limiter activations (cells)",
+    "muscl_drop": "cells whose T MUSCL correction was dropped",
+    "limiter_dense": "positivity-limiter activations in cells with nu >= 0.01",
+    "cap": "dense-cap (nu <= solver.nu_max) activations (cells, summed over passes)",
+    "negative_density": "round-off negative densities set to 0",
+    "T_rhs_clip": "cells whose explicit T right-hand side was clipped to 0",
+    "T_floor": "temperature-floor activations (cells)",
+    "friction_cap": "wall faces where Coulomb friction stopped the slip",
+}
+
+
+def net_variables(rec, n: int) -> dict:
+    """``<net>_count(time)`` (activations per frame interval) of every safety net, and the
+    interval maxima ``nu_max``, ``limiter_nu_max``, ``muscl_nu_max`` (cell values)."""
+    from ..continuum.solver import NET_GROUPS, NET_NAMES
+
+    out = {f"{k}_count": _var(("time",), rec.nets[:n, j], "1", _NET_LONG[k] + " per frame interval",
+                              net_group=NET_GROUPS[j]) for j, k in enumerate(NET_NAMES)}
+    out["nu_max"] = _var(("time",), rec.series["nu_max"][:n], "1", "largest cell nu over the frame interval")
+    out["limiter_nu_max"] = _var(("time",), rec.series["limiter_nu_max"][:n], "1",
+                                 "densest cell the positivity limiter acted in over the frame interval (0: none)")
+    out["muscl_nu_max"] = _var(("time",), rec.series["muscl_nu_max"][:n], "1",
+                               "densest cell whose T MUSCL correction was dropped over the frame interval (0: none)")
+    return out
+
+
+def net_attributes(rec, n: int) -> dict:
+    """Run totals of every safety net (``<net>_total``) and the run's largest cell nu."""
+    from ..continuum.solver import NET_NAMES
+
+    tot = rec.nets[:n].sum(axis=0)
+    out = {f"{k}_total": int(tot[j]) for j, k in enumerate(NET_NAMES)}
+    out["nu_max"] = float(rec.series["nu_max"][:n].max())
+    out["limiter_nu_max"] = float(rec.series["limiter_nu_max"][:n].max())
+    return out
+
+
 def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: dict) -> xr.Dataset:
     """Dataset of one continuum run: profiles, wall series, observables, resolved config."""
     t0 = cfg.cell.t0
@@ -62,8 +103,7 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
         "mass": _var(("time",), ser["mass"], "1", "total mass relative to the start"),
         "z_cm": _var(("time",), ser["z_cm"] * D, "mm", "centre-of-mass height in the solver frame"),
         "g_eff": _var(("time",), gz, "g", "vertical body force per unit mass in the solver frame (frame-interval average)"),
-        "limiter_count": _var(("time",), ser["limiter"], "1", "positivity-limiter activations (cells) per frame"),
-        "cap_count": _var(("time",), ser["cap"], "1", "dense-cap (nu <= nu_max) activations (cells) per frame"),
+        **net_variables(rec, n),
         "floor_energy": _var(("time",), ser["floor_energy"], "m*g*D",
                              "cumulative energy added by the temperature floor"),
     }
@@ -92,7 +132,7 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
              "cell_height_mm": cfg.cell.height * D, "t0_s": t0,
              "steps": int(cost["steps"]), "retries": int(cost["retries"]),
              "solver_wall_seconds": float(cost["solver_wall_seconds"]),
-             "config_json": json.dumps(cfg.model_dump(), sort_keys=True)}
+             "config_json": json.dumps(cfg.model_dump(), sort_keys=True), **net_attributes(rec, n)}
     for k, v in cfg.flat().items():
         attrs[f"config.{k}"] = v if not isinstance(v, bool) else int(v)
     if flux_line_z is not None:

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..atomic import atomic_write
 from ..continuum.grid import State
-from ..continuum.solver import ContinuumSolver, StepReport
+from ..continuum.solver import NET_GROUPS, NET_NAMES, ContinuumSolver, StepReport
 from ..errors import GranflowError, SolverError
 from ..progress import progress_bar
 from .setups import Setup
@@ -79,7 +79,7 @@ class BaseObserver:
 
 
 _SERIES = ("force_bottom", "force_top", "contact_bottom", "contact_top", "g_eff", "mass", "z_cm",
-           "mass_above", "limiter", "cap", "floor_energy")
+           "mass_above", "floor_energy", "nu_max", "limiter_nu_max", "muscl_nu_max")
 
 
 class Recorder(BaseObserver):
@@ -94,8 +94,12 @@ class Recorder(BaseObserver):
         self.T = np.zeros((n_frames, g.nz))
         self.series = {k: np.zeros(n_frames) for k in _SERIES}
         self.n = 0
-        self._acc = np.zeros(8)  # impulse bottom, top, contact b, contact t, time, limiter, g_eff, cap
+        self._acc = np.zeros(6)  # impulse bottom, top, contact b, contact t, time, g_eff
         self._floor = 0.0
+        # safety-net activations per frame (solver.NET_NAMES order) and their interval maxima
+        self.nets = np.zeros((n_frames, len(NET_NAMES)))
+        self._nets = np.zeros(len(NET_NAMES))
+        self._numax = np.zeros(3)  # nu_max, limiter_nu_max, muscl_nu_max over the interval
         self.mass0 = solver.mass(setup.initial)
 
     def step(self, state: State, dt: float, r: StepReport) -> None:
@@ -105,10 +109,13 @@ class Recorder(BaseObserver):
         a[2] += r.frac_bot * dt
         a[3] += r.frac_top * dt
         a[4] += dt
-        a[5] += r.limiter
-        a[7] += r.cap
-        a[6] += self.setup.body_force(state.t)[1] * dt  # the step used g_eff(t_new)
+        a[5] += self.setup.body_force(state.t)[1] * dt  # the step used g_eff(t_new)
         self._floor += r.floor_energy
+        self._nets += r.nets
+        m = self._numax
+        m[0] = max(m[0], r.nu_max)
+        m[1] = max(m[1], r.limiter_nu)
+        m[2] = max(m[2], r.muscl_nu)
 
     on_step = step  # the solver's on_step signature
 
@@ -135,7 +142,7 @@ class Recorder(BaseObserver):
             ser["force_top"][j] = a[1] / a[4] / M
             ser["contact_bottom"][j] = a[2] / a[4]
             ser["contact_top"][j] = a[3] / a[4]
-            ser["g_eff"][j] = a[6] / a[4]
+            ser["g_eff"][j] = a[5] / a[4]
         else:  # first frame: instantaneous values of the last step
             r = s.report
             ser["force_bottom"][j] = r.S_bot.sum() * g.dx / M
@@ -143,21 +150,25 @@ class Recorder(BaseObserver):
             ser["contact_bottom"][j] = r.contact_bot.mean()
             ser["contact_top"][j] = r.contact_top.mean()
             ser["g_eff"][j] = self.setup.body_force(state.t)[1]
-        ser["limiter"][j] = a[5]
-        ser["cap"][j] = a[7]
         ser["floor_energy"][j] = self._floor
+        self.nets[j] = self._nets
+        ser["nu_max"][j] = self._numax[0] if a[4] > 0 else math.pi / 4.0 * float(state.rho.max())
+        ser["limiter_nu_max"][j], ser["muscl_nu_max"][j] = self._numax[1], self._numax[2]
         ser["mass"][j] = M / self.mass0
         ser["z_cm"][j] = s.centre_of_mass(state)
         if self.setup.flux_face is not None:
             ser["mass_above"][j] = state.rho[:, self.setup.flux_face:].sum() * g.cell_area
         a[:] = 0.0
+        self._nets[:] = 0.0
+        self._numax[:] = 0.0
         self.n += 1
 
     # checkpoint support
     def arrays(self) -> dict[str, np.ndarray]:
         """The recorder's state as named arrays (for a checkpoint)."""
         d = {"rec_nu": self.nu, "rec_w": self.w, "rec_T": self.T, "rec_acc": self._acc,
-             "rec_floor": np.array([self._floor]), "rec_n": np.array([self.n])}
+             "rec_floor": np.array([self._floor]), "rec_n": np.array([self.n]),
+             "rec_nets": self.nets, "rec_nets_acc": self._nets, "rec_numax": self._numax}
         d.update({f"ser_{k}": v for k, v in self.series.items()})
         return d
 
@@ -168,6 +179,7 @@ class Recorder(BaseObserver):
         self.T[:] = d["rec_T"]
         self._acc[:] = d["rec_acc"]
         self._floor = float(d["rec_floor"][0])
+        self.nets[:], self._nets[:], self._numax[:] = d["rec_nets"], d["rec_nets_acc"], d["rec_numax"]
         self.n = int(d["rec_n"][0])
         for k in self.series:
             self.series[k][:] = d[f"ser_{k}"]
@@ -240,6 +252,68 @@ class Checkpoint(BaseObserver):
 
     def _save(self, state: State, frame: int) -> None:
         save_checkpoint(self.path, state, self._run.solver, self.recorder, frame, self.config_key)
+
+
+@dataclass(frozen=True)
+class Budgets:
+    """Safety-net budgets as fractions of cell-steps (activations / (steps x cells)): past
+    ``*_warn`` a warning, past ``*_fail`` a SolverError. ``net``: the nets that move mass,
+    energy or momentum (group "net" of ``kernels.NETS``); ``fringe``: the positivity
+    limiter and the dropped T MUSCL correction. Vacuum nets and the friction stick are
+    counted but not budgeted."""
+
+    net_warn: float = 1e-5
+    net_fail: float = 1e-3
+    fringe_warn: float = 1e-2
+    fringe_fail: float = 0.2
+
+
+class NetBudget(BaseObserver):
+    """Totals of every safety net over the run, checked against ``Budgets``.
+
+    ``handle`` raises SolverError as soon as a net's running total passes its fail budget
+    (after the first 100 steps, so one early activation is not a fraction); ``finish``
+    collects the nets past their warn budget (``warnings``: one line each), which
+    ``run`` prints on stderr and writes to the dataset (attribute ``net_warnings``)."""
+
+    def __init__(self, budgets: Budgets, n_cells: int):
+        self.budgets, self.n_cells = budgets, n_cells
+        self.totals = np.zeros(len(NET_NAMES))
+        self.steps = 0
+        self.warnings: list[str] = []
+
+    def _limits(self, group: str) -> tuple[float, float] | None:
+        b = self.budgets
+        return {"net": (b.net_warn, b.net_fail), "fringe": (b.fringe_warn, b.fringe_fail)}.get(group)
+
+    def start(self, run: RunContext) -> None:
+        self._run = run
+
+    def step(self, state: State, dt: float, report: StepReport) -> None:
+        self.totals += report.nets
+        self.steps += 1
+
+    def fractions(self) -> np.ndarray:
+        """Activations per cell-step of every net so far."""
+        return self.totals / max(self.steps * self.n_cells, 1)
+
+    def handle(self, state: State, frame: int) -> None:
+        if self.steps < 100:
+            return
+        for name, group, f in zip(NET_NAMES, NET_GROUPS, self.fractions()):
+            lim = self._limits(group)
+            if lim is not None and f > lim[1]:
+                t_s = (state.t - self._run.setup.t_zero) * self._run.t0
+                raise SolverError(
+                    f"safety net '{name}' acted in {f:.3g} of the cell-steps by t = {t_s:.5f} s, "
+                    f"past its budget solver.{group}_budget_fail = {lim[1]:g}")
+
+    def finish(self, state: State, error: BaseException | None) -> None:
+        for name, group, f, tot in zip(NET_NAMES, NET_GROUPS, self.fractions(), self.totals):
+            lim = self._limits(group)
+            if lim is not None and f > lim[0]:
+                self.warnings.append(f"safety net '{name}' acted {int(tot)} times ({f:.3g} of the "
+                                     f"cell-steps), past solver.{group}_budget_warn = {lim[0]:g}")
 
 
 class ProgressCallback(BaseObserver):

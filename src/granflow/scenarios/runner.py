@@ -9,6 +9,7 @@ end; ``resume=True`` continues from it and gives output identical to an uninterr
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 from typing import Callable, Sequence
@@ -19,7 +20,9 @@ from ..continuum.solver import ContinuumSolver, StepReport
 from ..errors import SolverError
 from ..hashing import config_hash
 from .builder import build_solver
-from .observers import Checkpoint, Observer, ProgressCallback, Recorder, RunContext
+from .observers import (
+    Budgets, Checkpoint, NetBudget, Observer, ProgressCallback, Recorder, RunContext,
+)
 from .setups import Setup, make_setup, output_times
 
 Progress = Callable[[float, float], None]  # (simulated seconds done, total)
@@ -55,7 +58,10 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
     state = setup.initial.copy()
     state.t = setup.t_start
     rec = Recorder(solver, setup, times.size)
-    obs: list[Observer] = [rec]
+    s = cfg.solver
+    budget = NetBudget(Budgets(s.net_budget_warn, s.net_budget_fail, s.fringe_budget_warn,
+                               s.fringe_budget_fail), solver.grid.nx * solver.grid.nz)
+    obs: list[Observer] = [rec, budget]
     if progress is not None:
         obs.append(ProgressCallback(progress))
     obs.extend(observers)
@@ -98,4 +104,8 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
     cost = {"steps": solver.steps, "retries": solver.retries,
             "solver_wall_seconds": wall_elapsed, "total_wall_seconds": time.perf_counter() - t_sim0}
     ds = build_dataset(cfg, setup, solver, rec, times, cost)
+    if budget.warnings:
+        for w in budget.warnings:
+            print(f"granflow: warning: {w}", file=sys.stderr)
+        ds.attrs["net_warnings"] = "; ".join(budget.warnings)
     return ds, cost

@@ -1,0 +1,65 @@
+"""Every safety net is counted and recorded; the default runs use none that moves matter."""
+import numpy as np
+import pytest
+
+from granflow.config import load_config
+from granflow.continuum.solver import NET_GROUPS, NET_NAMES
+from granflow.errors import SolverError
+from granflow.scenarios.runner import run
+
+MOVING = [n for n, g in zip(NET_NAMES, NET_GROUPS) if g == "net"]
+
+
+def _check_clean(ds, nu_c=0.82, fringe_nu=0.01):
+    for name in NET_NAMES:  # every net is in the dataset, per frame and as a total
+        assert ds[f"{name}_count"].attrs["units"] == "1"
+        assert ds.attrs[f"{name}_total"] == int(ds[f"{name}_count"].sum())
+    for name in MOVING:  # nothing that moves mass, energy or momentum acted
+        assert ds.attrs[f"{name}_total"] == 0, name
+    # the positivity limiter acts, but only in the dilute fringe
+    assert ds.attrs["limiter_nu_max"] < fringe_nu
+    if fringe_nu <= 0.01:
+        assert ds.attrs["limiter_dense_total"] == 0
+    assert float(ds.nu_max.max()) == ds.attrs["nu_max"] < nu_c
+    assert "net_warnings" not in ds.attrs
+
+
+@pytest.mark.parametrize("key", [("freefall", "new"), ("freefall", "old"),
+                                 ("vibrated", "new"), ("vibrated", "old")])
+def test_default_runs_use_no_net_that_moves_matter(runs, key):
+    ds = runs[key]
+    _check_clean(ds)
+    assert ds.attrs["limiter_total"] > 0 or key[1] == "old"  # the counter is live
+    assert ds.attrs["empty_cell_total"] > 0  # vacuum above the layer is counted
+
+
+@pytest.mark.parametrize("n_balls", [51, 117])
+@pytest.mark.parametrize("bc", ["new", "old"])
+def test_paper_range_runs_clean(n_balls, bc):
+    """N = 51 and 117 (the paper's range), vibrated, 10 cycles: nu < nu_c, no moving net."""
+    ds, _ = run(load_config("vibrated", [f"bc={bc}", f"cell.n_balls={n_balls}"]))
+    # measured: at N = 117 (new wall) the limiter acts in ~10 cells at nu 0.011-0.013 just
+    # after take-off (released plate); at N <= 85 only below nu = 0.01 (docs/continuum.md)
+    _check_clean(ds, fringe_nu=0.02 if n_balls > 85 else 0.01)
+    if n_balls == 117:  # the dense limit is exercised: p_jam carries the kick above 0.815
+        assert 0.815 < ds.attrs["nu_max"] < 0.82
+
+
+def _packed_freefall(extra):
+    return load_config("freefall", ["freefall.pack_time=0.03", "freefall.ramp_time=0.01",
+                                    "freefall.fall_time=0.01", "solver.nu_max=0.80", *extra])
+
+
+def test_net_past_warn_budget_warns_on_stderr_and_in_attrs(capsys):
+    """With the cap below the packed density (0.806) the cap must act; past the warn budget
+    the run warns on stderr and writes the attribute."""
+    ds, _ = run(_packed_freefall(["solver.net_budget_warn=0", "solver.net_budget_fail=1"]))
+    assert ds.attrs["cap_total"] > 0
+    assert np.pi / 4 * 0 <= ds.attrs["nu_max"] <= 0.80 * (1 + 1e-12)
+    assert "cap" in ds.attrs["net_warnings"]
+    assert "safety net 'cap'" in capsys.readouterr().err
+
+
+def test_net_past_fail_budget_is_a_solver_error():
+    with pytest.raises(SolverError, match="safety net 'cap'.*net_budget_fail"):
+        run(_packed_freefall(["solver.net_budget_fail=1e-9"]))
