@@ -12,12 +12,13 @@ One step (first order in time, second order in space), ``imex_step``, calls one 
 per phase:
 
 1. ``closure_fields``, ``velocity_gradients``: closures at cells from (rho, T)^n;
-2. ``x_momentum`` (u): explicit x-stresses, implicit z-viscous term (tridiagonal per column);
-3. ``z_momentum`` (w): explicit forces, implicit (lambda+mu) normal viscous stress *and*
+2. ``z_momentum`` (w): explicit forces, implicit (lambda+mu) normal viscous stress *and*
    linearised implicit pressure p^{n+1} = p^n + c^2 (rho^{n+1} - rho^n) (so sound waves
    in the packed layer do not set the step); ``wall_projection`` solves the wall rows free
    (zero wall stress) and, where that would move fluid into the wall or under the old
    condition, re-solves with w = 0 (contact): the wall force is what the clamp needs;
+3. ``x_momentum`` (u): explicit x-stresses, implicit z-viscous term (tridiagonal per
+   column), wall friction where step 2 found contact;
 4. ``mass_update``: face fluxes rho_face w^{n+1}, exactly conservative, zero at walls,
    with a conservative limiter keeping 0 <= rho and nu <= nu_max;
 5. ``energy_update`` (T): implicit conduction, collisional cooling, expansion cooling,
@@ -262,13 +263,17 @@ def velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c):
 # ------------------------------------------------------------------------- 2. u momentum
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
-               u_n, a_, b_, c_, d_, x_, info):
+               con_bot, con_top, u_n, a_, b_, c_, d_, x_, info):
     """x-momentum: u^n [sqrt(g sigma)] -> u_n over dt [t0] under body force gx [g].
 
     Explicit x-stresses (P_xx at cells, shear at corners) and x-advection; implicit
     z-viscous term and z-advection (one tridiagonal system per column, work arrays
     a_..x_ of size >= nz); Jenkins wall friction mu_w p_w opposing slip in the wall
-    cells. With nx == 1 there is no x-motion: u_n = 0.
+    cells, only where the wall is in contact in this step (con_bot / con_top from
+    ``wall_projection``, so z_momentum runs first), with p_w the wall cell's normal
+    stress p + p_jam; the u-face between columns i-1 and i takes half from each column
+    in contact. The traction is capped where it would reverse the slip in one step
+    (Coulomb stick, counted). With nx == 1 there is no x-motion: u_n = 0.
     """
     nx, nz = rho.shape
     dx = par[P_DX]
@@ -320,7 +325,8 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 d_[k] = rf / dt * uu + force - advx
                 # wall friction (Jenkins, flat wall): |traction| = mu_w p_w opposing slip
                 if muw > 0.0 and (k == 0 or k == nz - 1):
-                    pw = 0.5 * (p[im, k] + p[i, k])
+                    con = con_bot if k == 0 else con_top
+                    pw = 0.5 * (con[im] * (p[im, k] + pj[im, k]) + con[i] * (p[i, k] + pj[i, k]))
                     fr = muw * pw / dz
                     cap = rf * abs(uu) / dt
                     if fr > cap:
@@ -811,8 +817,8 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     failing cell, max |dw/dt|, limiter / floor / cap activations, floor energy, the next
     stable dt, wall force totals and contact fractions). Returns the status code.
 
-    Phases: closure_fields, velocity_gradients, x_momentum, z_momentum (with
-    wall_projection), mass_update, energy_update, check_velocity, step_limit, wall_totals.
+    Phases: closure_fields, velocity_gradients, z_momentum (with wall_projection),
+    x_momentum (friction where in contact), mass_update, energy_update, check_velocity, step_limit, wall_totals.
     """
     nx, nz = rho.shape
     nf = nz + 1
@@ -843,14 +849,14 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     c_ = np.empty(nf)
     d_ = np.empty(nf)
     x_ = np.empty(nf)
-    # 2. u
-    x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
-               u_n, a_, b_, c_, d_, x_, info)
-    # 3. w and the walls
+    # 2. w and the walls (first: the contact state of this step decides the friction)
     Rh = np.zeros((nx, nf))
     amax = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                       mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
                       a_, b_, c_, d_, x_, info)
+    # 3. u (wall friction only where in contact)
+    x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
+               con_bot, con_top, u_n, a_, b_, c_, d_, x_, info)
     # 4. mass
     Fz = np.zeros((nx, nf))
     Fx = np.zeros((nx, nz))
