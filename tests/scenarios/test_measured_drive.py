@@ -13,7 +13,7 @@ def test_run_driven_by_measured_csv_matches_synthesised(tmp_path, runs):
     from granflow.errors import GranflowError
     from granflow.scenarios.runner import run
 
-    t = np.arange(0, 1.1, 1 / 840.0)
+    t = np.arange(0, 4.1, 1 / 840.0)  # 41 cycles: the run goes on until periodic (~17)
     z = half_sine(t, amplitude_mm(3.0, 10.0), 10.0) + np.random.default_rng(1).normal(0, 1e-3, t.size)
     p = tmp_path / "plate.csv"
     write_trajectory_csv(p, t, z)
@@ -23,5 +23,6 @@ def test_run_driven_by_measured_csv_matches_synthesised(tmp_path, runs):
     assert abs(meas["landing_phase"] - synth["landing_phase"]) < 0.02
     assert np.allclose(ds.z_plate.values, half_sine(ds.time.values, amplitude_mm(3.0, 10.0), 10.0),
                        atol=0.05)
-    with pytest.raises(GranflowError, match="allowed: up to 10 cycles"):
-        run(load_config("vibrated", [f"vibration.trajectory_csv={p}", "vibration.cycles=12"]))
+    assert ds.attrs["cycles_used"] == runs["vibrated", "new"].attrs["cycles_used"]
+    with pytest.raises(GranflowError, match="allowed: up to 41 cycles"):
+        run(load_config("vibrated", [f"vibration.trajectory_csv={p}", "vibration.cycles=42"]))

@@ -110,7 +110,11 @@ class Vibration(_Section):
 
     gamma: float = q(3.0, "1", "Gamma = A (2 pi f)^2 / g", gt=0.0, le=100.0)
     frequency: float = q(10.0, "Hz", "drive frequency f", gt=0.0, le=10000.0)
-    cycles: int = q(10, "1", "cycles simulated (the last is reported)", ge=1, le=100000)
+    cycles: int = q(10, "1", "cycles simulated at least (the last is reported)", ge=1, le=100000)
+    periodic_tolerance: float = q(0.01, "1", "run on until the cycle-to-cycle change of nu (max over "
+                                  "z and phase, relative to its range) is below this", gt=0.0, le=1.0)
+    max_cycles: int = q(40, "1", "give up (error) if not periodic after this many cycles "
+                        "(at least vibration.cycles)", ge=1, le=100000)
     sample_rate: float = q(840.0, "Hz", "position sampling rate (camera)", gt=0.0, le=1e7)
     smoothing: float = q(5e-3, "s", "top-hat width applied to the acceleration", ge=0.0, le=1.0)
     noise_mm: float = q(0.0, "mm", "rms noise added to the sampled position", ge=0.0, le=100.0)

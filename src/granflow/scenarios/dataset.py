@@ -146,7 +146,7 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
                                "processed plate acceleration (from the sampled position)")
         ev = flight_events(t_s, a_b, 1.0 / f, cfg.analysis.smoothing, cfg.analysis.takeoff_threshold,
                            cfg.analysis.landing_threshold)
-        ncyc = cfg.vibration.cycles
+        ncyc = int(round((t_s[-1] - t_s[0]) * f))  # cycles run (extended until periodic)
         to = np.full(ncyc, np.nan)
         la = np.full(ncyc, np.nan)
         for _, r in ev.iterrows():
@@ -156,10 +156,6 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
         coords["cycle"] = ("cycle", np.arange(ncyc), {"units": "1", "long_name": "drive cycle"})
         data["takeoff_phase"] = _var(("cycle",), to, "1", "take-off phase from a_b (hysteresis)")
         data["landing_phase"] = _var(("cycle",), la, "1", "landing phase from a_b, from the cycle start")
-        # cycle-to-cycle change of the last two cycles
-        per = int(round(1.0 / f / (t_s[1] - t_s[0])))
-        if n > 2 * per:
-            last, prev = rec.nu[n - per:n], rec.nu[n - 2 * per:n - per]
-            rng = max(float(rec.nu[:n].max() - rec.nu[:n].min()), 1e-12)
-            attrs["periodicity_change"] = float(np.abs(last - prev).max() / rng)
+        # the cycle-to-cycle change, cycles used and period: attributes set by the runner
+        # (scenarios.observers.Periodicity)
     return xr.Dataset(data, coords=coords, attrs=attrs)

@@ -48,6 +48,7 @@ class RunContext:
     state: State
     t0: float
     frame: int = 0
+    stop: bool = False  # set by an observer (the periodicity check) to end the run here
 
 
 class Observer(Protocol):
@@ -314,6 +315,77 @@ class NetBudget(BaseObserver):
             if lim is not None and f > lim[0]:
                 self.warnings.append(f"safety net '{name}' acted {int(tot)} times ({f:.3g} of the "
                                      f"cell-steps), past solver.{group}_budget_warn = {lim[0]:g}")
+
+
+def cycle_change(nu: np.ndarray, n: int, per: float, lag: int) -> float:
+    """max |nu(t) - nu(t - lag T)| over the last cycle (frames n - per .. n-1) and z, relative
+    to the range of nu over the run so far; ``per`` = frames per cycle (may be fractional:
+    the lagged profile is interpolated linearly between frames)."""
+    m = int(round(per))
+    j = np.arange(n - m, n)
+    x = j - lag * per
+    lo = np.floor(x).astype(int)
+    fr = (x - lo)[:, None]
+    lagged = (1.0 - fr) * nu[lo] + fr * nu[np.minimum(lo + 1, n - 1)]
+    rng = max(float(nu[:n].max() - nu[:n].min()), 1e-12)
+    return float(np.abs(nu[j] - lagged).max() / rng)
+
+
+class Periodicity(BaseObserver):
+    """Ends a vibrated run at the first periodic cycle at or after ``setup.min_cycles``.
+
+    At each cycle end it compares the last cycle of nu(z) with the one before (period 1:
+    change <= ``setup.periodic_tolerance``) and with the one two cycles back (period 2: that
+    change within tolerance at two successive cycle ends while the cycle-to-cycle change
+    stays put, within 10 %, so a decaying alternation is not taken for a period-2 state).
+    Not periodic by ``setup.t_max``: SolverError. ``result`` holds cycles_used,
+    period_cycles (1, 2, or 0 when fewer than 2 cycles were run) and the two changes."""
+
+    def __init__(self, recorder: Recorder):
+        self.rec = recorder
+        self.result: dict = {}
+        self._done = 0
+
+    def start(self, run: RunContext) -> None:
+        self._run = run
+        s = run.setup
+        self.per = s.period / s.output_dt  # frames per cycle
+        self._done = int(math.floor((run.times[run.frame - 1] - s.t_start) / s.period + 1e-6)) \
+            if run.frame > 0 else 0
+
+    def _change(self, n: int, lag: int) -> float:
+        return cycle_change(self.rec.nu, n, self.per, lag)
+
+    def handle(self, state: State, frame: int) -> None:
+        run, s = self._run, self._run.setup
+        cycles = int(math.floor((run.times[frame] - s.t_start) / s.period + 1e-6))
+        if cycles == self._done:
+            return
+        self._done = cycles
+        last = frame == run.times.size - 1
+        n, tol, per = self.rec.n, s.periodic_tolerance, self.per
+        if cycles < max(s.min_cycles, 2):
+            if last:
+                self.result = {"cycles_used": cycles, "period_cycles": 0}
+            return
+        p1 = self._change(n, 1)
+        p2 = self._change(n, 2) if cycles >= 3 else math.inf
+        self.result = {"cycles_used": cycles, "periodicity_change": p1, "periodicity_change_2": p2}
+        if p1 <= tol:
+            self.result["period_cycles"] = 1
+        elif cycles >= 4 and p2 <= tol:
+            m = int(round(per))
+            p1_prev, p2_prev = self._change(n - m, 1), self._change(n - m, 2)
+            if p2_prev <= tol and abs(p1 - p1_prev) <= 0.1 * p1:
+                self.result["period_cycles"] = 2
+        if "period_cycles" in self.result:
+            run.stop = True
+        elif last:
+            raise SolverError(
+                f"vibrated run not periodic after {cycles} cycles: the cycle-to-cycle change of nu "
+                f"is {100 * p1:.2g} % of its range (period 2: {100 * p2:.2g} %), above "
+                f"vibration.periodic_tolerance = {100 * tol:g} %; raise vibration.max_cycles "
+                f"(a measured trajectory CSV must also cover the cycles)")
 
 
 class ProgressCallback(BaseObserver):

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import sys
 import time
+
+import numpy as np
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -21,7 +23,8 @@ from ..errors import SolverError
 from ..hashing import config_hash
 from .builder import build_solver
 from .observers import (
-    Budgets, Checkpoint, NetBudget, Observer, ProgressCallback, Recorder, RunContext,
+    Budgets, Checkpoint, NetBudget, Observer, Periodicity, ProgressCallback, Recorder,
+    RunContext,
 )
 from .setups import Setup, make_setup, output_times
 
@@ -62,6 +65,9 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
     budget = NetBudget(Budgets(s.net_budget_warn, s.net_budget_fail, s.fringe_budget_warn,
                                s.fringe_budget_fail), solver.grid.nx * solver.grid.nz)
     obs: list[Observer] = [rec, budget]
+    periodic = Periodicity(rec) if setup.period is not None and setup.t_max is not None else None
+    if periodic is not None:
+        obs.append(periodic)
     if progress is not None:
         obs.append(ProgressCallback(progress))
     obs.extend(observers)
@@ -92,6 +98,8 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
             ctx.frame = j + 1
             for o in obs:
                 o.handle(state, j)
+            if ctx.stop:
+                break
     except BaseException as exc:
         for o in started:
             o.finish(state, exc)
@@ -108,4 +116,6 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
         for w in budget.warnings:
             print(f"granflow: warning: {w}", file=sys.stderr)
         ds.attrs["net_warnings"] = "; ".join(budget.warnings)
+    if periodic is not None:
+        ds.attrs.update({k: v for k, v in periodic.result.items() if np.isfinite(v)})
     return ds, cost

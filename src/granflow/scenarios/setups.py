@@ -34,6 +34,9 @@ class Setup:
     flux_face: int | None  # z-face index of the flux line (None: no line)
     drive: PlateDrive | None = None
     period: float | None = None  # t0
+    t_max: float | None = None  # the run may be extended up to here (t0) until periodic
+    min_cycles: int = 0  # cycles always run before the periodicity check (vibrated)
+    periodic_tolerance: float = 0.0
 
     @property
     def normal_sign(self) -> float:
@@ -86,7 +89,11 @@ def vibrated_setup(cfg: RunConfig, grid: StaggeredGrid) -> Setup:
     drive = drive_from_config(cfg)
     g_mm = cfg.cell.g * 1e3
     period = 1.0 / cfg.vibration.frequency / t0
-    t_end = cfg.vibration.cycles * period
+    vib = cfg.vibration
+    t_end = vib.cycles * period
+    max_cycles = max(vib.max_cycles, vib.cycles)
+    if drive.period is None:  # a measured trajectory: extend only as far as it reaches
+        max_cycles = max(min(max_cycles, int(drive.duration / t0 / period + 1e-9)), vib.cycles)
     if drive.period is None and drive.duration / t0 < t_end:
         from ..errors import GranflowError
 
@@ -99,7 +106,9 @@ def vibrated_setup(cfg: RunConfig, grid: StaggeredGrid) -> Setup:
         return 0.0, -(1.0 + float(drive.acceleration(t * t0)) / g_mm)
 
     return Setup("vibrated", "boundary", "bottom", initial_layer(cfg, grid, bottom=True), body_force,
-                 0.0, t_end, 0.0, 1.0 / (cfg.vibration.output_rate * t0), None, drive, period)
+                 0.0, t_end, 0.0, 1.0 / (cfg.vibration.output_rate * t0), None, drive, period,
+                 t_max=max_cycles * period, min_cycles=vib.cycles,
+                 periodic_tolerance=vib.periodic_tolerance)
 
 
 def make_setup(cfg: RunConfig, grid: StaggeredGrid) -> Setup:
@@ -107,6 +116,8 @@ def make_setup(cfg: RunConfig, grid: StaggeredGrid) -> Setup:
 
 
 def output_times(setup: Setup) -> np.ndarray:
-    """Solver times of the output frames (t0), from t_start to t_end inclusive."""
-    n = int(math.floor((setup.t_end - setup.t_start) / setup.output_dt + 1e-9))
+    """Solver times of the output frames (t0), from t_start to t_end inclusive (to t_max,
+    where the run may be extended until periodic; it stops at the first periodic cycle)."""
+    t_last = setup.t_end if setup.t_max is None else max(setup.t_end, setup.t_max)
+    n = int(math.floor((t_last - setup.t_start) / setup.output_dt + 1e-9))
     return setup.t_start + np.arange(n + 1) * setup.output_dt
