@@ -37,12 +37,18 @@ def main() -> None:
     run(load_config("vibrated", ["vibration.cycles=1"]))  # JIT warm-up / cache load
     print("s/cycle: solver wall time per simulated cycle; cpu s/cycle: process CPU time of the")
     print("whole run (stepping, recording, dataset) per cycle, insensitive to other load")
-    print(f"{'case':<22}{'steps/cycle':>12}{'us/step':>10}{'s/cycle':>10}{'cpu s/cycle':>13}{'retries':>9}")
+    print("(the run goes on until periodic: cycles = the cycles it used; us/cell-step = solver")
+    print("wall time per step and grid cell)")
+    print(f"{'case':<22}{'cycles':>7}{'steps/cycle':>12}{'us/step':>10}{'us/cell-step':>13}"
+          f"{'s/cycle':>10}{'cpu s/cycle':>13}{'retries':>9}")
     for bc in ("new", "old"):
         r = measure("vibrated", bc, [f"vibration.cycles={args.cycles}"], args.repeat)
-        spc = r["steps"] / args.cycles
-        print(f"{'vibrated bc=' + bc:<22}{spc:>12.0f}{1e6 * r['solver_wall_seconds'] / r['steps']:>10.1f}"
-              f"{r['solver_wall_seconds'] / args.cycles:>10.4f}{r['cpu_seconds'] / args.cycles:>13.4f}"
+        cyc = int(r["ds"].attrs.get("cycles_used", args.cycles))
+        cells = r["cfg"].grid.nx * r["cfg"].grid.nz
+        spc = r["steps"] / cyc
+        us = 1e6 * r["solver_wall_seconds"] / r["steps"]
+        print(f"{'vibrated bc=' + bc:<22}{cyc:>7d}{spc:>12.0f}{us:>10.1f}{us / cells:>13.4f}"
+              f"{r['solver_wall_seconds'] / cyc:>10.4f}{r['cpu_seconds'] / cyc:>13.4f}"
               f"{r['retries']:>9d}")
     for bc in ("new", "old"):
         r = measure("freefall", bc, [], args.repeat)

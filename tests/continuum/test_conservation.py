@@ -32,6 +32,6 @@ def test_mass_conserved_long_vibrated_run(bc):
     from granflow.config import load_config
     from granflow.scenarios.runner import run
 
-    ds, _ = run(load_config("vibrated", [f"bc={bc}", "vibration.cycles=10"]))
+    ds, _ = run(load_config("vibrated", [f"bc={bc}", "vibration.cycles=10", "vibration.periodic_tolerance=1"]))
     drift = np.abs(ds.mass.values - 1.0).max()
     assert drift <= 1e-12

@@ -26,6 +26,6 @@ def test_vibrated_run_has_no_stripes(bc):
     from granflow.config import load_config
     from granflow.scenarios.runner import run
 
-    ds, _ = run(load_config("vibrated", [f"bc={bc}", "vibration.cycles=4"]))
+    ds, _ = run(load_config("vibrated", [f"bc={bc}", "vibration.cycles=4", "vibration.periodic_tolerance=1"]))
     nu = ds.nu.values
     assert stripe_measure(nu) < 0.01 * (nu.max() - nu.min())

@@ -83,3 +83,12 @@ def test_default_vibrated_runs_are_periodic(runs):
         key = "periodicity_change" if a["period_cycles"] == 1 else "periodicity_change_2"
         assert a[key] <= 0.01
         assert runs["vibrated", bc].sizes["cycle"] == a["cycles_used"]
+
+
+def test_one_cycle_smoke_run_is_neither_extended_nor_checked():
+    from granflow.config import load_config
+    from granflow.scenarios.runner import run
+
+    ds, _ = run(load_config("vibrated", ["vibration.cycles=1", "grid.nz=41"]))
+    assert ds.attrs["cycles_used"] == 1 and ds.attrs["period_cycles"] == 0
+    assert ds.sizes["cycle"] == 1

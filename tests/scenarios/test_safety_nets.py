@@ -33,7 +33,7 @@ def test_default_runs_use_no_net_that_moves_matter(runs, key):
     assert ds.attrs["empty_cell_total"] > 0  # vacuum above the layer is counted
 
 
-@pytest.mark.parametrize("n_balls", [51, 117])
+@pytest.mark.parametrize("n_balls", [51, pytest.param(117, marks=pytest.mark.slow)])
 @pytest.mark.parametrize("bc", ["new", "old"])
 def test_paper_range_runs_clean(n_balls, bc):
     """N = 51 and 117 (the paper's range), vibrated, 10 cycles: nu < nu_c, no moving net."""

@@ -91,7 +91,9 @@ def vibrated_setup(cfg: RunConfig, grid: StaggeredGrid) -> Setup:
     period = 1.0 / cfg.vibration.frequency / t0
     vib = cfg.vibration
     t_end = vib.cycles * period
-    max_cycles = max(vib.max_cycles, vib.cycles)
+    # a 1-cycle run is a smoke run: the periodicity check needs two cycles, so it is
+    # neither extended nor checked (reported with period_cycles = 0)
+    max_cycles = max(vib.max_cycles, vib.cycles) if vib.cycles >= 2 else vib.cycles
     if drive.period is None:  # a measured trajectory: extend only as far as it reaches
         max_cycles = max(min(max_cycles, int(drive.duration / t0 / period + 1e-9)), vib.cycles)
     if drive.period is None and drive.duration / t0 < t_end:

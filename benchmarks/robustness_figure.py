@@ -1,0 +1,110 @@
+"""Robustness sweep (examples/robustness.toml): the check and the figure.
+
+Reads every point file of a finished `granflow sweep examples/robustness.toml --out DIR`,
+prints whether every point finished, the largest nu, the safety-net totals and budget
+warnings, and draws take-off and landing phase over (Gamma, N), one column per frequency,
+rows: new wall take-off, new landing, old take-off, old landing (DIR/robustness.png).
+A period-2 point shows the mean of its last two cycles; a blank cell has no flight event
+in its last cycle(s).
+
+    .venv/bin/python benchmarks/robustness_figure.py DIR
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import warnings
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from granflow.atomic import write_figure  # noqa: E402
+
+warnings.filterwarnings("ignore", "Mean of empty slice")  # a cycle without flight: NaN
+MOVING = ("cap", "negative_density", "T_rhs_clip", "T_floor")
+
+
+def collect(d: Path) -> list[dict]:
+    rows = []
+    index = json.loads((d / "index.json").read_text())
+    for p in index["points"]:
+        row = {"status": p["status"], "error": p.get("error"), **p["values"]}
+        if p["status"] == "done":
+            with xr.open_dataset(d / p["file"]) as ds:
+                a = ds.attrs
+                per = max(int(a.get("period_cycles", 1)), 1)
+                row.update(N=int(a["N"]), gamma=float(a["gamma"]), f=float(a["frequency"]), bc=a["bc"],
+                           nu_max=float(a["nu_max"]), limiter_nu=float(a["limiter_nu_max"]),
+                           moving=sum(int(a[f"{k}_total"]) for k in MOVING),
+                           limiter_dense=int(a["limiter_dense_total"]),
+                           warnings=a.get("net_warnings", ""), cycles=int(a.get("cycles_used", 0)),
+                           period=int(a.get("period_cycles", 0)),
+                           takeoff=float(np.nanmean(ds.takeoff_phase.values[-per:])),
+                           landing=float(np.nanmean(ds.landing_phase.values[-per:])))
+        rows.append(row)
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("dir", type=Path)
+    args = ap.parse_args()
+    rows = collect(args.dir)
+    done = [r for r in rows if r["status"] == "done"]
+    print(f"{len(done)} of {len(rows)} points finished")
+    for r in rows:
+        if r["status"] != "done":
+            print(f"  failed: {r.get('cell.n_balls')} {r.get('vibration.gamma')} "
+                  f"{r.get('vibration.frequency')} {r.get('bc')}: {r['error']}")
+    print(f"largest nu: {max(r['nu_max'] for r in done):.4f} (nu_c = 0.82)")
+    print(f"activations of the nets that move matter ({', '.join(MOVING)}): "
+          f"{sum(r['moving'] for r in done)}")
+    print(f"budget warnings: {sum(1 for r in done if r['warnings'])}")
+    ld = [r for r in done if r["limiter_dense"]]
+    print(f"positivity limiter at nu >= 0.01: {len(ld)} points, densest cell "
+          f"{max(r['limiter_nu'] for r in done):.3f}")
+    print(f"cycles used: {min(r['cycles'] for r in done)}-{max(r['cycles'] for r in done)}, "
+          f"period 2: {sum(1 for r in done if r['period'] == 2)} points")
+    nof = [r for r in done if not (np.isfinite(r["takeoff"]) and np.isfinite(r["landing"]))]
+    print(f"no flight event in the last cycle: {len(nof)} points "
+          + ", ".join(f"(N={r['N']}, G={r['gamma']:g}, f={r['f']:g}, {r['bc']})" for r in nof))
+
+    Ns = sorted({r["N"] for r in done})
+    Gs = sorted({r["gamma"] for r in done})
+    fs = sorted({r["f"] for r in done})
+    fig, axes = plt.subplots(4, len(fs), figsize=(3.2 * len(fs), 10), squeeze=False,
+                             constrained_layout=True)
+    for row, (bc, key) in enumerate([("new", "takeoff"), ("new", "landing"),
+                                     ("old", "takeoff"), ("old", "landing")]):
+        for col, f in enumerate(fs):
+            grid = np.full((len(Ns), len(Gs)), np.nan)
+            for r in done:
+                if r["bc"] == bc and r["f"] == f:
+                    grid[Ns.index(r["N"]), Gs.index(r["gamma"])] = r[key]
+            ax = axes[row, col]
+            im = ax.imshow(grid, origin="lower", vmin=0, vmax=1, cmap="viridis", aspect="auto")
+            for i in range(len(Ns)):
+                for j in range(len(Gs)):
+                    if np.isfinite(grid[i, j]):
+                        ax.text(j, i, f"{grid[i, j]:.2f}", ha="center", va="center", fontsize=7,
+                                color="w" if grid[i, j] < 0.5 else "k")
+            ax.set_xticks(range(len(Gs)), [f"{g:g}" for g in Gs])
+            ax.set_yticks(range(len(Ns)), [str(n) for n in Ns])
+            ax.set_title(f"{bc} wall, {key}, f = {f:g} Hz", fontsize=9)
+            if row == 3:
+                ax.set_xlabel("Γ")
+            if col == 0:
+                ax.set_ylabel("N")
+    fig.colorbar(im, ax=axes, shrink=0.6, label="phase [cycle]")
+    out = write_figure(fig, args.dir / "robustness.png", dpi=110)
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
