@@ -20,7 +20,7 @@ SUMMARY = ["takeoff_phase", "landing_phase", "flight_fraction", "min_a_b"]
 def write_sweep(path: Path, gammas, bcs=("old", "new"), cycles=2, extra="") -> Path:
     path.write_text(
         'base = "vibrated"\n'
-        f'[set]\n"vibration.cycles" = {cycles}\n{extra}\n'
+        f'[set]\n"vibration.cycles" = {cycles}\n"vibration.periodic_tolerance" = 1.0\n{extra}\n'
         f'[grid]\n"vibration.gamma" = {list(gammas)}\nbc = {json.dumps(list(bcs))}\n')
     return path
 
