@@ -402,7 +402,9 @@ class ProgressCallback(BaseObserver):
         if frame > 0:
             r = self._run
             t_start = r.setup.t_start
-            self.update((r.times[frame] - t_start) * r.t0, (r.setup.t_end - t_start) * r.t0)
+            # a vibrated run may go on past t_end until periodic: the total grows with it
+            done = r.times[frame] - t_start
+            self.update(done * r.t0, max(r.setup.t_end - t_start, done) * r.t0)
 
 
 class ProgressBar(ProgressCallback):
