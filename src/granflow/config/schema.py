@@ -104,8 +104,15 @@ class Solver(_Section):
     accel_c: float = q(0.25, "1", "c in dt <= c sqrt(dz/|a|max)", gt=0.0, le=2.0)
     dt_min: float = q(1e-9, "s", "smallest time step before the run stops", gt=0.0, le=1.0)
     dt_max: float = q(2e-4, "s", "largest time step", gt=0.0, le=1.0)
-    nu_max: float = q(0.815, "1", "safety cap: mass fluxes keep nu below this (< nu_c)", gt=0.1, lt=0.9)
+    nu_max: float = q(0.8195, "1", "safety net behind the diverging p_jam: mass fluxes keep nu <= this (< nu_c)",
+                      gt=0.1, lt=0.9)
     T_floor: float = q(1e-8, "g*D", "temperature floor (energy added is reported)", gt=0.0, le=1.0)
+    net_budget_warn: float = q(1e-5, "1", "safety nets that move mass/energy/momentum: warn past this "
+                               "fraction of cell-steps", ge=0.0, le=1.0)
+    net_budget_fail: float = q(1e-3, "1", "... and stop with an error past this fraction", ge=0.0, le=1.0)
+    fringe_budget_warn: float = q(1e-2, "1", "positivity limiter / dropped T MUSCL correction (dilute "
+                                  "fringe): warn past this fraction of cell-steps", ge=0.0, le=1.0)
+    fringe_budget_fail: float = q(0.2, "1", "... and stop with an error past this fraction", ge=0.0, le=1.0)
     checkpoint_seconds: float = q(60.0, "s (wall)", "checkpoint interval", gt=0.0, le=1e6)
 
 
@@ -124,7 +131,11 @@ class Vibration(_Section):
 
     gamma: float = q(3.0, "1", "Gamma = A (2 pi f)^2 / g", gt=0.0, le=100.0)
     frequency: float = q(10.0, "Hz", "drive frequency f", gt=0.0, le=10000.0)
-    cycles: int = q(10, "1", "cycles simulated (the last is reported)", ge=1, le=100000)
+    cycles: int = q(10, "1", "cycles simulated at least (the last is reported)", ge=1, le=100000)
+    periodic_tolerance: float = q(0.01, "1", "run on until the cycle-to-cycle change of nu (max over "
+                                  "z and phase, relative to its range) is below this", gt=0.0, le=1.0)
+    max_cycles: int = q(40, "1", "give up (error) if not periodic after this many cycles "
+                        "(at least vibration.cycles)", ge=1, le=100000)
     sample_rate: float = q(840.0, "Hz", "position sampling rate (camera)", gt=0.0, le=1e7)
     smoothing: float = q(5e-3, "s", "top-hat width applied to the acceleration", ge=0.0, le=1.0)
     noise_mm: float = q(0.0, "mm", "rms noise added to the sampled position", ge=0.0, le=100.0)

@@ -12,12 +12,13 @@ One step (first order in time, second order in space), ``imex_step``, calls one 
 per phase:
 
 1. ``closure_fields``, ``velocity_gradients``: closures at cells from (rho, T)^n;
-2. ``x_momentum`` (u): explicit x-stresses, implicit z-viscous term (tridiagonal per column);
-3. ``z_momentum`` (w): explicit forces, implicit (lambda+mu) normal viscous stress *and*
+2. ``z_momentum`` (w): explicit forces, implicit (lambda+mu) normal viscous stress *and*
    linearised implicit pressure p^{n+1} = p^n + c^2 (rho^{n+1} - rho^n) (so sound waves
    in the packed layer do not set the step); ``wall_projection`` solves the wall rows free
    (zero wall stress) and, where that would move fluid into the wall or under the old
    condition, re-solves with w = 0 (contact): the wall force is what the clamp needs;
+3. ``x_momentum`` (u): explicit x-stresses, implicit z-viscous term (tridiagonal per
+   column), wall friction where step 2 found contact;
 4. ``mass_update``: face fluxes rho_face w^{n+1}, exactly conservative, zero at walls,
    with a conservative limiter keeping 0 <= rho and nu <= nu_max;
 5. ``energy_update`` (T): implicit conduction, collisional cooling, expansion cooling,
@@ -36,7 +37,7 @@ import numpy as np
 from numba import njit
 
 from .closures import (
-    FASTMATH, P_CFL, P_CW, P_DX, P_DZ, P_EW, P_MUW, P_NUMAX, P_NUV, P_RHOFLOOR, P_TFLOOR,
+    FASTMATH, P_CFL, P_CW, P_DX, P_DZ, P_EW, P_MUW, P_NUC, P_NUMAX, P_NUV, P_RHOFLOOR, P_TFLOOR,
     cell_closures,
 )
 
@@ -51,6 +52,8 @@ OK = 0
 BAD_DENSITY = 1
 BAD_TEMPERATURE = 2
 NOT_FINITE = 3
+DENSE = 4  # nu >= nu_c reached a closure: no state of the model (not retried)
+CAP_NOT_CONVERGED = 5  # the dense cap's fixed point did not converge in its pass budget
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -147,8 +150,43 @@ INFO_FORCE_BOT = 8     # total bottom-wall force, sum over columns of S_bot dx [
 INFO_FORCE_TOP = 9     # total top-wall force [m g]
 INFO_FRAC_BOT = 10     # fraction of columns in contact with the bottom wall [1]
 INFO_FRAC_TOP = 11     # fraction of columns in contact with the top wall [1]
-INFO_CAP = 12          # dense-cap activations (cells)
-INFO_SIZE = 13
+INFO_CAP = 12          # dense-cap activations (cells, summed over the fixed-point passes)
+INFO_NU_MAX = 13       # max nu of the new state [1] (on DENSE: nu of the failing cell)
+INFO_CAP_PASSES = 14   # passes of the dense cap's fixed point (1: nothing to cap)
+# counters of the remaining safety nets (activations in this step; see NETS)
+INFO_EMPTY = 15         # cells below rho_floor whose closures are zeroed (vacuum)
+INFO_INERTIA_FLOOR = 16  # faces whose inertia rho_face was raised to rho_floor
+INFO_REST = 17          # interior z-faces with no mass on either side set to rest
+INFO_FRICTION_CAP = 18  # wall faces where Coulomb friction was capped (slip stopped)
+INFO_LIMITER_DENSE = 19  # positivity-limiter activations in cells with nu >= 0.01
+INFO_NEG_DENSITY = 20   # round-off negative densities (> -1e-12 rho) set to 0
+INFO_T_RHS_CLIP = 21    # cells whose explicit T right-hand side was clipped to 0
+INFO_MUSCL_DROP = 22    # cells whose deferred MUSCL correction of T was dropped
+INFO_LIMITER_NU = 23    # densest cell (nu [1]) the positivity limiter acted in (0: none)
+INFO_MUSCL_NU = 24      # densest cell (nu [1]) whose T MUSCL correction was dropped
+INFO_SIZE = 25
+
+# Every safety net of the step: (name, info slot, group). Groups (docs/continuum.md):
+# "vacuum": acts only where rho < rho_floor by construction (no mass to move);
+# "fringe": acts in the dilute fringe (the positivity limiter, the dropped T MUSCL
+#   correction; the densest cell each acted in is reported, INFO_LIMITER_NU /
+#   INFO_MUSCL_NU, and limiter activations at nu >= 0.01 are counted as limiter_dense);
+# "net": moves mass, energy or momentum where there is matter - zero in the default runs;
+# "model": friction_cap is the stick branch of Coulomb friction (the traction stops the
+#   slip, never reverses it), part of the wall model, counted but not budgeted.
+NETS = (
+    ("empty_cell", INFO_EMPTY, "vacuum"),
+    ("inertia_floor", INFO_INERTIA_FLOOR, "vacuum"),
+    ("rest_face", INFO_REST, "vacuum"),
+    ("limiter", INFO_LIMITER, "fringe"),
+    ("muscl_drop", INFO_MUSCL_DROP, "fringe"),
+    ("limiter_dense", INFO_LIMITER_DENSE, "fringe"),
+    ("cap", INFO_CAP, "net"),
+    ("negative_density", INFO_NEG_DENSITY, "net"),
+    ("T_rhs_clip", INFO_T_RHS_CLIP, "net"),
+    ("T_floor", INFO_FLOOR_COUNT, "net"),
+    ("friction_cap", INFO_FRICTION_CAP, "model"),
+)
 
 
 # The phase functions are inlined into imex_step by numba (inline="always"): compiled as
@@ -157,26 +195,38 @@ INFO_SIZE = 13
 
 # ------------------------------------------------------------------------- 1. closures
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def closure_fields(rho, T, par, cl):
+def closure_fields(rho, T, par, cl, info):
     """Closures at every cell from (rho [m/sigma^2], T [g sigma]) into cl (nx, nz, 8).
 
     Slots as ``cell_closures``: p, p_jam [m g/sigma], c^2 = dp/drho [g sigma], lambda, mu,
     kappa [m/t0], gamma/T [m/(sigma^2 t0)], e [1]. Empty cells (rho < rho_floor) get no
-    pressure and no transport (slots 0-6 zero, e = 1).
+    pressure and no transport (slots 0-6 zero, e = 1). A cell at nu >= nu_c (no state of
+    the model; the closures diverge there) writes DENSE, i, k and nu to info and stops.
+    Returns (status, number of empty cells).
     """
     nx, nz = rho.shape
     rfl = par[P_RHOFLOOR]
+    rho_c = par[P_NUC] * 4.0 / PI
     buf = np.empty(8)
+    empty = 0.0
     for i in range(nx):
         for k in range(nz):
             if rho[i, k] < rfl:  # empty cell: no pressure, no transport
                 for q in range(7):
                     cl[i, k, q] = 0.0
                 cl[i, k, 7] = 1.0
+                empty += 1.0
                 continue
+            if not rho[i, k] < rho_c:
+                info[INFO_STATUS] = DENSE
+                info[INFO_COLUMN] = i
+                info[INFO_CELL] = k
+                info[INFO_NU_MAX] = 0.25 * PI * rho[i, k]
+                return DENSE, empty
             cell_closures(rho[i, k], T[i, k], par, buf)
             for q in range(8):
                 cl[i, k, q] = buf[q]
+    return OK, empty
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -213,13 +263,17 @@ def velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c):
 # ------------------------------------------------------------------------- 2. u momentum
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
-               u_n, a_, b_, c_, d_, x_):
+               con_bot, con_top, u_n, a_, b_, c_, d_, x_, info):
     """x-momentum: u^n [sqrt(g sigma)] -> u_n over dt [t0] under body force gx [g].
 
     Explicit x-stresses (P_xx at cells, shear at corners) and x-advection; implicit
     z-viscous term and z-advection (one tridiagonal system per column, work arrays
     a_..x_ of size >= nz); Jenkins wall friction mu_w p_w opposing slip in the wall
-    cells. With nx == 1 there is no x-motion: u_n = 0.
+    cells, only where the wall is in contact in this step (con_bot / con_top from
+    ``wall_projection``, so z_momentum runs first), with p_w the wall cell's normal
+    stress p + p_jam; the u-face between columns i-1 and i takes half from each column
+    in contact. The traction is capped where it would reverse the slip in one step
+    (Coulomb stick, counted). With nx == 1 there is no x-motion: u_n = 0.
     """
     nx, nz = rho.shape
     dx = par[P_DX]
@@ -241,6 +295,7 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 rf = 0.5 * (rho[im, k] + rho[i, k])
                 if rf < rfl:
                     rf = rfl
+                    info[INFO_INERTIA_FLOOR] += 1.0
                 # explicit shear part at corners (dw/dx), top corner k+1, bottom corner k
                 sx_top = -mu_c[i, k + 1] * dwdx_c[i, k + 1]
                 sx_bot = -mu_c[i, k] * dwdx_c[i, k]
@@ -270,11 +325,13 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 d_[k] = rf / dt * uu + force - advx
                 # wall friction (Jenkins, flat wall): |traction| = mu_w p_w opposing slip
                 if muw > 0.0 and (k == 0 or k == nz - 1):
-                    pw = 0.5 * (p[im, k] + p[i, k])
+                    con = con_bot if k == 0 else con_top
+                    pw = 0.5 * (con[im] * (p[im, k] + pj[im, k]) + con[i] * (p[i, k] + pj[i, k]))
                     fr = muw * pw / dz
                     cap = rf * abs(uu) / dt
                     if fr > cap:
                         fr = cap
+                        info[INFO_FRICTION_CAP] += 1.0
                     d_[k] -= fr * (1.0 if uu > 0.0 else -1.0)
             thomas(a_, b_, c_, d_, x_, nz)
             for k in range(nz):
@@ -350,7 +407,7 @@ def wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
-               a_, b_, c_, d_, x_):
+               a_, b_, c_, d_, x_, info):
     """z-momentum: w^n [sqrt(g sigma)] -> w_n over dt [t0] under body force gz [g].
 
     Explicit forces (gravity, shear, x-advection, explicit part of P_zz); implicit
@@ -394,6 +451,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             rf = 0.5 * (rho[i, k - 1] + rho[i, k])  # face inertia (arithmetic)
             if rf < rfl:
                 rf = rfl
+                info[INFO_INERTIA_FLOOR] += 1.0
             ww = w[i, k]
             force = rf * gz
             advx = 0.0
@@ -426,11 +484,15 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             d_[k] = rf / dt * ww + force - advx - (Pe[k] - Pe[k - 1]) / dz
         # wall rows, free (zero wall stress)
         r0 = rho[i, 0] if rho[i, 0] > rfl else rfl
+        if rho[i, 0] <= rfl:
+            info[INFO_INERTIA_FLOOR] += 1.0
         b_[0] = r0 / dt + 2.0 * eta[0] / (dz * dz)
         c_[0] = -2.0 * (dt * c2[i, 0] * rh[1] + eta[0]) / (dz * dz)
         a_[0] = 0.0
         d_[0] = r0 / dt * w[i, 0] + r0 * gz - 2.0 * Pe[0] / dz
         rN = rho[i, nz - 1] if rho[i, nz - 1] > rfl else rfl
+        if rho[i, nz - 1] <= rfl:
+            info[INFO_INERTIA_FLOOR] += 1.0
         b_[nz] = rN / dt + 2.0 * eta[nz - 1] / (dz * dz)
         a_[nz] = -2.0 * (dt * c2[i, nz - 1] * rh[nz - 1] + eta[nz - 1]) / (dz * dz)
         c_[nz] = 0.0
@@ -440,6 +502,8 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
         for k in range(nf):
             # empty faces (no mass on either side) carry no momentum: vacuum is at rest
             if k >= 1 and k < nz and rho[i, k - 1] + rho[i, k] < 2.0 * rfl:
+                if x_[k] != 0.0:
+                    info[INFO_REST] += 1.0
                 x_[k] = 0.0
             w_n[i, k] = x_[k]
             acc = abs(x_[k] - w[i, k]) / dt
@@ -464,6 +528,7 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
     dx = par[P_DX]
     dz = par[P_DZ]
     rho_max = par[P_NUMAX] * 4.0 / PI
+    rho_dilute = 0.01 * 4.0 / PI  # the positivity limiter is expected only below nu = 0.01
     has_x = nx > 1
     for i in range(nx):
         for k in range(1, nz):
@@ -480,19 +545,44 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
         for k in range(nz):
             inn, out = _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x)
             if out > rho[i, k]:
-                sc[i, k] = rho[i, k] / out
+                # (1 - 1e-12): round-off in the update cannot make rho_n negative
+                sc[i, k] = rho[i, k] / out * (1.0 - 1e-12)
                 lim_count += 1.0
+                if rho[i, k] >= rho_dilute:
+                    info[INFO_LIMITER_DENSE] += 1.0
+                if 0.25 * PI * rho[i, k] > info[INFO_LIMITER_NU]:
+                    info[INFO_LIMITER_NU] = 0.25 * PI * rho[i, k]
     _scale_faces(Fz, Fx, sc, True, has_x)
-    # dense cap: scale each cell's incoming fluxes so nu <= nu_max (receiver-based)
-    for i in range(nx):
-        for k in range(nz):
-            inn, out = _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x)
-            sc[i, k] = 1.0
-            room = rho_max - rho[i, k] + out
-            if inn > room and inn > 0.0:
-                sc[i, k] = max(room, 0.0) / inn
-                cap_count += 1.0
-    _scale_faces(Fz, Fx, sc, False, has_x)
+    # dense cap: scale each cell's incoming fluxes so nu <= nu_max (receiver-based),
+    # repeated to a fixed point: capping a receiver leaves the mass in its donors, which
+    # may then overfill and are capped in the next pass. Fluxes only shrink (so the
+    # positivity above still holds and the passes converge); at the end no cell exceeds
+    # nu_max and no mass has left the domain (one flux per shared face).
+    passes = 0
+    max_passes = 4 * (nx + nz) + 8
+    while True:
+        active = 0.0
+        for i in range(nx):
+            for k in range(nz):
+                inn, out = _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x)
+                sc[i, k] = 1.0
+                room = rho_max - rho[i, k] + out
+                if inn > room * (1.0 + 1e-13) and inn > 0.0:
+                    sc[i, k] = max(room, 0.0) / inn
+                    active += 1.0
+        passes += 1
+        if active == 0.0:
+            break
+        cap_count += active
+        if passes >= max_passes:
+            info[INFO_STATUS] = CAP_NOT_CONVERGED
+            info[INFO_COLUMN] = 0
+            info[INFO_CELL] = 0
+            info[INFO_CAP_PASSES] = passes
+            return CAP_NOT_CONVERGED, lim_count, cap_count
+        _scale_faces(Fz, Fx, sc, False, has_x)
+    info[INFO_CAP_PASSES] = passes
+    rmax = 0.0
     for i in range(nx):
         ip = (i + 1) % nx
         for k in range(nz):
@@ -506,7 +596,11 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
                     info[INFO_CELL] = k
                     return BAD_DENSITY, lim_count, cap_count
                 r = 0.0
+                info[INFO_NEG_DENSITY] += 1.0
+            if r > rmax:
+                rmax = r
             rho_n[i, k] = r
+    info[INFO_NU_MAX] = 0.25 * PI * rmax
     return OK, lim_count, cap_count
 
 
@@ -569,6 +663,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 rhs -= (min(fxr, 0.0) * (T[ip, k] - TT) + max(fxl, 0.0) * (TT - T[im, k])) / dx
                 if rhs < 0.0:
                     rhs = 0.0
+                    info[INFO_T_RHS_CLIP] += 1.0
             fzt = Fz[i, k + 1]
             fzb = Fz[i, k]
             at = -min(fzt, 0.0) / dz
@@ -582,6 +677,10 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 corr -= fzb * (0.5 * sT[k - 1] if fzb > 0.0 else -0.5 * sT[k]) / dz
             if rhs - corr >= 0.0:
                 rhs -= corr
+            else:
+                info[INFO_MUSCL_DROP] += 1.0
+                if 0.25 * PI * rho_n[i, k] > info[INFO_MUSCL_NU]:
+                    info[INFO_MUSCL_NU] = 0.25 * PI * rho_n[i, k]
             diag = rn / dt + gamT[i, k]
             if div < 0.0:
                 rhs += -p[i, k] * div
@@ -718,14 +817,19 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     failing cell, max |dw/dt|, limiter / floor / cap activations, floor energy, the next
     stable dt, wall force totals and contact fractions). Returns the status code.
 
-    Phases: closure_fields, velocity_gradients, x_momentum, z_momentum (with
-    wall_projection), mass_update, energy_update, check_velocity, step_limit, wall_totals.
+    Phases: closure_fields, velocity_gradients, z_momentum (with wall_projection),
+    x_momentum (friction where in contact), mass_update, energy_update, check_velocity, step_limit, wall_totals.
     """
     nx, nz = rho.shape
     nf = nz + 1
+    for q in range(INFO_EMPTY, INFO_SIZE):  # counters accumulate over the phases
+        info[q] = 0.0
     # 1. closures at cells from (rho, T)^n, gradients of step n
     cl = np.empty((nx, nz, 8))
-    closure_fields(rho, T, par, cl)
+    status, n_empty = closure_fields(rho, T, par, cl, info)
+    if status != OK:
+        return status
+    info[INFO_EMPTY] = n_empty
     p = cl[:, :, 0]
     pj = cl[:, :, 1]
     c2 = cl[:, :, 2]
@@ -745,14 +849,14 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     c_ = np.empty(nf)
     d_ = np.empty(nf)
     x_ = np.empty(nf)
-    # 2. u
-    x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
-               u_n, a_, b_, c_, d_, x_)
-    # 3. w and the walls
+    # 2. w and the walls (first: the contact state of this step decides the friction)
     Rh = np.zeros((nx, nf))
     amax = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                       mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
-                      a_, b_, c_, d_, x_)
+                      a_, b_, c_, d_, x_, info)
+    # 3. u (wall friction only where in contact)
+    x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
+               con_bot, con_top, u_n, a_, b_, c_, d_, x_, info)
     # 4. mass
     Fz = np.zeros((nx, nf))
     Fx = np.zeros((nx, nz))
@@ -786,8 +890,11 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
 def stable_dt(rho, u, w, T, par):
     """Stability limit [t0] of a step from (rho, u, w, T): ``step_limit`` with the closures
     of this state (the limit ``imex_step`` reports for the step after it; used before the
-    first step)."""
+    first step). A state the closures reject (nu >= nu_c) gives -DENSE."""
     nx, nz = rho.shape
     cl = np.empty((nx, nz, 8))
-    closure_fields(rho, T, par, cl)
+    info = np.zeros(INFO_SIZE)
+    status, _ = closure_fields(rho, T, par, cl, info)
+    if status != OK:
+        return -float(status)
     return step_limit(rho, u, w, cl[:, :, 2], cl[:, :, 3], cl[:, :, 4], cl[:, :, 5], par)

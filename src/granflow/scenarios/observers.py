@@ -31,7 +31,7 @@ import numpy as np
 
 from ..atomic import atomic_write
 from ..continuum.grid import State
-from ..continuum.solver import ContinuumSolver, StepReport
+from ..continuum.solver import NET_GROUPS, NET_NAMES, ContinuumSolver, StepReport
 from ..errors import GranflowError, SolverError
 from ..progress import progress_bar
 from .setups import Setup
@@ -50,6 +50,7 @@ class RunContext:
     t0: float
     frame: int = 0
     wall_seconds: float = 0.0
+    stop: bool = False  # set by an observer (the periodicity check) to end the run here
 
 
 class Observer(Protocol):
@@ -81,7 +82,7 @@ class BaseObserver:
 
 
 _SERIES = ("force_bottom", "force_top", "contact_bottom", "contact_top", "g_eff", "mass", "z_cm",
-           "mass_above", "limiter", "cap", "floor_energy")
+           "mass_above", "floor_energy", "nu_max", "limiter_nu_max", "muscl_nu_max")
 
 
 class Recorder(BaseObserver):
@@ -96,8 +97,12 @@ class Recorder(BaseObserver):
         self.T = np.zeros((n_frames, g.nz))
         self.series = {k: np.zeros(n_frames) for k in _SERIES}
         self.n = 0
-        self._acc = np.zeros(8)  # impulse bottom, top, contact b, contact t, time, limiter, g_eff, cap
+        self._acc = np.zeros(6)  # impulse bottom, top, contact b, contact t, time, g_eff
         self._floor = 0.0
+        # safety-net activations per frame (solver.NET_NAMES order) and their interval maxima
+        self.nets = np.zeros((n_frames, len(NET_NAMES)))
+        self._nets = np.zeros(len(NET_NAMES))
+        self._numax = np.zeros(3)  # nu_max, limiter_nu_max, muscl_nu_max over the interval
         self.mass0 = solver.mass(setup.initial)
 
     def step(self, state: State, dt: float, r: StepReport) -> None:
@@ -107,10 +112,13 @@ class Recorder(BaseObserver):
         a[2] += r.frac_bot * dt
         a[3] += r.frac_top * dt
         a[4] += dt
-        a[5] += r.limiter
-        a[7] += r.cap
-        a[6] += self.setup.body_force(state.t)[1] * dt  # the step used g_eff(t_new)
+        a[5] += self.setup.body_force(state.t)[1] * dt  # the step used g_eff(t_new)
         self._floor += r.floor_energy
+        self._nets += r.nets
+        m = self._numax
+        m[0] = max(m[0], r.nu_max)
+        m[1] = max(m[1], r.limiter_nu)
+        m[2] = max(m[2], r.muscl_nu)
 
     on_step = step  # the solver's on_step signature
 
@@ -137,7 +145,7 @@ class Recorder(BaseObserver):
             ser["force_top"][j] = a[1] / a[4] / M
             ser["contact_bottom"][j] = a[2] / a[4]
             ser["contact_top"][j] = a[3] / a[4]
-            ser["g_eff"][j] = a[6] / a[4]
+            ser["g_eff"][j] = a[5] / a[4]
         else:  # first frame: instantaneous values of the last step
             r = s.report
             ser["force_bottom"][j] = r.S_bot.sum() * g.dx / M
@@ -145,21 +153,25 @@ class Recorder(BaseObserver):
             ser["contact_bottom"][j] = r.contact_bot.mean()
             ser["contact_top"][j] = r.contact_top.mean()
             ser["g_eff"][j] = self.setup.body_force(state.t)[1]
-        ser["limiter"][j] = a[5]
-        ser["cap"][j] = a[7]
         ser["floor_energy"][j] = self._floor
+        self.nets[j] = self._nets
+        ser["nu_max"][j] = self._numax[0] if a[4] > 0 else math.pi / 4.0 * float(state.rho.max())
+        ser["limiter_nu_max"][j], ser["muscl_nu_max"][j] = self._numax[1], self._numax[2]
         ser["mass"][j] = M / self.mass0
         ser["z_cm"][j] = s.centre_of_mass(state)
         if self.setup.flux_face is not None:
             ser["mass_above"][j] = state.rho[:, self.setup.flux_face:].sum() * g.cell_area
         a[:] = 0.0
+        self._nets[:] = 0.0
+        self._numax[:] = 0.0
         self.n += 1
 
     # checkpoint support
     def arrays(self) -> dict[str, np.ndarray]:
         """The recorder's state as named arrays (for a checkpoint)."""
         d = {"rec_nu": self.nu, "rec_w": self.w, "rec_T": self.T, "rec_acc": self._acc,
-             "rec_floor": np.array([self._floor]), "rec_n": np.array([self.n])}
+             "rec_floor": np.array([self._floor]), "rec_n": np.array([self.n]),
+             "rec_nets": self.nets, "rec_nets_acc": self._nets, "rec_numax": self._numax}
         d.update({f"ser_{k}": v for k, v in self.series.items()})
         return d
 
@@ -170,6 +182,7 @@ class Recorder(BaseObserver):
         self.T[:] = d["rec_T"]
         self._acc[:] = d["rec_acc"]
         self._floor = float(d["rec_floor"][0])
+        self.nets[:], self._nets[:], self._numax[:] = d["rec_nets"], d["rec_nets_acc"], d["rec_numax"]
         self.n = int(d["rec_n"][0])
         for k in self.series:
             self.series[k][:] = d[f"ser_{k}"]
@@ -251,6 +264,139 @@ class Checkpoint(BaseObserver):
                         self._run.wall_seconds)
 
 
+@dataclass(frozen=True)
+class Budgets:
+    """Safety-net budgets as fractions of cell-steps (activations / (steps x cells)): past
+    ``*_warn`` a warning, past ``*_fail`` a SolverError. ``net``: the nets that move mass,
+    energy or momentum (group "net" of ``kernels.NETS``); ``fringe``: the positivity
+    limiter and the dropped T MUSCL correction. Vacuum nets and the friction stick are
+    counted but not budgeted."""
+
+    net_warn: float = 1e-5
+    net_fail: float = 1e-3
+    fringe_warn: float = 1e-2
+    fringe_fail: float = 0.2
+
+
+class NetBudget(BaseObserver):
+    """Totals of every safety net over the run, checked against ``Budgets``.
+
+    ``handle`` raises SolverError as soon as a net's running total passes its fail budget
+    (after the first 100 steps, so one early activation is not a fraction); ``finish``
+    collects the nets past their warn budget (``warnings``: one line each), which
+    ``run`` prints on stderr and writes to the dataset (attribute ``net_warnings``)."""
+
+    def __init__(self, budgets: Budgets, n_cells: int):
+        self.budgets, self.n_cells = budgets, n_cells
+        self.totals = np.zeros(len(NET_NAMES))
+        self.steps = 0
+        self.warnings: list[str] = []
+
+    def _limits(self, group: str) -> tuple[float, float] | None:
+        b = self.budgets
+        return {"net": (b.net_warn, b.net_fail), "fringe": (b.fringe_warn, b.fringe_fail)}.get(group)
+
+    def start(self, run: RunContext) -> None:
+        self._run = run
+
+    def step(self, state: State, dt: float, report: StepReport) -> None:
+        self.totals += report.nets
+        self.steps += 1
+
+    def fractions(self) -> np.ndarray:
+        """Activations per cell-step of every net so far."""
+        return self.totals / max(self.steps * self.n_cells, 1)
+
+    def handle(self, state: State, frame: int) -> None:
+        if self.steps < 100:
+            return
+        for name, group, f in zip(NET_NAMES, NET_GROUPS, self.fractions()):
+            lim = self._limits(group)
+            if lim is not None and f > lim[1]:
+                t_s = (state.t - self._run.setup.t_zero) * self._run.t0
+                raise SolverError(
+                    f"safety net '{name}' acted in {f:.3g} of the cell-steps by t = {t_s:.5f} s, "
+                    f"past its budget solver.{group}_budget_fail = {lim[1]:g}")
+
+    def finish(self, state: State, error: BaseException | None) -> None:
+        for name, group, f, tot in zip(NET_NAMES, NET_GROUPS, self.fractions(), self.totals):
+            lim = self._limits(group)
+            if lim is not None and f > lim[0]:
+                self.warnings.append(f"safety net '{name}' acted {int(tot)} times ({f:.3g} of the "
+                                     f"cell-steps), past solver.{group}_budget_warn = {lim[0]:g}")
+
+
+def cycle_change(nu: np.ndarray, n: int, per: float, lag: int) -> float:
+    """max |nu(t) - nu(t - lag T)| over the last cycle (frames n - per .. n-1) and z, relative
+    to the range of nu over the run so far; ``per`` = frames per cycle (may be fractional:
+    the lagged profile is interpolated linearly between frames)."""
+    m = int(round(per))
+    j = np.arange(n - m, n)
+    x = j - lag * per
+    lo = np.floor(x).astype(int)
+    fr = (x - lo)[:, None]
+    lagged = (1.0 - fr) * nu[lo] + fr * nu[np.minimum(lo + 1, n - 1)]
+    rng = max(float(nu[:n].max() - nu[:n].min()), 1e-12)
+    return float(np.abs(nu[j] - lagged).max() / rng)
+
+
+class Periodicity(BaseObserver):
+    """Ends a vibrated run at the first periodic cycle at or after ``setup.min_cycles``.
+
+    At each cycle end it compares the last cycle of nu(z) with the one before (period 1:
+    change <= ``setup.periodic_tolerance``) and with the one two cycles back (period 2: that
+    change within tolerance at two successive cycle ends while the cycle-to-cycle change
+    stays put, within 10 %, so a decaying alternation is not taken for a period-2 state).
+    Not periodic by ``setup.t_max``: SolverError. ``result`` holds cycles_used,
+    period_cycles (1, 2, or 0 when fewer than 2 cycles were run) and the two changes."""
+
+    def __init__(self, recorder: Recorder):
+        self.rec = recorder
+        self.result: dict = {}
+        self._done = 0
+
+    def start(self, run: RunContext) -> None:
+        self._run = run
+        s = run.setup
+        self.per = s.period / s.output_dt  # frames per cycle
+        self._done = int(math.floor((run.times[run.frame - 1] - s.t_start) / s.period + 1e-6)) \
+            if run.frame > 0 else 0
+
+    def _change(self, n: int, lag: int) -> float:
+        return cycle_change(self.rec.nu, n, self.per, lag)
+
+    def handle(self, state: State, frame: int) -> None:
+        run, s = self._run, self._run.setup
+        cycles = int(math.floor((run.times[frame] - s.t_start) / s.period + 1e-6))
+        if cycles == self._done:
+            return
+        self._done = cycles
+        last = frame == run.times.size - 1
+        n, tol, per = self.rec.n, s.periodic_tolerance, self.per
+        if cycles < max(s.min_cycles, 2):
+            if last:
+                self.result = {"cycles_used": cycles, "period_cycles": 0}
+            return
+        p1 = self._change(n, 1)
+        p2 = self._change(n, 2) if cycles >= 3 else math.inf
+        self.result = {"cycles_used": cycles, "periodicity_change": p1, "periodicity_change_2": p2}
+        if p1 <= tol:
+            self.result["period_cycles"] = 1
+        elif cycles >= 4 and p2 <= tol:
+            m = int(round(per))
+            p1_prev, p2_prev = self._change(n - m, 1), self._change(n - m, 2)
+            if p2_prev <= tol and abs(p1 - p1_prev) <= 0.1 * p1:
+                self.result["period_cycles"] = 2
+        if "period_cycles" in self.result:
+            run.stop = True
+        elif last:
+            raise SolverError(
+                f"vibrated run not periodic after {cycles} cycles: the cycle-to-cycle change of nu "
+                f"is {100 * p1:.2g} % of its range (period 2: {100 * p2:.2g} %), above "
+                f"vibration.periodic_tolerance = {100 * tol:g} %; raise vibration.max_cycles "
+                f"(a measured trajectory CSV must also cover the cycles)")
+
+
 class ProgressCallback(BaseObserver):
     """Calls ``update(done, total)`` [simulated seconds] after every computed frame."""
 
@@ -265,7 +411,9 @@ class ProgressCallback(BaseObserver):
         if frame > 0:
             r = self._run
             t_start = r.setup.t_start
-            self.update((r.times[frame] - t_start) * r.t0, (r.setup.t_end - t_start) * r.t0)
+            # a vibrated run may go on past t_end until periodic: the total grows with it
+            done = r.times[frame] - t_start
+            self.update(done * r.t0, max(r.setup.t_end - t_start, done) * r.t0)
 
 
 class ProgressBar(ProgressCallback):
