@@ -84,7 +84,8 @@ def test_option_errors_are_one_line(tmp_path, monkeypatch, args, needles):
     # the issue's probes: each a one-line refusal before anything runs
     (["vibration.frequency=1000"], ["vibration.sample_rate", "vibration.frequency = 1000"]),
     (["vibration.output_rate=1e6"], ["estimated memory", "vibration.output_rate", "--max-memory"]),
-    (["grid.nz=10000"], ["estimated work", "grid.nz", "--max-cell-steps"]),
+    (["grid.nz=10000"], ["estimated memory", "grid.nz", "--max-memory"]),
+    (["grid.nz=10000", "--max-memory", "1e6"], ["estimated work", "grid.nz", "--max-cell-steps"]),
     (["solver.dt_min=0.1", "solver.dt_max=0.001"], ["solver.dt_min = 0.1", "solver.dt_max = 0.001"]),
     (["vibration.gamma=true"], ["vibration.gamma = True: must be a number"]),
 ])
@@ -92,7 +93,7 @@ def test_issue_probes_refused_in_one_line(tmp_path, monkeypatch, sets, needles):
     monkeypatch.chdir(tmp_path)
     args = ["run", "vibrated", "--quiet", "--out", tmp_path / "p.nc"]
     for s in sets:
-        args += ["--set", s]
+        args += [s] if s.startswith("-") or not "=" in s else ["--set", s]
     code, _, err = invoke(*args)
     one_line_error(code, err, *needles)
     assert not list(tmp_path.iterdir())  # no output, no checkpoint, no lock
@@ -102,10 +103,11 @@ def test_dry_run_prints_the_estimate_and_writes_nothing(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     code, out, err = invoke("run", "vibrated", "--dry-run")
     assert code == 0, err
-    assert "841 output frames" in out and "solver steps" in out and "memory" in out and "disk" in out
+    # the bound: a run goes on until periodic, up to vibration.max_cycles = 40 (4 s at 840 Hz)
+    assert "3361 output frames" in out and "solver steps" in out and "memory" in out and "disk" in out
     assert "nothing run" in out
     code, out, err = invoke("run", "vibrated", "--dry-run", "--set", "grid.nz=10000")
-    one_line_error(code, err, "estimated work")
+    one_line_error(code, err, "estimated memory", "grid.nz")
     assert "grid 5 x 10000" in out  # the estimate is shown before the refusal
     code, out, err = invoke("run", "vibrated", "--dry-run", "--set", "grid.nz=10000", "--allow-large")
     assert code == 0, err
@@ -118,7 +120,9 @@ def test_estimate_against_a_real_run(tmp_path):
     from granflow.scenarios.api import run_to_file
     from granflow.scenarios.estimate import estimate_run
 
-    for scenario, sets in (("vibrated", ["vibration.cycles=2", "grid.nz=81"]),
+    # max_cycles = cycles: the run is not extended, so its length is the estimate's bound
+    for scenario, sets in (("vibrated", ["vibration.cycles=2", "vibration.max_cycles=2",
+                                         "vibration.periodic_tolerance=1", "grid.nz=81"]),
                            ("freefall", ["freefall.fall_time=0.1", "grid.nz=321"])):
         cfg = load_config(scenario, sets)
         est = estimate_run(cfg)
@@ -234,7 +238,7 @@ def test_sweep_points_estimated_before_any_runs(tmp_path):
     sw = tmp_path / "s.toml"
     sw.write_text('base = "vibrated"\n[grid]\n"grid.nz" = [41, 10000]\n')
     code, _, err = invoke("sweep", sw, "--out", tmp_path / "out", "--quiet")
-    one_line_error(code, err, "sweep point", "estimated work", "--max-cell-steps")
+    one_line_error(code, err, "sweep point", "estimated memory", "--max-memory")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]  # nothing started
     sw.write_text('base = "vibrated"\n[grid]\n"vibration.noise_seed" = [0, 99999999999999999999]\n')
     code, _, err = invoke("sweep", sw, "--out", tmp_path / "out", "--quiet")

@@ -35,7 +35,7 @@ def outputs(tmp_path_factory):
         paths[f"run-{sc}"] = write_netcdf(run(load_config(sc, over), progress=None)[0], d / f"run-{sc}.nc")
     tr, fr, meta = freefall_tracks(n=117, t_before=0.01, t_after=0.03)
     paths["fields-freefall"] = write_netcdf(fields_from_repeats([validate(tr, fr, meta)]), d / "ff.nc")
-    tr, fr, meta, _ = vibrated_tracks(n=85, cycles=1)
+    tr, fr, meta, _ = vibrated_tracks(n=85, cycles=6)  # 4 transient cycles are dropped
     paths["fields-vibrated"] = write_netcdf(fields_from_repeats([validate(tr, fr, meta)]), d / "vib.nc")
     return paths
 

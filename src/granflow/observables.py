@@ -80,7 +80,7 @@ def cycle_means(time: np.ndarray, values: np.ndarray, frequency: float) -> np.nd
     if t.size == 0:
         return np.zeros(0)
     dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
-    n = int(math.floor((t[-1] + dt) * frequency + 1e-6))  # cycle c complete if sampled to (c+1)/f - dt
+    n = max(0, int(math.floor((t[-1] + dt) * frequency + 1e-6)))  # cycle c complete if sampled to (c+1)/f - dt
     c = np.floor(t * frequency + 1e-9).astype(np.int64)
     ok = (c >= 0) & (c < n) & np.isfinite(v)
     s = np.bincount(c[ok], weights=v[ok], minlength=n)[:n]

@@ -98,7 +98,7 @@ def _rate_key(cfg: RunConfig) -> str:
 
 
 def _time_key(cfg: RunConfig) -> str:
-    return "vibration.cycles" if cfg.scenario == "vibrated" else "freefall.fall_time"
+    return "vibration.max_cycles" if cfg.scenario == "vibrated" else "freefall.fall_time"
 
 
 def estimate_run(cfg: RunConfig) -> Estimate:
@@ -106,7 +106,10 @@ def estimate_run(cfg: RunConfig) -> Estimate:
     t0 = cfg.cell.t0
     if cfg.scenario == "vibrated":
         v = cfg.vibration
-        duration = v.cycles / v.frequency
+        # the upper bound: a run that is not periodic yet goes on up to max_cycles
+        # (the same rule as setups.vibrated_setup)
+        cycles = max(v.max_cycles, v.cycles) if v.cycles >= 2 else v.cycles
+        duration = cycles / v.frequency
         rate = v.output_rate
         samples = int(min(math.ceil(duration * v.sample_rate) + 1, 2**62))
     else:
