@@ -81,6 +81,11 @@ def cycle_means(time: np.ndarray, values: np.ndarray, frequency: float) -> np.nd
         return np.zeros(0)
     dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
     n = max(0, int(math.floor((t[-1] + dt) * frequency + 1e-6)))  # cycle c complete if sampled to (c+1)/f - dt
+    if n > 4 * t.size + 1000:  # cycles counted from t = 0 (the drive's start)
+        from .errors import InputError
+
+        raise InputError(f"a record of {t.size} samples ends at t = {t[-1]:.6g} s, {n} drive cycles after "
+                         "t = 0: times (frame numbers) must count from the start of the drive")
     c = np.floor(t * frequency + 1e-9).astype(np.int64)
     ok = (c >= 0) & (c < n) & np.isfinite(v)
     s = np.bincount(c[ok], weights=v[ok], minlength=n)[:n]
