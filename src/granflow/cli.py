@@ -169,6 +169,22 @@ def reproduce_command(
     typer.echo(f"wrote {out / 'summary.json'} and {out / 'report.html'}")
 
 
+@app.command("calibrate")
+@user_errors
+def calibrate_command(
+    dem_config: str = typer.Argument("vibrated", help="DEM preset (freefall, vibrated) or TOML config"),
+    out: Path = typer.Option(Path("calibration.toml"), "--out", help="overlay TOML of continuum keys"),
+    set_: Optional[List[str]] = typer.Option(None, "--set", help="override, e.g. dem.friction=0"),
+    quick: bool = typer.Option(False, "--quick", help="smoke run (fewer, shorter cooling runs)"),
+    workers: Optional[int] = typer.Option(None, "--workers", help="processes (default: all cores)"),
+) -> None:
+    """The DEM's dissipation (homogeneous cooling, wall impacts) -> material.e0, e_exponent, wall.e_w."""
+    from .particles.calibrate import cli_calibrate
+
+    for line in cli_calibrate(dem_config, set_, out, quick, workers):
+        typer.echo(line)
+
+
 def main() -> None:  # pragma: no cover - entry point helper
     app()
 

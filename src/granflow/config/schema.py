@@ -143,6 +143,12 @@ class DEM(_Section):
     friction: float = q(0.15, "1", "ball-ball friction", ge=0.0, le=10.0)
     wall_restitution: float = q(0.9, "1", "ball-wall restitution", gt=0.0, le=1.0)
     wall_friction: float = q(0.15, "1", "ball-wall friction", ge=0.0, le=10.0)
+    collision_law: Literal["constant", "viscoelastic"] = Field(
+        "constant", description="constant restitution, or viscoelastic damping (1-e ~ v^(1/5))",
+        json_schema_extra={"unit": "choice"},
+    )
+    viscoelastic_speed: float = q(0.5, "m/s", "viscoelastic law: impact speed at which e = restitution "
+                                  "(ball-ball) and wall_restitution (ball-wall)", gt=1e-4, le=100.0)
     glass_drag: float = q(0.0, "1/s", "optional front/back glass dissipation rate (0: off)", ge=0.0, le=1e6)
     timestep: float = q(0.0, "s", "DEM time step (0: automatic from the contact time)", ge=0.0, le=1e-2)
     steps_per_contact: float = q(20.0, "1", "automatic time step: Hertz contact time / this",
