@@ -111,7 +111,7 @@ def test_viscoelastic_law_single_impacts():
 @pytest.mark.dem
 def test_cooling_control_quick():
     """Frictionless e = 0.7 at nu = 0.1: a short version of the control (tolerance 0.03)."""
-    plan = Plan(volume_fractions=(0.1,), replicas=8, T_end=0.8, min_batches=1, max_batches=1,
+    plan = Plan(volume_fractions=(0.1,), atoms_per_run=500, T_end=0.8, min_batches=1, max_batches=1,
                 wall_speeds=(0.5,))
     cal = calibrate(_cfg("dem.restitution=0.7", "dem.wall_restitution=0.7", *FRICTIONLESS), plan,
                     workers=1, progress=False)
@@ -126,10 +126,14 @@ def test_cooling_control_quick():
 def test_cooling_control_e07():
     """The control: frictionless constant e = 0.7 comes back as 0.70 +- 0.01."""
     cal = calibrate(_cfg("dem.restitution=0.7", "dem.wall_restitution=0.7", *FRICTIONLESS),
-                    Plan(volume_fractions=(0.05, 0.1)), progress=False)
+                    Plan(), progress=False)
+    print("\ncontrol e = 0.7:", cal.per_fraction, cal.e0, cal.e0_se, cal.e_exponent_raw,
+          cal.e_exponent_se, cal.e_w, cal.notes, f"{cal.wall_seconds:.0f} s")
     assert cal.e0 == pytest.approx(0.70, abs=0.01)
     for nu, (e, se, n) in cal.per_fraction.items():
-        assert e == pytest.approx(0.70, abs=0.01), (nu, e, se, n)
+        # dilute: Enskog's collision statistics hold; at nu = 0.2 the particles cool a few
+        # per cent slower than Enskog (velocity correlations), e_eff ~ 0.715 (docs/calibrate.md)
+        assert e == pytest.approx(0.70, abs=0.01 if nu <= 0.1 else 0.025), (nu, e, se, n)
     assert abs(cal.e_exponent_raw) < 0.03  # constant restitution: no T dependence
     assert cal.e_w == pytest.approx(0.70, abs=0.01)
 
@@ -143,6 +147,7 @@ def test_friction_lowers_e_eff():
     rough = calibrate(_cfg(*base, "dem.friction=0.5", "dem.wall_friction=0"), plan, progress=False)
     e_s, se_s, _ = smooth.per_fraction[0.1]
     e_r, se_r, _ = rough.per_fraction[0.1]
+    print("\nfriction 0 / 0.5:", smooth.per_fraction, rough.per_fraction)
     assert e_r < e_s - 3 * math.hypot(se_s, se_r)
 
 
@@ -150,8 +155,11 @@ def test_friction_lowers_e_eff():
 @pytest.mark.slow
 def test_viscoelastic_exponent_recovered():
     """1 - e ~ v^(1/5) in the DEM gives e(T) = 1 - (1 - e0)(T/T0)^x with x = 0.1 +- 0.03."""
-    cfg = _cfg("dem.collision_law=viscoelastic", "dem.restitution=0.7", "dem.wall_restitution=0.7",
+    # e = 0.8 at 0.25 m/s: the law's local exponent there is 0.087 (0.1 as 1 - e -> 0)
+    cfg = _cfg("dem.collision_law=viscoelastic", "dem.restitution=0.8", "dem.wall_restitution=0.8",
                "dem.viscoelastic_speed=0.25", *FRICTIONLESS)
-    plan = Plan(volume_fractions=(0.1,), T_start=4.0, T_end=0.06, target_se=0.005)
+    plan = Plan(volume_fractions=(0.1,), target_se=0.004, max_batches=6)
     cal = calibrate(cfg, plan, progress=False)
+    print("\nviscoelastic:", cal.per_fraction, cal.e0, cal.e_exponent_raw, cal.e_exponent_se,
+          [(w.T_mid, round(w.e, 4)) for w in cal.windows][:6], f"{cal.wall_seconds:.0f} s")
     assert cal.e_exponent_raw == pytest.approx(0.1, abs=0.03)

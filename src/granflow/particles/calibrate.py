@@ -49,14 +49,17 @@ class Plan:
     """What calibrate runs. Temperatures in units of g D (the continuum's unit)."""
 
     volume_fractions: tuple[float, ...] = (0.05, 0.1, 0.2)
-    T_start: float = 4.0  # g D: start of every cooling run
-    T_end: float = 0.25  # g D: runs stop here (or at max_collisions)
+    T_start: float = 8.0  # g D: start of every cooling run
+    T_end: float = 0.2  # g D: runs stop here (two windows: 3.2 -> 0.8 -> 0.2)
     window_ratio: float = 4.0  # T drops by this factor in one fit window
-    skip_ratio: float = 0.8  # the fit starts once T <= skip_ratio T_start (rotations settle)
+    T_fit: float = 3.2  # g D: the first window starts here (0.4 T_start: spins and the
+    # velocity distribution settle in the ~0.6 Haff times before; they start at zero)
     box_fraction: float = 0.6  # box side / L_c(restitution); L_c: linear shear instability
     min_balls: int = 40
     max_balls: int = 600
-    replicas: int = 8  # independent gases per LAMMPS instance (see cooling_runs)
+    atoms_per_run: int = 1000  # replicas per LAMMPS instance ~ this / balls per gas (cooling_runs)
+    min_replicas: int = 2
+    max_replicas: int = 32
     max_steps: int = 20_000_000
     equilibrate_collisions: float = 3.0  # elastic, frictionless collisions per ball first
     samples_per_window: int = 40
@@ -71,7 +74,7 @@ class Plan:
     @classmethod
     def quick(cls) -> "Plan":
         """A smoke run (CI, --quick): two fractions, two seeds, one window, three speeds."""
-        return cls(volume_fractions=(0.1, 0.2), replicas=8, T_end=0.8, target_se=0.01,
+        return cls(volume_fractions=(0.1, 0.2), atoms_per_run=500, T_end=0.8, target_se=0.01,
                    min_batches=1, max_batches=2, wall_speeds=(0.1, 0.5, 2.0))
 
 
@@ -238,7 +241,8 @@ def _thermalise(v: np.ndarray, T: float, k: int) -> np.ndarray:
 
 
 def cooling_runs(cfg: RunConfig, nu: float, seed: int, plan: Plan) -> list[CoolingRun]:
-    """``plan.replicas`` homogeneous-cooling runs of the DEM's ball-ball contact model.
+    """Homogeneous-cooling runs of the DEM's ball-ball contact model: about
+    ``plan.atoms_per_run`` / N replicas of N balls each (N from the box size).
 
     The replicas share one LAMMPS instance and one periodic box but never interact (one
     atom type each, ``neigh_modify exclude type`` between types): independent gases at the
@@ -254,7 +258,7 @@ def cooling_runs(cfg: RunConfig, nu: float, seed: int, plan: Plan) -> list[Cooli
     k = int(round(n_density * (plan.box_fraction * lc) ** 2)) if math.isfinite(lc) else plan.max_balls
     k = int(min(max(k, plan.min_balls), plan.max_balls))
     box = math.sqrt(k / n_density)
-    R = plan.replicas
+    R = int(min(max(round(plan.atoms_per_run / k), plan.min_replicas), plan.max_replicas))
     rng = np.random.default_rng(np.random.SeedSequence([seed, int(round(nu * 1e6))]))
     xy = np.concatenate([_random_disks(k, box, d, rng) for _ in range(R)])
     n = k * R
@@ -348,7 +352,7 @@ def fit_windows(run: CoolingRun, cfg: RunConfig, plan: Plan) -> list[WindowFit]:
     g = enskog_g(run.nu, cfg)
     ok = run.time <= run.homogeneous_until
     t, T = run.time[ok], run.T[ok]
-    hi = plan.skip_ratio * plan.T_start * gD
+    hi = min(plan.T_fit, plan.T_start) * gD
     fits = []
     while True:
         lo = hi / plan.window_ratio
@@ -461,8 +465,8 @@ def calibrate(cfg: RunConfig, plan: Plan | None = None, workers: int | None = No
               progress: bool = True) -> Calibration:
     """Run the cooling and wall experiments of ``plan`` for the DEM of ``cfg``.
 
-    Cooling runs come in batches (one LAMMPS instance of ``plan.replicas`` gases per volume
-    fraction); batches are added until the standard error of e over the replicas of every
+    Cooling runs come in batches (one LAMMPS instance of replica gases per volume fraction,
+    see :func:`cooling_runs`); batches are added until the standard error of e over the windows of every
     volume fraction is at most ``plan.target_se`` (at least ``min_batches``, at most
     ``max_batches``).
     """
@@ -506,6 +510,8 @@ def calibrate(cfg: RunConfig, plan: Plan | None = None, workers: int | None = No
     T0 = cfg.material.T0
     e0, e0_se, x, x_se = power_law_fit(np.array([w.T_mid for w in windows]),
                                        np.array([w.e for w in windows]), T0)
+    if not np.isfinite(x_se):
+        notes.append("one temperature window only: e_exponent not measured, written as 0")
     x_clipped = min(max(x, 0.0), 2.0)
     if x_clipped != x:
         notes.append(f"e_exponent {x:.4f} +- {x_se:.4f} is outside the continuum's range [0, 2]: "
@@ -534,7 +540,13 @@ def calibrate(cfg: RunConfig, plan: Plan | None = None, workers: int | None = No
              "homogeneous_until_s": r.homogeneous_until,
              "T_final_gD": float(r.T[-1] / (cfg.cell.g * cfg.cell.diameter_mm * 1e-3)),
              "max_S_v": float(r.S_v.max()), "max_S_rho": float(r.S_rho.max()),
+             "T_rot_over_T_final": float(r.T_rot[-1] / r.T[-1]),
              "steps": r.steps, "lammps_seconds": r.wall_seconds} for r, _ in results]
+    sigma = cfg.cell.diameter_mm * 1e-3
+    for row in runs:  # the box against L_c at the *measured* e_eff of its volume fraction
+        e_m = per_fraction.get(row["nu"], (cfg.dem.restitution,))[0]
+        row["box_over_Lc_measured"] = row["box_D"] * sigma / shear_instability_length(
+            row["nu"], e_m, enskog_g(row["nu"], cfg), sigma)
     d = cfg.dem
     source = {"restitution": d.restitution, "friction": d.friction, "wall_restitution": d.wall_restitution,
               "wall_friction": d.wall_friction, "collision_law": d.collision_law,
@@ -582,6 +594,26 @@ def write_overlay(cal: Calibration, path, base: str = "vibrated"):
     return write_text(path, overlay_text(cal, base))
 
 
+def write_record(cal: Calibration, path):
+    """Every window and run of ``cal`` as JSON (beside the overlay), atomically."""
+    import json
+
+    from ..atomic import write_text
+
+    def clean(o):
+        if isinstance(o, float) and not math.isfinite(o):
+            return str(o)
+        if isinstance(o, dict):
+            return {str(k): clean(v) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [clean(v) for v in o]
+        return o
+
+    data = {k: v for k, v in asdict(cal).items()}
+    data["overrides"] = cal.overrides()
+    return write_text(path, json.dumps(clean(data), indent=1))
+
+
 def cli_calibrate(dem_config: str, overrides: list[str] | None, out, quick: bool = False,
                   workers: int | None = None, progress: bool = True) -> list[str]:
     """``granflow calibrate``: run, write the overlay, return the lines to print."""
@@ -597,6 +629,7 @@ def cli_calibrate(dem_config: str, overrides: list[str] | None, out, quick: bool
     base = dem_config if dem_config in PRESETS else cfg.scenario
     cal = calibrate(cfg, Plan.quick() if quick else Plan(), workers, progress)
     write_overlay(cal, out, base)
+    write_record(cal, out.with_suffix(".json"))
     lines = [f"{'nu':>6} {'e_eff':>8} {'SE':>7} {'windows':>7}"]
     lines += [f"{nu:6.3g} {m:8.4f} {se:7.4f} {n:7d}" for nu, (m, se, n) in cal.per_fraction.items()]
     lines += [f"e0 = {cal.e0:.4f} +- {cal.e0_se:.4f} at T0 = {cal.T0:g} g D, "
@@ -604,5 +637,6 @@ def cli_calibrate(dem_config: str, overrides: list[str] | None, out, quick: bool
               f"e_w = {cal.e_w:.4f} +- {cal.e_w_se:.4f} at {cal.wall_speed:.3g} m/s "
               f"(per speed: {', '.join(f'{v:g}: {a:.4f}' for v, a, _ in cal.wall)})"]
     lines += [f"note: {n}" for n in cal.notes]
-    lines.append(f"wrote {out} in {cal.wall_seconds:.0f} s (use: granflow run {out})")
+    lines.append(f"wrote {out} and {out.with_suffix('.json')} in {cal.wall_seconds:.0f} s "
+                 f"(use: granflow run {out})")
     return lines
