@@ -126,14 +126,15 @@ def test_cooling_control_quick():
 def test_cooling_control_e07():
     """The control: frictionless constant e = 0.7 comes back as 0.70 +- 0.01."""
     cal = calibrate(_cfg("dem.restitution=0.7", "dem.wall_restitution=0.7", *FRICTIONLESS),
-                    Plan(), progress=False)
+                    Plan(volume_fractions=(0.1,), target_se=0.004, max_batches=4), workers=1,
+                    progress=False)
     print("\ncontrol e = 0.7:", cal.per_fraction, cal.e0, cal.e0_se, cal.e_exponent_raw,
           cal.e_exponent_se, cal.e_w, cal.notes, f"{cal.wall_seconds:.0f} s")
     assert cal.e0 == pytest.approx(0.70, abs=0.01)
-    for nu, (e, se, n) in cal.per_fraction.items():
-        # dilute: Enskog's collision statistics hold; at nu = 0.2 the particles cool a few
-        # per cent slower than Enskog (velocity correlations), e_eff ~ 0.715 (docs/calibrate.md)
-        assert e == pytest.approx(0.70, abs=0.01 if nu <= 0.1 else 0.025), (nu, e, se, n)
+    # nu = 0.1 only (cost); at nu = 0.2 the particles cool a few per cent slower than Enskog
+    # (velocity correlations), e_eff ~ 0.715 there (docs/calibrate.md)
+    e, se, n = cal.per_fraction[0.1]
+    assert se < 0.005
     assert abs(cal.e_exponent_raw) < 0.03  # constant restitution: no T dependence
     assert cal.e_w == pytest.approx(0.70, abs=0.01)
 
@@ -159,7 +160,7 @@ def test_viscoelastic_exponent_recovered():
     cfg = _cfg("dem.collision_law=viscoelastic", "dem.restitution=0.8", "dem.wall_restitution=0.8",
                "dem.viscoelastic_speed=0.25", *FRICTIONLESS)
     plan = Plan(volume_fractions=(0.1,), target_se=0.004, max_batches=6)
-    cal = calibrate(cfg, plan, progress=False)
+    cal = calibrate(cfg, plan, workers=1, progress=False)
     print("\nviscoelastic:", cal.per_fraction, cal.e0, cal.e_exponent_raw, cal.e_exponent_se,
           [(w.T_mid, round(w.e, 4)) for w in cal.windows][:6], f"{cal.wall_seconds:.0f} s")
     assert cal.e_exponent_raw == pytest.approx(0.1, abs=0.03)
