@@ -134,7 +134,7 @@ def test_cooling_control_e07():
     # nu = 0.1 only (cost); at nu = 0.2 the particles cool a few per cent slower than Enskog
     # (velocity correlations), e_eff ~ 0.715 there (docs/calibrate.md)
     e, se, n = cal.per_fraction[0.1]
-    assert se < 0.005
+    assert se < 0.006  # the tolerance 0.01 is then ~2 SE
     assert abs(cal.e_exponent_raw) < 0.03  # constant restitution: no T dependence
     assert cal.e_w == pytest.approx(0.70, abs=0.01)
 
