@@ -63,8 +63,9 @@ class Plan:
     max_steps: int = 20_000_000
     equilibrate_collisions: float = 3.0  # elastic, frictionless collisions per ball first
     samples_per_window: int = 40
-    homogeneity_limit: float = 4.0  # running mean of S_v, S_rho (max over the 4 longest modes;
-    # ~2 in a uniform gas: the max of four ~1 numbers) above which the gas is not homogeneous
+    homogeneity_limit: float = 8.0  # running mean of S_v, S_rho (max over the 4 longest modes;
+    # ~2 in a uniform gas, ~3 near L_c; O(N) for a shear band or a cluster). 4 dropped a
+    # quarter of the replicas by fluctuation, and selectively (docs/calibrate.md)
     wall_speeds: tuple[float, ...] = (0.05, 0.1, 0.2, 0.5, 1.0, 2.0)  # m/s
     steps_per_contact: float | None = None  # None: the config's dem.steps_per_contact
     target_se: float = 0.003  # batches are added until SE(e) per volume fraction is below
