@@ -11,13 +11,14 @@ import xarray as xr
 from granflow.errors import GranflowError
 from granflow.sweep import parse_sweep, run_sweep
 
-pytestmark = [pytest.mark.dem, pytest.mark.slow]
 
 SWEEP = {"base": "vibrated", "engine": "dem", "repeats": 2,
          "set": {"cell.n_balls": 34, "dem.settle_time": 0.05, "dem.cycles": 1},
          "grid": {"vibration.gamma": [2.5, 3.5]}}
 
 
+@pytest.mark.dem
+@pytest.mark.slow
 def test_dem_sweep_points_repeats_and_resume(tmp_path):
     spec = parse_sweep(SWEEP)
     out = tmp_path / "out"
@@ -41,7 +42,7 @@ def test_dem_sweep_points_repeats_and_resume(tmp_path):
     np.testing.assert_array_equal(ds.min_a_b.values, ds2.min_a_b.values)
 
 
-def test_repeats_only_with_dem():
+def test_repeats_only_with_dem():  # pure parsing: fast set
     with pytest.raises(GranflowError, match="only to engine"):
         parse_sweep({**SWEEP, "engine": "continuum"})
     with pytest.raises(GranflowError, match="repeats = 0"):

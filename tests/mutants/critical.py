@@ -1,0 +1,162 @@
+"""The fixed list of critical mutants (issue 13), each applied alone to a copy of the source
+and tested with the fast tests named for it. Exit 1 if a mutant survives, if a patch no
+longer applies (its text is not found exactly once: the list must follow the code), or if
+the named tests fail on the unmutated copy.
+
+    python tests/mutants/critical.py            # all (CI: .ci/run)
+    python tests/mutants/critical.py flux_sign  # one, by name
+
+One copy of ``src`` is made and each mutant is written into it and undone (content and
+time stamps restored), so numba's on-disk cache of the copy stays valid between mutants.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@dataclass(frozen=True)
+class Mutant:
+    name: str
+    path: str  # under src/granflow
+    old: str
+    new: str
+    tests: tuple[str, ...]
+    why: str
+
+
+MUTANTS = (
+    Mutant("flux_sign", "signal.py",
+           "return tc, np.where(down[hit], 1.0, -1.0)", "return tc, np.where(down[hit], 1.0, 1.0)",
+           ("tests/test_promises_signal_drive.py::test_down_up_down_through_the_line_nets_one",),
+           "upward crossings of the flux line counted as downward"),
+    Mutant("verdict_time_tol", "compare/verdict.py",
+           "time_tol: float = 5e-3", "time_tol: float = 15e-3",
+           ("tests/compare/test_verdict_tolerances.py",),
+           "the verdict's time tolerance 5 ms -> 15 ms"),
+    Mutant("verdict_phase_sem", "compare/verdict.py",
+           "tol = max(th.phase_tol, th.n_stderr * sem) if _all_finite(sem) else th.phase_tol",
+           "tol = th.phase_tol",
+           ("tests/compare/test_verdict_tolerances.py",),
+           "the phase tolerance no longer widens with the particles' standard error"),
+    Mutant("drive_zero_mean", "drive.py",
+           "return a - a.mean()", "return a",
+           ("tests/test_promises_signal_drive.py::test_measured_drive_over_a_fraction_of_periods_has_zero_mean",),
+           "the plate drive's zero-mean correction removed"),
+    Mutant("ball_restitution", "particles/contact.py",
+           "return self._lammps(self.restitution, self.friction)",
+           "return self._lammps(self.wall_restitution, self.friction)",
+           ("tests/particles/test_contact_promises.py::test_head_on_collision_restitution_is_the_ball_value",),
+           "ball-ball restitution silently replaced by the wall restitution (LAMMPS collision)"),
+    Mutant("landing_threshold", "observables.py",
+           "elif airborne and a[i] > landing >= a[i - 1]:",
+           "elif airborne and a[i] > takeoff >= a[i - 1]:",
+           ("tests/test_promises_events.py::test_noisy_hysteresis_one_flight_per_cycle",),
+           "no hysteresis: landing at the take-off threshold"),
+    Mutant("config_thresholds", "analysis.py",
+           '"landing": analysis.landing_threshold}', '"landing": 0.25}',
+           ("tests/test_promises_events.py::test_summary_takes_the_last_full_cycle_and_the_config_thresholds",),
+           "the config's landing threshold ignored by summarize_run"),
+    Mutant("average_width", "fields/pipeline.py",
+           "size = avg.kernel_size(s.average_diameters * D, grid.h)", "size = avg.kernel_size(D, grid.h)",
+           ("tests/fields/test_promises_fields.py::test_average_spans_2d_on_a_step_profile",),
+           "the masked average spans 1 D instead of 2 D"),
+    Mutant("combine_last_repeat", "fields/pipeline.py",
+           'acc[off:off + p["nb"]] += p[key]', 'acc[off:off + p["nb"]] = p[key]',
+           ("tests/fields/test_promises_fields.py::test_repeats_that_differ_combine_as_a_frame_weighted_mean",),
+           "combine keeps the last repeat's sums instead of adding them"),
+    Mutant("calibration_scale", "fields/camera.py",
+           "mpp = diameter / pixels_per_diameter", "mpp = diameter / (pixels_per_diameter + 1)",
+           ("tests/fields/test_promises_fields.py::test_calibration_against_hand_numbers",),
+           "a consistent scale error in the calibration (cancels when rendering and tracking agree)"),
+    Mutant("footprint_pairs", "fields/voronoi.py",
+           "pairs = pairs[d < 2.0 * diameter]", "pairs = pairs[d < 1.5 * diameter]",
+           ("tests/fields/test_promises_fields.py::test_raster_labels_are_the_nearest_centre_inside_the_footprint",),
+           "the footprint joins pairs closer than 1.5 D instead of 2 D"),
+    Mutant("a_b_cm_normal", "fields/kinematics.py",
+           "return (a + g) / g * normal_z", "return (a + g) / g",
+           ("tests/fields/test_pipeline.py::test_freefall_dataset_contract_and_physics",),
+           "a_b_cm without the reference wall's normal (the lid pulls instead of pushing)"),
+)
+
+
+def _copy_source(dest: Path) -> Path:
+    src = dest / "src"
+    shutil.copytree(ROOT / "src", src, ignore=shutil.ignore_patterns("*.egg-info"))
+    return src
+
+
+def _pytest(src: Path, tests, timeout: float = 300.0) -> tuple[int, str]:
+    env = dict(os.environ, PYTHONPATH=str(src))
+    cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", "--no-header",
+           "-o", "addopts=", *tests]
+    try:
+        r = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return -1, "timeout"
+    lines = (r.stdout + r.stderr).strip().splitlines()
+    return r.returncode, lines[-1] if lines else ""
+
+
+def main(names: list[str]) -> int:
+    chosen = [m for m in MUTANTS if not names or m.name in names]
+    unknown = set(names) - {m.name for m in MUTANTS}
+    if unknown:
+        print(f"unknown mutant(s): {', '.join(sorted(unknown))}", file=sys.stderr)
+        return 2
+    failed = []
+    with tempfile.TemporaryDirectory(prefix="granflow-mutants-") as tmp:
+        src = _copy_source(Path(tmp))
+        probe = subprocess.run([sys.executable, "-c", "import granflow; print(granflow.__file__)"],
+                               env=dict(os.environ, PYTHONPATH=str(src)), capture_output=True, text=True)
+        if not probe.stdout.strip().startswith(str(src)):
+            print(f"the copy is not imported (granflow from {probe.stdout.strip()!r})", file=sys.stderr)
+            return 1
+        # every patch must apply exactly once, or the list has rotted
+        for m in chosen:
+            n = (src / "granflow" / m.path).read_text().count(m.old)
+            if n != 1:
+                failed.append(m.name)
+                print(f"{m.name}: patch text found {n} times in src/granflow/{m.path} (must be 1)")
+        if failed:
+            return 1
+        tests = sorted({t for m in chosen for t in m.tests})
+        t0 = time.perf_counter()
+        rc, last = _pytest(src, tests)
+        print(f"baseline (unmutated): {last} [{time.perf_counter() - t0:.0f} s]")
+        if rc != 0:
+            print("the named tests fail without a mutant: fix them first")
+            return 1
+        for m in chosen:
+            f = src / "granflow" / m.path
+            text, st = f.read_text(), f.stat()
+            f.write_text(text.replace(m.old, m.new))
+            t0 = time.perf_counter()
+            try:
+                rc, last = _pytest(src, m.tests)
+            finally:
+                f.write_text(text)
+                os.utime(f, ns=(st.st_atime_ns, st.st_mtime_ns))
+            killed = rc not in (0, 5)  # 5: no tests collected counts as survived
+            print(f"{m.name:22s} {'killed' if killed else 'SURVIVED'} [{time.perf_counter() - t0:.0f} s] "
+                  f"{m.why} ({last})")
+            if not killed:
+                failed.append(m.name)
+    if failed:
+        print(f"{len(failed)} critical mutant(s) survived: {', '.join(failed)}")
+        return 1
+    print(f"all {len(chosen)} critical mutants killed")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
