@@ -1,0 +1,143 @@
+"""Mutation score (mutmut 3) of the modules that decide results, module group by group.
+
+    .venv/bin/python benchmarks/mutants.py                 # every group
+    .venv/bin/python benchmarks/mutants.py verdict drive   # some groups
+    .venv/bin/python benchmarks/mutants.py --max-children 1 fields
+
+Each group mutates its modules and runs only the fast tests listed for it (mutmut then runs,
+per mutant, the subset of those that execute the mutated function). A group runs in its own
+scratch directory ``.mutmut/<group>/`` (symlinks to src, tests, examples and a pyproject.toml
+whose ``[tool.mutmut]`` names the group's files and tests), so the groups keep separate
+results and a rerun only retests what changed. Prints per group: mutants, killed, survived,
+score = killed / (killed + survived) (timeouts count as killed, as in mutmut), and the
+surviving mutants' names (``cd .mutmut/<group> && mutmut show NAME`` shows the diff).
+
+The sweep driver (sweep/run.py) starts dask clusters in its tests; in mutmut's forked
+workers an interrupted test leaves scheduler processes behind that mutmut waits for, so
+that group runs with ``process_isolation = "spawn"``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+MUTMUT = Path(sys.executable).with_name("mutmut")
+
+GROUPS: dict[str, tuple[list[str], list[str], dict]] = {
+    "signal": (["signal.py"],
+               ["tests/test_signal.py", "tests/test_promises_signal_drive.py", "tests/test_drive.py",
+                "tests/test_promises_events.py"], {}),
+    "drive": (["drive.py"],
+              ["tests/test_drive.py", "tests/test_promises_signal_drive.py",
+               "tests/scenarios/test_measured_drive.py"], {}),
+    "observables": (["observables.py", "analysis.py"],
+                    ["tests/test_promises_events.py", "tests/compare/test_reproduce_units.py",
+                     "tests/test_observables_promises.py"], {}),
+    "verdict": (["compare/verdict.py"],
+                ["tests/compare/test_reproduce_units.py", "tests/compare/test_verdict_tolerances.py"], {}),
+    "fields": (["fields/voronoi.py", "fields/average.py", "fields/kinematics.py"],
+               ["tests/fields/test_voronoi.py", "tests/fields/test_pipeline.py",
+                "tests/fields/test_promises_fields.py", "tests/test_promises_signal_drive.py"], {}),
+    "contact": (["particles/contact.py"],
+                ["tests/particles/test_units.py", "tests/particles/test_contact_promises.py"], {}),
+    "hashing": (["hashing.py", "sweep/spec.py"],
+                ["tests/test_hashing.py", "tests/sweep/test_spec.py", "tests/sweep/test_dem.py"], {}),
+    "sweep_run": (["sweep/run.py"], ["tests/sweep/test_run.py"], {"process_isolation": "spawn"}),
+}
+
+# Case changes of string literals (message text) are not run: every literal still gets
+# mutmut's 'XX...XX' mutant, which fails wherever the text matters (keys, names, formats).
+DISABLED = ["string.upper", "string.lower"]
+
+
+def _toml_list(xs) -> str:
+    return "[" + ", ".join(f'"{x}"' for x in xs) + "]"
+
+
+def _prepare(group: str) -> Path:
+    files, tests, extra = GROUPS[group]
+    d = ROOT / ".mutmut" / group
+    d.mkdir(parents=True, exist_ok=True)
+    for name in ("src", "tests", "examples"):
+        link = d / name
+        if not link.exists():
+            link.symlink_to(ROOT / name)
+    text = (ROOT / "pyproject.toml").read_text()
+    text = re.sub(r"\n# Mutation testing.*?(?=\n\[(?!tool\.mutmut)|\Z)", "", text, flags=re.S)
+    text = re.sub(r"\n\[tool\.mutmut\].*?(?=\n\[|\Z)", "", text, flags=re.S)
+    tests = [t for t in tests if (ROOT / t).exists()]
+    cfg = ["", "[tool.mutmut]", 'source_paths = ["src/"]', 'also_copy = ["examples/"]',
+           f"only_mutate = {_toml_list('src/granflow/' + f for f in files)}",
+           f"pytest_add_cli_args_test_selection = {_toml_list(tests)}",
+           'pytest_add_cli_args = ["-m", "not slow", "-p", "no:cacheprovider", "-q", "-x"]',
+           f"disable_mutation_types = {_toml_list(DISABLED)}"]
+    cfg += [f'{k} = "{v}"' for k, v in extra.items()]
+    (d / "pyproject.toml").write_text(text + "\n".join(cfg) + "\n")
+    tomllib.loads((d / "pyproject.toml").read_text())  # must stay valid TOML
+    return d
+
+
+def _results(d: Path) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    r = subprocess.run([str(MUTMUT), "results", "--all", "true"], cwd=d, env=env,
+                       capture_output=True, text=True)
+    out = {}
+    for line in r.stdout.splitlines():
+        if ":" in line:
+            name, status = line.rsplit(":", 1)
+            out[name.strip()] = status.strip()
+    return out
+
+
+def run_group(group: str, max_children: int) -> dict:
+    d = _prepare(group)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # mutants/src must win
+    t0 = time.perf_counter()
+    log = d / "run.log"
+    with open(log, "w") as fh:
+        subprocess.run([str(MUTMUT), "run", "--max-children", str(max_children)], cwd=d, env=env,
+                       stdout=fh, stderr=subprocess.STDOUT)
+    res = _results(d)
+    counts: dict[str, int] = {}
+    for s in res.values():
+        counts[s] = counts.get(s, 0) + 1
+    killed = counts.get("killed", 0) + counts.get("timeout", 0)
+    survived = counts.get("survived", 0)
+    done = killed + survived
+    score = killed / done if done else float("nan")
+    other = {k: v for k, v in counts.items() if k not in ("killed", "timeout", "survived")}
+    print(f"{group:12s} {len(res):5d} mutants  killed {killed:5d}  survived {survived:4d}  "
+          f"score {100 * score:5.1f} %  other {other}  [{time.perf_counter() - t0:.0f} s]")
+    for name, s in sorted(res.items()):
+        if s == "survived":
+            print(f"    survived: {name}")
+    return {"group": group, "killed": killed, "survived": survived, "other": other}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("groups", nargs="*", help=f"groups (default all): {', '.join(GROUPS)}")
+    ap.add_argument("--max-children", type=int, default=2)
+    a = ap.parse_args()
+    unknown = set(a.groups) - set(GROUPS)
+    if unknown:
+        ap.error(f"unknown group(s): {', '.join(sorted(unknown))}")
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; mutmut {MUTMUT}")
+    rows = [run_group(g, a.max_children) for g in (a.groups or GROUPS)]
+    k = sum(r["killed"] for r in rows)
+    s = sum(r["survived"] for r in rows)
+    if k + s:
+        print(f"total: killed {k}, survived {s}, score {100 * k / (k + s):.1f} %")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
