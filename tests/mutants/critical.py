@@ -5,6 +5,7 @@ the named tests fail on the unmutated copy.
 
     python tests/mutants/critical.py            # all (CI: .ci/run)
     python tests/mutants/critical.py flux_sign  # one, by name
+    python tests/mutants/critical.py --planted  # the further planted bugs (not in CI)
 
 One copy of ``src`` is made and each mutant is written into it and undone (content and
 time stamps restored), so numba's on-disk cache of the copy stays valid between mutants.
@@ -88,6 +89,36 @@ MUTANTS = (
            "a_b_cm without the reference wall's normal (the lid pulls instead of pushing)"),
 )
 
+# Further planted bugs, one per new test that the critical list does not already exercise:
+# run on demand (``--planted``), not in CI (some need a reproduce run or a dask cluster).
+PLANTED = (
+    Mutant("scheduler_ignored", "sweep/run.py", "    if scheduler:\n", "    if False:\n",
+           ("tests/sweep/test_scheduler.py::test_sweep_runs_on_the_given_scheduler",),
+           "sweep --scheduler ADDRESS silently starts a local cluster"),
+    Mutant("phase_bins_flag", "fields/run.py", "        s.phase_bins = phase_bins\n",
+           "        s.phase_bins = s.phase_bins\n",
+           ("tests/fields/test_cli_overrides.py::test_vibrated_flags",), "granflow fields --phase-bins ignored"),
+    Mutant("keep_2d_flag", "fields/run.py", "time_bin=time_bin, keep_2d=keep_2d)",
+           "time_bin=time_bin, keep_2d=False)",
+           ("tests/fields/test_cli_overrides.py::test_freefall_flags",), "granflow fields --keep-2d ignored"),
+    Mutant("takeoff_at_zero", "observables.py", "            if ap[i] < -g:", "            if ap[i] < 0.0:",
+           ("tests/test_observables_promises.py",), "the inelastic ball leaves when the plate decelerates at all"),
+    Mutant("passage_no_interp", "observables.py", "f = (lv - cum[k - 1]) / (cum[k] - cum[k - 1])", "f = 0.0",
+           ("tests/test_observables_promises.py::test_passage_times_by_hand",),
+           "passage times not interpolated within the sample"),
+    Mutant("last_cycle_shift", "observables.py", "start = np.floor(t_end * f + 1e-9) / f - 1.0 / f",
+           "start = np.floor(t_end * f + 1e-9) / f - 0.5 / f",
+           ("tests/test_observables_promises.py::test_last_cycle",), "last_cycle starts half a cycle late"),
+    Mutant("ms_text", "compare/verdict.py", 'f"{1e3 * x:.1f} ms"', 'f"{1e3 * x:.2f} ms"',
+           ("tests/compare/test_verdict_texts.py",), "verdict texts quote times with another precision"),
+    Mutant("plate_profile_max", "compare/verdict.py", "prof = np.nanmean(nu, axis=1)", "prof = np.nanmax(nu, axis=1)",
+           ("tests/compare/test_verdict_texts.py::test_plate_emptying_by_hand",),
+           "the plate region's nu taken as its maximum, not its mean"),
+    Mutant("min_a_b_max", "analysis.py", "out[\"min_a_b\"] = float(np.nanmin(a[sel]))",
+           "out[\"min_a_b\"] = float(np.nanmax(a[sel]))",
+           ("tests/compare/test_reproduce_values.py",), "the vibrated min a_b is the maximum (reproduce --quick)"),
+)
+
 
 def _copy_source(dest: Path) -> Path:
     src = dest / "src"
@@ -108,8 +139,12 @@ def _pytest(src: Path, tests, timeout: float = 300.0) -> tuple[int, str]:
 
 
 def main(names: list[str]) -> int:
-    chosen = [m for m in MUTANTS if not names or m.name in names]
-    unknown = set(names) - {m.name for m in MUTANTS}
+    pool = MUTANTS
+    if "--planted" in names:
+        names = [n for n in names if n != "--planted"]
+        pool = MUTANTS + PLANTED if names else PLANTED
+    chosen = [m for m in pool if not names or m.name in names]
+    unknown = set(names) - {m.name for m in pool}
     if unknown:
         print(f"unknown mutant(s): {', '.join(sorted(unknown))}", file=sys.stderr)
         return 2
