@@ -128,3 +128,66 @@ def test_closer_by_hand():
     s["new"]["freefall"]["t50"] = s["old"]["freefall"]["t50"] = float("nan")  # neither
     assert closer(s) == {"freefall": {"t50": "n/a", "t90": "new"},
                          "vibrated": {"takeoff_phase": "tie", "landing_phase": "old"}}
+
+
+# ------------------------------------------------------------ edges: exact ties, missing parts
+
+
+def _st(s):
+    return {v["claim"]: v["status"] for v in verdicts(s)}
+
+
+def test_exact_ties_at_each_threshold():
+    s = _good_summary()
+    s["experiment"]["freefall"].update(t50=0.0, t90=0.0, stderr={})
+    s["new"]["freefall"].update(t50=0.005, t90=-0.005, min_a_b=-0.05)  # |d| == 5 ms, a_b == -0.05
+    s["old"]["freefall"].update(t90=0.005, min_a_b=-0.05)  # lag == 5 ms is not a lag; -0.05 not tension
+    s["experiment"]["vibrated"].update(takeoff_phase=0.0, landing_phase=0.0, stderr={})
+    s["new"]["vibrated"].update(takeoff_phase=0.05, landing_phase=-0.05, nu_plate_ratio=0.1)
+    s["old"]["vibrated"].update(nu_plate_ratio=0.1, min_a_b=-0.05)
+    v = {x["claim"]: [c["passed"] for c in x["checks"]] for x in verdicts(s)}
+    assert v["freefall_new"] == [True, True, True]
+    assert v["freefall_old"] == [False, False]
+    # |difference| == 0.05 exactly: inside
+    assert v["vibrated_new"] == [True, True, False]  # ratio 0.1 is not below 0.1
+    assert v["vibrated_old"] == [True, False]  # ratio 0.1 never released; -0.05 not tension
+
+
+def test_missing_numbers_are_undetermined_everywhere():
+    for src, scen, key, claim in [("experiment", "freefall", "t50", "freefall_new"),
+                                  ("new", "freefall", "min_a_b", "freefall_new"),
+                                  ("old", "freefall", "min_a_b", "freefall_old"),
+                                  ("experiment", "vibrated", "landing_phase", "vibrated_new"),
+                                  ("new", "vibrated", "nu_plate_ratio", "vibrated_new"),
+                                  ("old", "vibrated", "nu_plate_ratio", "vibrated_old"),
+                                  ("old", "vibrated", "min_a_b", "vibrated_old")]:
+        s = _good_summary()
+        s[src][scen][key] = float("nan")
+        st = _st(s)
+        assert st[claim] == "undetermined", (src, scen, key)
+        assert all(x == "confirmed" for c, x in st.items() if c != claim)
+    # the old run's t90 missing with the particles' present counts as a lag, not missing
+    s = _good_summary()
+    s["experiment"]["freefall"]["t90"] = float("nan")
+    assert _st(s)["freefall_old"] == "undetermined"
+
+
+def test_missing_sections_do_not_break_the_verdict():
+    assert set(_st({}).values()) == {"undetermined"}
+    s = _good_summary()
+    del s["experiment"]["vibrated"]["stderr"]  # no standard errors: the plain tolerances
+    assert _st(s)["vibrated_new"] == "confirmed"
+    del s["old"]
+    st = _st(s)
+    assert st["freefall_old"] == st["vibrated_old"] == "undetermined" and st["freefall_new"] == "confirmed"
+    ag = agreement({"new": {"freefall": {"t50": 1.0}}})
+    assert math.isnan(ag["new_minus_experiment"]["freefall"]["t50"])
+    assert math.isnan(ag["old_minus_experiment"]["vibrated"]["min_a_b"])
+
+
+def test_two_values_have_a_standard_error_and_the_plate_layer_edge_counts():
+    m, se, n = mean_sem_n([1.0, 3.0])
+    assert (m, se, n) == (2.0, pytest.approx(1.0), 2)  # sd sqrt(2), / sqrt(2)
+    ds = xr.Dataset({"nu": (("time", "z"), [[0.2, 0.4, 9.0], [0.6, 0.8, 9.0]])},
+                    coords={"time": [0.0, 1.0], "z": [1.0, 2.5, 4.0]}, attrs={"diameter_mm": 2.5})
+    assert plate_emptying(ds)["nu_plate_min"] == pytest.approx(0.3)  # z = 2.5 is within 1 D
