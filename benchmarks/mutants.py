@@ -39,7 +39,7 @@ GROUPS: dict[str, tuple[list[str], list[str], dict]] = {
               ["tests/test_drive.py", "tests/test_promises_signal_drive.py"], {}),
     "observables": (["observables.py", "analysis.py"],
                     ["tests/test_promises_events.py", "tests/compare/test_reproduce_units.py",
-                     "tests/test_observables_promises.py"], {}),
+                     "tests/test_observables_promises.py", "tests/test_summary_promises.py"], {}),
     "verdict": (["compare/verdict.py"],
                 ["tests/compare/test_reproduce_units.py", "tests/compare/test_verdict_tolerances.py",
                  "tests/compare/test_verdict_texts.py"], {}),
