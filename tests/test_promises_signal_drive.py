@@ -86,3 +86,19 @@ def test_phase_clock_by_hand():
 def test_phase_is_in_zero_one_for_negative_times():
     ph = phase_of(np.array([-0.025, -0.1301]), 10.0)
     assert np.allclose(ph, [0.75, 0.699])
+
+
+def test_staying_on_or_above_the_line_is_no_crossing():
+    # 5 -> 6 (on the line, then above) and 5.5 -> 6 (above, above): no crossing
+    tc, sign = line_crossings(np.array([0, 0, 1, 1]), np.arange(4.0), np.array([5.0, 6.0, 5.5, 6.0]), 5.0)
+    assert tc.size == 0 and sign.size == 0
+
+
+def test_tophat_weights_by_hand_and_three_samples():
+    from granflow.signal import second_difference, tophat
+
+    y = np.zeros(21)
+    y[10] = 1.0
+    out = tophat(y, 1e-3, 5.5e-3)  # 5.5 samples wide: 5 full taps and two quarter taps
+    assert np.allclose(out[7:14], np.array([0.25, 1, 1, 1, 1, 1, 0.25]) / 5.5)
+    assert np.allclose(second_difference(np.array([0.0, 1.0, 4.0]), 1.0), [2.0, 2.0, 2.0])
