@@ -81,4 +81,6 @@ def test_passage_times_by_hand():
     assert pt[0.5] == pytest.approx(0.02, abs=1e-9)
     assert pt[0.9] == pytest.approx(0.036, abs=1e-9)
     assert math.isnan(pt[1.5])
+    # between samples: 50.5 balls at 2.5 per ms -> 20.2 ms (interpolated, not the sample before)
+    assert passage_times(t, flux, 100.0, (0.505,), t_start=0.0)[0.505] == pytest.approx(0.0202, abs=1e-9)
     assert all(math.isnan(v) for v in passage_times(t[:1], flux[:1], 100.0).values())
