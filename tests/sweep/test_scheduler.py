@@ -36,6 +36,7 @@ def test_sweep_runs_on_the_given_scheduler(tmp_path):
         assert (ds.status.values == "done").all()
 
 
+@pytest.mark.slow  # waits out the client's 20 s connect timeout
 def test_unreachable_scheduler_is_a_one_line_error(tmp_path):
     f = tmp_path / "s.toml"
     f.write_text(SWEEP)
