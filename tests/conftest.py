@@ -1,9 +1,15 @@
-"""Shared checks of granflow's output files: the IOOS compliance-checker (CF suite, offline)
-and a strict JSON parser. Used by the output tests of runs, fields, sweeps and reproduce."""
+"""Suite-wide test support.
+
+- Under CI (GRANFLOW_CI=1, set by .ci/run) a skipped test is a failure: the fast set needs
+  LAMMPS, Chromium and a mountable tmpfs; where one is missing a test skips on a developer's
+  machine, but CI must not pass without having run it (docs/testing.md).
+- Shared checks of granflow's output files: the IOOS compliance-checker (CF suite, offline)
+  and a strict JSON parser, used by the output tests of runs, fields, sweeps and reproduce."""
 
 from __future__ import annotations
 
 import json
+import os
 import socket
 import warnings
 from pathlib import Path
@@ -90,3 +96,16 @@ def strict_json(path: str | Path):
 @pytest.fixture(name="strict_json")
 def strict_json_fixture():
     return strict_json
+
+
+STRICT = os.environ.get("GRANFLOW_CI") == "1"
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    rep = outcome.get_result()
+    if STRICT and rep.skipped and not hasattr(rep, "wasxfail"):
+        reason = rep.longrepr[2] if isinstance(rep.longrepr, tuple) else str(rep.longrepr)
+        rep.outcome = "failed"
+        rep.longrepr = f"skipped under GRANFLOW_CI=1, which makes a skip a failure: {reason}"
