@@ -33,9 +33,12 @@ def test_a_b_cm_is_used_without_a_b_and_frequency_is_read():
     assert summarize(_vib(b), smoothing=0.0)["min_a_b"] == pytest.approx(-0.3)
 
 
-def test_no_flight_gives_zero_flight_fraction():
+def test_no_flight_gives_no_flight_numbers():
+    """A layer that never leaves the plate has no flight: NaN take-off, landing and flight
+    (SPEC §7: flight only where there is flight), no tension either."""
     s = summarize(_vib(np.ones(3005)), smoothing=0.0)
-    assert s["flight_fraction"] == 0.0 and math.isnan(s["takeoff_phase"])
+    assert math.isnan(s["flight_fraction"]) and math.isnan(s["takeoff_phase"])
+    assert s["tension_fraction"] == 0.0
     assert s["min_a_b"] == 1.0
 
 
@@ -53,12 +56,14 @@ def test_particle_field_flight_across_the_phase_wrap_and_its_thresholds():
     ds = xr.Dataset({"a_b": ("time", a[o])}, coords={"time": ph[o] / 10.0, "phase": ("time", ph[o])},
                     attrs={"scenario": "vibrated", "source": "particles", "frequency": 10.0})
     s = summarize(ds, smoothing=0.0)
+    # the phase-binned curve alone (no per-cycle table) gives the pooled events only
+    assert math.isnan(s["takeoff_phase"]) and s["takeoff_phase_n"] == 0
     # a drops 1 -> 0 between bins 0.795 and 0.805: 0.05 g at 0.795 + 0.95 * 0.01
-    assert s["takeoff_phase"] == pytest.approx(0.8045, abs=1e-9)
-    assert s["landing_phase"] == pytest.approx(1.1975, abs=1e-9)  # 0.195 + 0.25 * 0.01, next cycle
+    assert s["takeoff_phase_pooled"] == pytest.approx(0.8045, abs=1e-9)
+    assert s["landing_phase_pooled"] == pytest.approx(1.1975, abs=1e-9)  # 0.195 + 0.25 * 0.01, next cycle
     s = summarize(ds, smoothing=0.0, takeoff=0.5, landing=0.9)
-    assert s["takeoff_phase"] == pytest.approx(0.800, abs=1e-9)
-    assert s["landing_phase"] == pytest.approx(1.204, abs=1e-9)
+    assert s["takeoff_phase_pooled"] == pytest.approx(0.800, abs=1e-9)
+    assert s["landing_phase_pooled"] == pytest.approx(1.204, abs=1e-9)
 
 
 def _ff(attrs):

@@ -20,10 +20,14 @@ def test_per_cycle_mean_sd_n_and_the_pooled_value_beside_it():
         flight_fraction=("cycle", [l - t for t, l in zip(tk, ld)]))
     s = particle_summary(pooled, [pooled], "vibrated", 85, 1.0)
     pc = s["per_cycle"]
-    assert pc["takeoff_phase"] == pytest.approx({"mean": 0.275, "sd": math.sqrt(0.0125 / 3), "n": 4})
+    sd = math.sqrt(0.0125 / 3)
+    assert pc["takeoff_phase"] == pytest.approx({"mean": 0.275, "sd": sd, "se": sd / 2, "n": 4})
     # landing: 0.60, 0.70, 0.65 -> mean 0.65, deviations -0.05, 0.05, 0 -> var 0.005 / 2
-    assert pc["landing_phase"] == pytest.approx({"mean": 0.65, "sd": 0.05, "n": 3})
+    assert pc["landing_phase"] == pytest.approx({"mean": 0.65, "sd": 0.05, "se": 0.05 / math.sqrt(3), "n": 3})
     assert pc["flight_fraction"]["n"] == 3
     assert pc["flight_fraction"]["mean"] == pytest.approx((0.4 + 0.4 + 0.3) / 3)
-    # the pooled value is the phase-binned a_b's, not the per-cycle mean
-    assert s["takeoff_phase"] == pytest.approx(0.24, abs=0.05) and s["takeoff_phase"] != pc["takeoff_phase"]["mean"]
+    # the central value is the per-cycle mean (SPEC §7: the deterministic continuum is
+    # compared with it); the pooled value, of the phase-binned a_b, stands beside it
+    assert s["takeoff_phase"] == pytest.approx(0.275)
+    assert s["takeoff_phase_pooled"] == pytest.approx(0.24, abs=0.05)
+    assert s["takeoff_phase_pooled"] != s["takeoff_phase"]

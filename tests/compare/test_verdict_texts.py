@@ -15,8 +15,8 @@ GOOD = {
         ("t90 lag: old 70.0 ms - particles 54.0 ms = 16.0 ms > 5.0 ms", True),
         ("tension: min a_b old -0.130 g < -0.05 g (particles 0.000 g)", True)],
     ("vibrated_new", "Vibrated: the new condition leaves the plate like the particles", "confirmed"): [
-        ("take-off phase: new 0.270 vs particles 0.250 (± 0.010 s.e.), |difference| 0.020 <= tolerance 0.050", True),
-        ("landing phase: new 0.620 vs particles 0.600 (± 0.010 s.e.), |difference| 0.020 <= tolerance 0.050", True),
+        ("take-off phase: new 0.270 vs particles' per-cycle mean 0.250 (± 0.010 s.e.; pooled n/a), |difference| 0.020 <= tolerance 0.050", True),
+        ("landing phase: new 0.620 vs particles' per-cycle mean 0.600 (± 0.010 s.e.; pooled n/a), |difference| 0.020 <= tolerance 0.050", True),
         ("the layer leaves the plate: min/max of nu within 1 D of the plate new 0.000 < 0.1 (particles 0.020)", True)],
     ("vibrated_old", "Vibrated: the old condition sticks to the plate (no release, tension)", "confirmed"): [
         ("never releases: min/max of nu within 1 D of the plate old 0.150 >= 0.1", True),
@@ -32,8 +32,8 @@ BAD = {
         ("t90 lag: old 56.0 ms - particles 54.0 ms = 2.0 ms <= 5.0 ms", False),
         ("tension: min a_b old 0.000 g >= -0.05 g (particles 0.000 g)", False)]),
     "vibrated_new": ("undetermined", [
-        ("take-off phase: new 0.400 vs particles 0.250 (± 0.010 s.e.), |difference| 0.150 > tolerance 0.050", False),
-        ("landing phase: new n/a vs particles 0.600 (± n/a s.e.), |difference| n/a > tolerance 0.050", None),
+        ("take-off phase: new 0.400 vs particles' per-cycle mean 0.250 (± 0.010 s.e.; pooled n/a), |difference| 0.150 > tolerance 0.050", False),
+        ("landing phase: new n/a vs particles' per-cycle mean 0.600 (± n/a s.e.; pooled n/a), |difference| n/a > tolerance 0.050", None),
         ("the layer leaves the plate: min/max of nu within 1 D of the plate new 0.500 >= 0.1 (particles 0.020)", False)]),
     "vibrated_old": ("not confirmed", [
         ("never releases: min/max of nu within 1 D of the plate old 0.010 < 0.1", False),
@@ -115,7 +115,10 @@ def test_agreement_by_hand():
     assert ag.keys() == exp.keys()
     for k in exp:
         for scen in exp[k]:
-            assert ag[k][scen] == pytest.approx(exp[k][scen], abs=1e-12), (k, scen)
+            assert {q: ag[k][scen][q] for q in exp[k][scen]} == pytest.approx(exp[k][scen], abs=1e-12), (k, scen)
+        # the pooled events are differenced beside the per-cycle ones (NaN: none in this summary)
+        assert all(math.isnan(ag[k]["vibrated"][q + "_pooled"])
+                   for q in ("takeoff_phase", "landing_phase", "flight_fraction"))
 
 
 def test_closer_by_hand():

@@ -38,7 +38,7 @@ def test_freefall_flags(tmp_path):
 
 
 def test_vibrated_flags(tmp_path):
-    tr, fr, meta, _ = vibrated_tracks(n=34, cycles=1)
+    tr, fr, meta, _ = vibrated_tracks(n=34, cycles=6)  # 4 transient cycles are dropped
     p = write_tracks(tmp_path / "vib.parquet", tr, meta, fr)
     base = _fields(tmp_path, "base", p)
     assert base.sizes["time"] == 40 and base.attrs["frequency"] == meta.frequency
