@@ -34,14 +34,8 @@ def test_known_failure_violent_random_state(bc):
 @settings(max_examples=6, deadline=None, derandomize=True, database=None)  # a fixed example set (see above)
 @given(seed=st.integers(0, 2**31 - 1), gz=st.floats(-3.0, 3.0), gx=st.floats(-0.5, 0.5))
 def test_mass_conserved_random_states(bc, seed, gz, gx):
-    rng = np.random.default_rng(seed)
     s = make_solver(nx=3, nz=41, bc=bc)
-    nx, nz = 3, 41
-    rho = rng.uniform(0.0, 1.0, (nx, nz)) * (rng.uniform(size=(nx, nz)) > 0.2)
-    st_ = State(rho, rng.normal(0, 0.5, (nx, nz)), rng.normal(0, 0.5, (nx, nz + 1)),
-                rng.uniform(0.05, 2.0, (nx, nz)))
-    if bc == "old":
-        st_.w[:, 0] = st_.w[:, -1] = 0.0
+    st_ = _random_state(seed, bc)
     m0 = s.mass(st_)
     try:
         s.advance(st_, 3.0, lambda t: (gx, gz))

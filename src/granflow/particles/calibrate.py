@@ -25,6 +25,7 @@ continuum's unit) in the results.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import time as _time
@@ -41,6 +42,21 @@ from .geometry import Cell
 
 
 MONITOR_SAMPLES = 5  # the homogeneity monitor averages this many samples
+
+
+@contextlib.contextmanager
+def _lammps(what: str):
+    """A fresh LAMMPS instance, closed at the end; an engine failure becomes a one-line
+    ``SolverError`` naming ``what`` (granflow's own errors pass through)."""
+    lmp = new_instance()
+    try:
+        yield lmp
+    except GranflowError:
+        raise
+    except Exception as exc:
+        raise SolverError(f"LAMMPS {what} failed: {str(exc).strip().splitlines()[0]}") from None
+    finally:
+        lmp.close()
 
 
 # --------------------------------------------------------------------------- the plan
@@ -269,11 +285,10 @@ def cooling_runs(cfg: RunConfig, nu: float, seed: int, plan: Plan) -> list[Cooli
              / (plan.steps_per_contact or cfg.dem.steps_per_contact))
 
     elastic = ContactModel(contact.youngs_modulus, contact.poisson, 1.0, 0.0, 1.0, 0.0)
-    lmp = new_instance()
     t_wall = 0.0
     steps = 0
     part = [slice(r * k, (r + 1) * k) for r in range(R)]
-    try:
+    with _lammps("cooling run") as lmp:
         lines = ["units si", "dimension 2", "atom_style sphere", "boundary p p p",
                  "comm_modify vel yes", "atom_modify sort 0 0.0",
                  f"region box block 0 {box:.17g} 0 {box:.17g} {-d:.17g} {d:.17g} units box",
@@ -334,12 +349,6 @@ def cooling_runs(cfg: RunConfig, nu: float, seed: int, plan: Plan) -> list[Cooli
             t_wall += _time.perf_counter() - t0
             steps += nk
             t += nk * dt
-    except Exception as exc:
-        if isinstance(exc, GranflowError):
-            raise
-        raise SolverError(f"LAMMPS cooling run failed: {str(exc).strip().splitlines()[0]}") from None
-    finally:
-        lmp.close()
     tt = np.array(times)
     return [CoolingRun(nu, seed * 1000 + r, k, box, box / lc, tt, np.array(q["T"]), np.array(q["Tr"]),
                        np.array(q["sv"]), np.array(q["sr"]), q["until"], steps, dt, t_wall / R)
@@ -392,8 +401,7 @@ def wall_impact(cfg: RunConfig, speed: float, steps_per_contact: float | None = 
     tc = contact_time(contact.e_star, cell.mass, r, speed)
     dt = tc / spc
     gap = 0.01 * d
-    lmp = new_instance()
-    try:
+    with _lammps("wall impact") as lmp:
         lmp.commands_string("\n".join([
             "units si", "dimension 2", "atom_style sphere", "boundary f f p",
             "comm_modify vel yes",
@@ -411,12 +419,6 @@ def wall_impact(cfg: RunConfig, speed: float, steps_per_contact: float | None = 
         lmp.command(f"run {n}")
         _, v, _ = _state(lmp, 1)
         y = float(lmp.numpy.extract_atom("x")[0, 1])
-    except Exception as exc:
-        if isinstance(exc, GranflowError):
-            raise
-        raise SolverError(f"LAMMPS wall impact failed: {str(exc).strip().splitlines()[0]}") from None
-    finally:
-        lmp.close()
     if y <= r:
         raise SolverError(f"wall impact at {speed} m/s: the ball is still in contact after 3 t_c")
     return float(v[0, 1]) / speed
