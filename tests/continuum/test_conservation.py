@@ -21,13 +21,24 @@ def _random_state(seed, bc):
 
 
 @pytest.mark.parametrize("bc", ["old", "new"])
-@pytest.mark.xfail(strict=True, raises=SolverError,
-                   reason="issue 11, open: about 0.3 % of these violent random states (seed 319 one "
-                          "of them) blow up in the stiff range 0.815 < nu < nu_max = 0.8195 that the "
-                          "unclamped dense limit now reaches; the solver stops with a SolverError")
-def test_known_failure_violent_random_state(bc):
+def test_violent_random_state_seed_319(bc):
+    """Formerly a strict xfail (issue 11): seed 319 blew up with "non-finite value". Cause: an
+    x-face empty on both sides (inertia floor 1e-10) took explicit x-advection weighted by its
+    neighbour rows' mass fluxes, u -> 4e4 in one step, and the shear heating of the adjacent
+    dense cell made T ~ 1e6 (the dense range 0.815 < nu < 0.8195 was reached only afterwards).
+    Empty x-faces are now at rest like empty z-faces. With no body force and inelastic
+    collisions the energy can only fall: T stays below its initial maximum (< 2 g sigma)
+    plus the kinetic energy per unit mass it may convert (|u|, |w| ~ 0.5: < 1), so T < 10 is a
+    generous bound that the old blow-up (T ~ 1e6 after one step) violates by far."""
     s = make_solver(nx=3, nz=41, bc=bc)
-    s.advance(_random_state(319, bc), 3.0, lambda t: (0.0, 0.0))
+    st_ = _random_state(319, bc)
+    m0 = s.mass(st_)
+    t_max = []
+    s.advance(st_, 3.0, lambda t: (0.0, 0.0), lambda st, dt, rep: t_max.append(float(st.T.max())))
+    assert st_.t == 3.0
+    assert abs(s.mass(st_) / m0 - 1.0) <= 1e-12
+    assert max(t_max) < 10.0
+    assert np.abs(st_.u).max() < 10.0 and np.abs(st_.w).max() < 10.0
 
 
 @pytest.mark.parametrize("bc", ["old", "new"])

@@ -156,7 +156,7 @@ INFO_CAP_PASSES = 14   # passes of the dense cap's fixed point (1: nothing to ca
 # counters of the remaining safety nets (activations in this step; see NETS)
 INFO_EMPTY = 15         # cells below rho_floor whose closures are zeroed (vacuum)
 INFO_INERTIA_FLOOR = 16  # faces whose inertia rho_face was raised to rho_floor
-INFO_REST = 17          # interior z-faces with no mass on either side set to rest
+INFO_REST = 17          # interior z-faces and x-faces with no mass on either side set to rest
 INFO_FRICTION_CAP = 18  # wall faces where Coulomb friction was capped (slip stopped)
 INFO_LIMITER_DENSE = 19  # positivity-limiter activations in cells with nu >= 0.01
 INFO_NEG_DENSITY = 20   # round-off negative densities (> -1e-12 rho) set to 0
@@ -339,6 +339,29 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
     else:
         for k in range(nz):
             u_n[0, k] = 0.0
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def rest_empty_x_faces(rho, u_n, par, info):
+    """x-faces with no mass on either side (rho_im + rho_i < 2 rho_floor) are set to rest,
+    as ``z_momentum`` does for z-faces (counted in INFO_REST, group "vacuum").
+
+    Without it such a face has the inertia floor rho_floor only, while its explicit
+    x-advection is weighted by the mass fluxes of the neighbouring *rows'* cells: one step
+    then gave u ~ 4e4 sqrt(g sigma) in vacuum and, through the shear heating of the
+    adjacent dense cells, T ~ 1e6 (the seed-319 blow-up, issue 11).
+    """
+    nx, nz = rho.shape
+    if nx == 1:
+        return
+    rfl = par[P_RHOFLOOR]
+    for i in range(nx):
+        im = (i - 1) % nx
+        for k in range(nz):
+            if rho[im, k] + rho[i, k] < 2.0 * rfl:
+                if u_n[i, k] != 0.0:
+                    info[INFO_REST] += 1.0
+                u_n[i, k] = 0.0
 
 
 # ------------------------------------------------------------------------- 3. w momentum
@@ -857,6 +880,7 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     # 3. u (wall friction only where in contact)
     x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                con_bot, con_top, u_n, a_, b_, c_, d_, x_, info)
+    rest_empty_x_faces(rho, u_n, par, info)  # vacuum x-faces at rest (as z_momentum's)
     # 4. mass
     Fz = np.zeros((nx, nf))
     Fx = np.zeros((nx, nz))
