@@ -107,6 +107,9 @@ class Solver(_Section):
     nu_max: float = q(0.8195, "1", "safety net behind the diverging p_jam: mass fluxes keep nu <= this (< nu_c)",
                       gt=0.1, lt=0.9)
     T_floor: float = q(1e-8, "g*D", "temperature floor (energy added is reported)", gt=0.0, le=1.0)
+    time_scheme: Literal["euler", "extrap2"] = Field(
+        "euler", description="time integration: IMEX Euler (order 1) or its Richardson "
+        "extrapolation (order 2, docs/continuum.md)", json_schema_extra={"unit": "choice"})
     net_budget_warn: float = q(1e-5, "1", "safety nets that move mass/energy/momentum: warn past this "
                                "fraction of cell-steps", ge=0.0, le=1.0)
     net_budget_fail: float = q(1e-3, "1", "... and stop with an error past this fraction", ge=0.0, le=1.0)

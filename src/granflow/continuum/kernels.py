@@ -164,7 +164,8 @@ INFO_T_RHS_CLIP = 21    # cells whose explicit T right-hand side was clipped to 
 INFO_MUSCL_DROP = 22    # cells whose deferred MUSCL correction of T was dropped
 INFO_LIMITER_NU = 23    # densest cell (nu [1]) the positivity limiter acted in (0: none)
 INFO_MUSCL_NU = 24      # densest cell (nu [1]) whose T MUSCL correction was dropped
-INFO_SIZE = 25
+INFO_ORDER_FALLBACK = 25  # extrap2 steps that kept the first-order (two half-step) result
+INFO_SIZE = 26
 
 # Every safety net of the step: (name, info slot, group). Groups (docs/continuum.md):
 # "vacuum": acts only where rho < rho_floor by construction (no mass to move);
@@ -173,7 +174,10 @@ INFO_SIZE = 25
 #   INFO_MUSCL_NU, and limiter activations at nu >= 0.01 are counted as limiter_dense);
 # "net": moves mass, energy or momentum where there is matter - zero in the default runs;
 # "model": friction_cap is the stick branch of Coulomb friction (the traction stops the
-#   slip, never reverses it), part of the wall model, counted but not budgeted.
+#   slip, never reverses it), part of the wall model, counted but not budgeted;
+#   order_fallback: steps of the second-order scheme (``extrap_step``) that kept the
+#   first-order result (contact switch, or an extrapolated value outside the model's
+#   states): it moves nothing, it lowers the local order; counted, not budgeted.
 NETS = (
     ("empty_cell", INFO_EMPTY, "vacuum"),
     ("inertia_floor", INFO_INERTIA_FLOOR, "vacuum"),
@@ -186,6 +190,7 @@ NETS = (
     ("T_rhs_clip", INFO_T_RHS_CLIP, "net"),
     ("T_floor", INFO_FLOOR_COUNT, "net"),
     ("friction_cap", INFO_FRICTION_CAP, "model"),
+    ("order_fallback", INFO_ORDER_FALLBACK, "model"),
 )
 
 
@@ -922,3 +927,111 @@ def stable_dt(rho, u, w, T, par):
     if status != OK:
         return -float(status)
     return step_limit(rho, u, w, cl[:, :, 2], cl[:, :, 3], cl[:, :, 4], cl[:, :, 5], par)
+
+
+# ------------------------------------------------------------------------- second order
+# counters summed over the sub-steps of ``extrap_step`` (the others: max or final)
+_SUM_SLOTS = (INFO_LIMITER, INFO_FLOOR_COUNT, INFO_FLOOR_ENERGY, INFO_CAP, INFO_EMPTY,
+              INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
+              INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP)
+_MAX_SLOTS = (INFO_AMAX, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_CAP_PASSES)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
+                rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info):
+    """Second-order step: Richardson extrapolation of the IMEX Euler step ``imex_step``
+    (the linearly implicit Euler extrapolation of Deuflhard's LIMEX, order 2 with one
+    level): y^{n+1} = 2 Phi_{dt/2}(Phi_{dt/2}(y^n)) - Phi_dt(y^n).
+
+    Each of the three Euler sub-steps runs every phase, the unilateral wall projection
+    included. Arguments as ``imex_step``; gx, gz is the body force at t + dt (coarse step,
+    second half step), gx_h, gz_h at t + dt/2 (first half step). The combination is exact
+    in mass (each sub-step conserves it). It is kept only where it is valid: the contact
+    state of every wall column is the same in all three sub-steps (no contact switch in
+    the step, so the error expansion in dt is smooth) and the combined state is one the
+    model has (rho >= 0, T >= T_floor, nu <= nu_max, and a cavitation wall's released
+    velocity still points out of the fluid). Otherwise the two half-step result is kept
+    (first order in that step), counted as INFO_ORDER_FALLBACK. The wall forces are
+    extrapolated the same way (mean of the half steps when falling back).
+    """
+    nx, nz = rho.shape
+    rho_c = np.empty_like(rho)
+    u_c = np.empty_like(u)
+    w_c = np.empty_like(w)
+    T_c = np.empty_like(T)
+    rho_h = np.empty_like(rho)
+    u_h = np.empty_like(u)
+    w_h = np.empty_like(w)
+    T_h = np.empty_like(T)
+    Sb_c = np.empty(nx)
+    St_c = np.empty(nx)
+    cb_c = np.empty(nx)
+    ct_c = np.empty(nx)
+    Sb_h = np.empty(nx)
+    St_h = np.empty(nx)
+    cb_h = np.empty(nx)
+    ct_h = np.empty(nx)
+    info_c = np.zeros(INFO_SIZE)
+    info_h = np.zeros(INFO_SIZE)
+    status = imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                       rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c)
+    if status != OK:
+        info[:] = info_c
+        return status
+    h = 0.5 * dt
+    status = imex_step(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
+                       rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h)
+    if status != OK:
+        info[:] = info_h
+        return status
+    status = imex_step(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
+                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info)
+    if status != OK:
+        return status
+    for q in _SUM_SLOTS:
+        info[q] += info_c[q] + info_h[q]
+    for q in _MAX_SLOTS:
+        info[q] = max(info[q], info_c[q], info_h[q])
+    info[INFO_DT_STABLE] = min(info[INFO_DT_STABLE], info_c[INFO_DT_STABLE])
+    # valid to extrapolate? no contact switch between the sub-steps
+    ok = True
+    for i in range(nx):
+        if cb_c[i] != cb_h[i] or cb_c[i] != con_bot[i] or ct_c[i] != ct_h[i] or ct_c[i] != con_top[i]:
+            ok = False
+    rho_max = par[P_NUMAX] * 4.0 / PI
+    Tfl = par[P_TFLOOR]
+    if ok:
+        for i in range(nx):
+            for k in range(nz):
+                r = 2.0 * rho_n[i, k] - rho_c[i, k]
+                t = 2.0 * T_n[i, k] - T_c[i, k]
+                if not (r >= 0.0 and r <= rho_max and t >= Tfl):
+                    ok = False
+            if con_bot[i] < 0.5 and 2.0 * w_n[i, 0] - w_c[i, 0] < 0.0:
+                ok = False
+            if con_top[i] < 0.5 and 2.0 * w_n[i, nz] - w_c[i, nz] > 0.0:
+                ok = False
+    if not ok:
+        info[INFO_ORDER_FALLBACK] = 1.0
+        for i in range(nx):
+            S_bot[i] = 0.5 * (S_bot[i] + Sb_h[i])
+            S_top[i] = 0.5 * (S_top[i] + St_h[i])
+    else:
+        info[INFO_ORDER_FALLBACK] = 0.0
+        rmax = 0.0
+        for i in range(nx):
+            for k in range(nz):
+                r = 2.0 * rho_n[i, k] - rho_c[i, k]
+                rho_n[i, k] = r
+                if r > rmax:
+                    rmax = r
+                T_n[i, k] = 2.0 * T_n[i, k] - T_c[i, k]
+                u_n[i, k] = 2.0 * u_n[i, k] - u_c[i, k]
+            for k in range(nz + 1):
+                w_n[i, k] = 2.0 * w_n[i, k] - w_c[i, k]
+            S_bot[i] = (S_bot[i] + Sb_h[i]) - Sb_c[i]
+            S_top[i] = (S_top[i] + St_h[i]) - St_c[i]
+        info[INFO_NU_MAX] = 0.25 * PI * rmax
+    wall_totals(S_bot, S_top, con_bot, con_top, par[P_DX], info)
+    return OK

@@ -20,7 +20,7 @@ from .kernels import (
     INFO_AMAX, INFO_CAP, INFO_CELL, INFO_COLUMN, INFO_DT_STABLE, INFO_FLOOR_COUNT,
     INFO_FLOOR_ENERGY, INFO_FORCE_BOT, INFO_FORCE_TOP, INFO_FRAC_BOT, INFO_FRAC_TOP,
     INFO_CAP_PASSES, INFO_LIMITER, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_NU_MAX, INFO_SIZE, NETS, OK, DENSE, CAP_NOT_CONVERGED,
-    imex_step, stable_dt,
+    extrap_step, imex_step, stable_dt,
 )
 from .walls import JenkinsWall, NormalCondition
 
@@ -53,6 +53,10 @@ class Numerics:
     rho_floor: float = 1e-10
     T_floor: float = 1e-8
     nu_max: float = 0.8195
+    time_scheme: str = "euler"  # "euler" (IMEX Euler, order 1) | "extrap2" (order 2)
+
+
+TIME_SCHEMES = ("euler", "extrap2")
 
 
 @dataclass
@@ -134,6 +138,9 @@ class ContinuumSolver:
 
     def __init__(self, grid: StaggeredGrid, model: Model, numerics: Numerics,
                  bottom: NormalCondition, top: NormalCondition):
+        if numerics.time_scheme not in TIME_SCHEMES:
+            raise SolverError(f"solver.time_scheme = {numerics.time_scheme!r} must be one of "
+                              f"{', '.join(TIME_SCHEMES)}")
         if not numerics.nu_max < model.nu_c:
             raise SolverError(f"solver.nu_max = {numerics.nu_max} must be below nu_c = {model.nu_c}")
         self.grid, self.model, self.num = grid, model, numerics
@@ -165,9 +172,18 @@ class ContinuumSolver:
         dt = min(dt, num.dt_max, self.dt_last * num.growth)
         return max(dt, num.dt_min)
 
-    def try_step(self, state: State, dt: float, gx: float, gz: float) -> int:
-        """One step into the internal buffer; returns the kernel's status code."""
+    def try_step(self, state: State, dt: float, gx: float, gz: float,
+                 g_half: tuple[float, float] | None = None) -> int:
+        """One step into the internal buffer; returns the kernel's status code.
+
+        (gx, gz): body force at the end of the step; g_half: at its middle (the second-order
+        scheme's first half step; default: the same as at the end)."""
         b, r = self._buf, self.report
+        if self.num.time_scheme == "extrap2":
+            gxh, gzh = (gx, gz) if g_half is None else g_half
+            return extrap_step(state.rho, state.u, state.w, state.T, dt, gx, gz, gxh, gzh,
+                               self.par, self.bottom.mode, self.top.mode, b.rho, b.u, b.w, b.T,
+                               r.S_bot, r.S_top, r.contact_bot, r.contact_top, self._info)
         return imex_step(state.rho, state.u, state.w, state.T, dt, gx, gz, self.par,
                          self.bottom.mode, self.top.mode, b.rho, b.u, b.w, b.T,
                          r.S_bot, r.S_top, r.contact_bot, r.contact_top, self._info)
@@ -177,7 +193,8 @@ class ContinuumSolver:
         dt = min(self.next_dt(state), dt_cap)
         while True:
             gx, gz = body_force(state.t + dt)
-            status = self.try_step(state, dt, gx, gz)
+            g_half = body_force(state.t + 0.5 * dt) if self.num.time_scheme == "extrap2" else None
+            status = self.try_step(state, dt, gx, gz, g_half)
             if status == OK:
                 break
             if status == DENSE:  # the input state itself: a smaller step cannot help

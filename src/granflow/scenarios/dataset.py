@@ -43,7 +43,8 @@ def centre_intervals(x: np.ndarray) -> np.ndarray:
 _NET_LONG = {
     "empty_cell": "cells below rho_floor with zeroed closures (vacuum)",
     "inertia_floor": "faces whose inertia was raised to rho_floor (vacuum)",
-    "rest_face": "interior z-faces with no mass on either side set to rest (vacuum)",
+    "rest_face": "interior z- and x-faces with no mass on either side set to rest (vacuum)",
+    "order_fallback": "second-order steps that kept the first-order result (contact switch or invalid extrapolation)",
     "limiter": "positivity-limiter activations (cells)",
     "muscl_drop": "cells whose T MUSCL correction was dropped",
     "limiter_dense": "positivity-limiter activations in cells with nu >= 0.01",
