@@ -1,13 +1,14 @@
 """Verification table of the vibrated continuum: take-off and landing phase against grid and
 time step, with a Richardson estimate of the numerical error at the defaults.
 
-For each case (wall, N, Gamma) it runs the default grid nz = 161 and dt_max = 2e-4 s, the
-grids nz = 81, 321 (dt_max fixed) and the steps dt_max = 4e-4, 1e-4 s (nz fixed). Every run
+For each case (wall, N, Gamma) it runs the default grid nz = 161 and the default dt_max d of
+the chosen time scheme (--scheme, default: the config's solver.time_scheme), the grids
+nz = 81, 321 (dt_max fixed) and the steps dt_max = 2d, d/2 (nz fixed). Every run
 goes on until periodic (vibration.periodic_tolerance); the phase reported is the last cycle's,
 or the mean of the last two for a period-2 state.
 
-Richardson estimate: with the finest value f1 (nz = 321 or dt = 1e-4 s), the next f2 and the
-formal order p (2 in space, 1 in time), f_inf = f1 + (f1 - f2)/(2^p - 1); the error of the
+Richardson estimate: with the finest value f1 (nz = 321 or dt = d/2), the next f2 and the
+formal order p (2 in space; in time 1 for euler, 2 for extrap2), f_inf = f1 + (f1 - f2)/(2^p - 1); the error of the
 default is |f_default - f_inf|, given per direction and as their sum.
 
     .venv/bin/python benchmarks/verification.py                        # the whole table (long)
@@ -29,14 +30,18 @@ from granflow.errors import GranflowError
 from granflow.scenarios.runner import run
 
 GRIDS = (81, 161, 321)
-DTS = (4e-4, 2e-4, 1e-4)
-DEFAULT_NZ, DEFAULT_DT = 161, 2e-4
+DEFAULT_NZ = 161
+SCHEME = load_config("vibrated").solver.time_scheme
+DEFAULT_DT = load_config("vibrated").solver.dt_max
+DTS = (2 * DEFAULT_DT, DEFAULT_DT, DEFAULT_DT / 2)
+TIME_ORDER = {"euler": 1, "extrap2": 2}
 
 
 def phases(bc: str, n: int, gamma: float, nz: int, dt: float) -> tuple[float, float, int, int, float]:
     """(take-off, landing, cycles used, period, solver seconds) of one run."""
     cfg = load_config("vibrated", [f"bc={bc}", f"cell.n_balls={n}", f"vibration.gamma={gamma}",
-                                   f"grid.nz={nz}", f"solver.dt_max={dt}"])
+                                   f"grid.nz={nz}", f"solver.dt_max={dt}",
+                                   f"solver.time_scheme={SCHEME}"])
     ds, cost = run(cfg)
     per = max(int(ds.attrs.get("period_cycles", 1)), 1)
     to = float(np.nanmean(ds.takeoff_phase.values[-per:]))
@@ -66,8 +71,8 @@ def case(bc: str, n: int, gamma: float) -> dict:
     out = {"bc": bc, "N": n, "gamma": gamma, "runs": res}
     for j, name in ((0, "takeoff"), (1, "landing")):
         d = res[DEFAULT_NZ, DEFAULT_DT][j]
-        ez = richardson(d, res[161, DEFAULT_DT][j], res[321, DEFAULT_DT][j], 2)
-        et = richardson(d, res[DEFAULT_NZ, 2e-4][j], res[DEFAULT_NZ, 1e-4][j], 1)
+        ez = richardson(d, res[GRIDS[1], DEFAULT_DT][j], res[GRIDS[2], DEFAULT_DT][j], 2)
+        et = richardson(d, res[DEFAULT_NZ, DTS[1]][j], res[DEFAULT_NZ, DTS[2]][j], TIME_ORDER[SCHEME])
         out[name] = (d, ez, et, ez + et)
     return out
 
@@ -78,7 +83,17 @@ def main() -> None:
     ap.add_argument("--n", nargs="+", type=int, default=[51, 85, 117])
     ap.add_argument("--gamma", nargs="+", type=float, default=[2.0, 3.0, 4.0])
     ap.add_argument("--markdown", action="store_true")
+    ap.add_argument("--scheme", choices=sorted(TIME_ORDER), default=None,
+                    help="time scheme (default: the config's solver.time_scheme)")
+    ap.add_argument("--dt", type=float, default=None, help="default dt_max d [s] of the study")
     args = ap.parse_args()
+    global SCHEME, DEFAULT_DT, DTS
+    if args.scheme:
+        SCHEME = args.scheme
+    if args.dt:
+        DEFAULT_DT = args.dt
+        DTS = (2 * DEFAULT_DT, DEFAULT_DT, DEFAULT_DT / 2)
+    print(f"time scheme {SCHEME}, default nz = {DEFAULT_NZ}, dt_max = {DEFAULT_DT:g} s")
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
     rows = []
     t0 = time.perf_counter()
@@ -98,7 +113,7 @@ def main() -> None:
                   f"  (observed order grid {pz:.2f}, time {pt:.2f})")
     print(f"total {time.perf_counter() - t0:.0f} s")
     if args.markdown:
-        print("\n| wall | N | Γ | take-off (nz 81/161/321; Δt 4/2/1e-4 s) | landing (same) "
+        print(f"\n| wall | N | Γ | take-off (nz 81/161/321; Δt {'/'.join(f'{d:g}' for d in DTS)} s) | landing (same) "
               "| error take-off | error landing |")
         print("|---|---|---|---|---|---|---|")
         for r in rows:
