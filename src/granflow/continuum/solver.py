@@ -157,6 +157,12 @@ class ContinuumSolver:
         self.steps = 0
         self.retries = 0
 
+    @property
+    def substeps_per_step(self) -> int:
+        """Euler sub-steps (``imex_step`` calls) per accepted step: 1 (euler), 3 (extrap2).
+        The safety-net counters of a step are summed over its sub-steps."""
+        return 3 if self.num.time_scheme == "extrap2" else 1
+
     # ------------------------------------------------------------------ stepping
     def next_dt(self, state: State) -> float:
         """The step the stability limits allow now (before clipping to an output time)."""
