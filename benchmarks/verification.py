@@ -1,8 +1,9 @@
 """Verification table of the vibrated continuum: take-off and landing phase against grid and
 time step, with a Richardson estimate of the numerical error at the defaults.
 
-For each case (wall, N, Gamma) it runs the default grid nz = 161 and the default dt_max d of
-the chosen time scheme (--scheme, default: the config's solver.time_scheme), the grids
+For each case (wall, N, Gamma) it runs the default grid nz = 161 and dt_max d (--dt, default:
+the config's solver.dt_max) with the time scheme --scheme (default: the config's
+solver.time_scheme), the grids
 nz = 81, 321 (dt_max fixed) and the steps dt_max = 2d, d/2 (nz fixed). Every run
 goes on until periodic (vibration.periodic_tolerance); the phase reported is the last cycle's,
 or the mean of the last two for a period-2 state.
@@ -14,6 +15,7 @@ default is |f_default - f_inf|, given per direction and as their sum.
     .venv/bin/python benchmarks/verification.py                        # the whole table (long)
     .venv/bin/python benchmarks/verification.py --n 85 --gamma 3 --bc new old   # a subset
     .venv/bin/python benchmarks/verification.py --markdown             # rows for docs/continuum.md
+    .venv/bin/python benchmarks/verification.py --scheme extrap2 --dt 4e-4 --markdown  # the table there
 """
 
 from __future__ import annotations
