@@ -46,6 +46,9 @@ def test_layers_contract_holds(lint_available):
      "granflow.observables -> granflow.compare.reproduce"),
     ("continuum/closures.py", "import granflow.scenarios.runner\n", "downward",
      "granflow.continuum.closures -> granflow.scenarios.runner"),
+    # compare (and sweep) below validate, which uses both
+    ("compare/verdict.py", "from granflow.validate import matrix\n", "downward",
+     "granflow.compare.verdict -> granflow.validate.matrix"),
     # the continuum reading the config
     ("continuum/kernels.py", "from granflow.config import RunConfig\n", "continuum",
      "granflow.continuum.kernels -> granflow.config"),

@@ -355,6 +355,8 @@ def reproduce_command(
     quick: bool = typer.Option(False, "--quick", help="smoke run in under a minute (docs/reproduce.md)"),
     workers: Optional[int] = typer.Option(None, "--workers", help=WORKERS_HELP),
     set_: Optional[List[str]] = typer.Option(None, "--set", help="override for DEM and continuum, e.g. dem.restitution=0.7"),
+    calibration: Optional[Path] = typer.Option(None, "--calibration", help="calibration overlay for the "
+                                               "calibrated rows (default: the checked-in steel overlay)"),
 ) -> None:
     """The paper's comparison end to end: DEM vs new vs old -> figures, summary.json, report.html.
 
@@ -365,9 +367,14 @@ def reproduce_command(
 
     _workers(workers)
     with locked(out):
-        s = reproduce(out, repeats, quick, workers, extra=set_)
+        s = reproduce(out, repeats, quick, workers, extra=set_, overlay=calibration)
+    cal = s.get("calibrated", {})
+    cal_status = {v["claim"]: v["status"] for v in cal.get("verdicts", [])}
     for v in s["verdicts"]:
-        typer.echo(f"{v['status']:>13}: {v['title']}")
+        c = cal_status.get(v["claim"], "unavailable")
+        typer.echo(f"{v['status']:>13} (calibrated: {c}): {v['title']}")
+    if not cal.get("available"):
+        typer.echo(f"calibrated rows unavailable: {cal.get('message')}")
     # reproduce itself says "wrote 'OUT/summary.json' and 'OUT/report.html'" once
 
 
@@ -385,6 +392,33 @@ def calibrate_command(
 
     for line in cli_calibrate(dem_config, set_, out, quick, workers):
         typer.echo(line)
+
+
+@app.command("validate")
+@user_errors
+def validate_command(
+    out: Path = typer.Option(Path("validate"), "--out", help="output folder, finished points are reused"),
+    quick: bool = typer.Option(False, "--quick", help="2 x 2 matrix, 2 repeats, short runs (CI smoke run)"),
+    repeats: Optional[int] = typer.Option(None, "--repeats", min=1, help="DEM repeats per point (default 8)"),
+    workers: Optional[int] = typer.Option(None, "--workers", help="dask worker processes (default: all cores)"),
+    calibration: Optional[Path] = typer.Option(None, "--calibration", help="calibration overlay (default: the "
+                                               "checked-in steel overlay; must match the DEM config)"),
+) -> None:
+    """Both wall conditions, calibrated, against the particles over Gamma x N -> validate.nc, report.html.
+
+    \b
+    Example: granflow validate --quick --out validate-quick
+    """
+    from .validate import validate
+
+    _workers(workers)
+    with locked(out):
+        s = validate(out, quick, repeats, workers, calibration)
+    n = len(s["points"])
+    for bc, what in (("new", "new condition leaves the plate like the particles"), ("old", "old condition sticks")):
+        c = s["counts"][bc]
+        typer.echo(f"{what}: confirmed at {c['confirmed']} of {n} points "
+                   f"({c['not confirmed']} not confirmed, {c['undetermined']} undetermined)")
 
 
 def main() -> None:  # pragma: no cover - entry point helper

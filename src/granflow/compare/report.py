@@ -62,11 +62,23 @@ def _fmt(v, fmt: str, scale: float) -> str:
         return html.escape(str(v))
 
 
+CAL_LABEL = {"new": "continuum, new BC, calibrated", "old": "continuum, old BC, calibrated"}
+
+
+def _rows(summary: dict):
+    """(label source key, scenario, row dict): the paper's-e0 rows, then the calibrated ones."""
+    cal = summary.get("calibrated") or {}
+    for src, scen in ROWS:
+        yield src, SOURCE_LABEL.get(src, src), scen, summary.get(src, {}).get(scen)
+        if src == "old" and cal.get("available"):
+            for bc in ("new", "old"):
+                yield bc, CAL_LABEL[bc], scen, cal.get(bc, {}).get(scen)
+
+
 def _table(summary: dict) -> str:
     head = "".join(f"<th>{html.escape(c[1])}</th>" for c in COLS)
     rows = [f"<tr><th class='l'>source</th><th class='l'>scenario</th>{head}</tr>"]
-    for src, scen in ROWS:
-        s = summary.get(src, {}).get(scen)
+    for src, label, scen, s in _rows(summary):
         if s is None:
             continue
         se = s.get("stderr", {})
@@ -76,7 +88,6 @@ def _table(summary: dict) -> str:
             if se.get(k) is not None and s.get(k) is not None:
                 txt += f" ± {_fmt(se[k], fmt, scale)}"
             cells.append(f"<td>{txt}</td>")
-        label = SOURCE_LABEL.get(src, src)
         if src == "experiment":
             label += f" ({s.get('n_repeats', '?')} repeats)"
         rows.append(f"<tr><td class='l'>{html.escape(label)}</td><td class='l'>{scen}</td>{''.join(cells)}</tr>")
@@ -116,7 +127,40 @@ def _verdicts(summary: dict) -> str:
                    f"{html.escape(v['title'])}<ul>{items}</ul></li>")
     th = summary.get("thresholds", {})
     thr = ", ".join(f"{html.escape(k)} = {v}" for k, v in th.items())
-    return f"<ul>{''.join(out)}</ul><p><small>Thresholds: {thr} (docs/reproduce.md).</small></p>"
+    return (f"{_side_by_side(summary)}<h3>Checks with the paper's e₀</h3><ul>{''.join(out)}</ul>"
+            f"{_calibrated_checks(summary)}<p><small>Thresholds: {thr} (docs/reproduce.md).</small></p>")
+
+
+def _status_span(status: str, upper: bool = True) -> str:
+    return f"<span class='{status.replace(' ', '')}'>{html.escape(status.upper() if upper else status)}</span>"
+
+
+def _side_by_side(summary: dict) -> str:
+    """One row per claim: the verdict with the paper's e0 and with the calibrated overlay."""
+    cal = summary.get("calibrated") or {}
+    cal_v = {v["claim"]: v["status"] for v in cal.get("verdicts", [])}
+    over = ", ".join(f"{k} = {v}" for k, v in (cal.get("overrides") or {}).items())
+    rows = ["<tr><th class='l'>claim</th><th class='l'>paper's e₀ (continuum defaults)</th>"
+            f"<th class='l'>calibrated ({html.escape(over or 'unavailable')})</th></tr>"]
+    for v in summary.get("verdicts", []):
+        rows.append(f"<tr><td class='l'>{html.escape(v['title'])}</td><td class='l'>{_status_span(v['status'], False)}"
+                    f"</td><td class='l'>{_status_span(cal_v.get(v['claim'], 'unavailable'), False)}</td></tr>")
+    note = ("" if cal.get("available") else
+            f"<p><b>Calibrated rows unavailable:</b> {html.escape(str(cal.get('message', 'no overlay')))}</p>")
+    return "<table>" + "".join(rows) + "</table>" + note
+
+
+def _calibrated_checks(summary: dict) -> str:
+    cal = summary.get("calibrated") or {}
+    if not cal.get("available"):
+        return ""
+    out = []
+    for v in cal.get("verdicts", []):
+        items = "".join(f"<li>{'✔' if c['passed'] else ('✘' if c['passed'] is False else '?')} "
+                        f"{html.escape(c['text'])}</li>" for c in v["checks"])
+        out.append(f"<li>{_status_span(v['status'], False)} — {html.escape(v['title'])}<ul>{items}</ul></li>")
+    return (f"<h3>Checks with the calibrated dissipation ({html.escape(str(cal.get('overlay')))})</h3>"
+            f"<ul>{''.join(out)}</ul>")
 
 
 def _img(path: Path) -> str:
@@ -127,16 +171,22 @@ def _img(path: Path) -> str:
 def _agreement(summary: dict) -> str:
     ag = summary.get("agreement", {})
     cl = summary.get("closer_to_particles", {})
+    cal = summary.get("calibrated") or {}
+    cag = cal.get("agreement", {}) if cal.get("available") else {}
     rows = ["<tr><th class='l'>scenario</th><th class='l'>quantity</th><th>new − particles</th>"
-            "<th>old − particles</th><th class='l'>closer</th></tr>"]
+            "<th>old − particles</th><th class='l'>closer</th><th>new calibrated − particles</th>"
+            "<th>old calibrated − particles</th></tr>"]
     for scen, ks in (("freefall", ("t50", "t90", "min_a_b")),
                      ("vibrated", ("takeoff_phase", "landing_phase", "flight_fraction", "min_a_b"))):
         for k in ks:
             scale, fmt = (1e3, "{:+.1f} ms") if k in ("t50", "t90") else (1.0, "{:+.3f}")
             n = ag.get("new_minus_experiment", {}).get(scen, {}).get(k)
             o = ag.get("old_minus_experiment", {}).get(scen, {}).get(k)
+            cn = cag.get("new_minus_experiment", {}).get(scen, {}).get(k)
+            co = cag.get("old_minus_experiment", {}).get(scen, {}).get(k)
             rows.append(f"<tr><td class='l'>{scen}</td><td class='l'>{k}</td><td>{_fmt(n, fmt, scale)}</td>"
-                        f"<td>{_fmt(o, fmt, scale)}</td><td class='l'>{cl.get(scen, {}).get(k, '')}</td></tr>")
+                        f"<td>{_fmt(o, fmt, scale)}</td><td class='l'>{cl.get(scen, {}).get(k, '')}</td>"
+                        f"<td>{_fmt(cn, fmt, scale)}</td><td>{_fmt(co, fmt, scale)}</td></tr>")
     return "<table>" + "".join(rows) + "</table>"
 
 
@@ -145,11 +195,16 @@ def _field_l1(summary: dict) -> str:
     if not fl:
         return ""
     rows = ["<tr><th class='l'>scenario</th><th class='l'>model</th><th>ν</th><th>w</th><th>T</th></tr>"]
+    cal = summary.get("calibrated") or {}
+    cfl = cal.get("field_l1", {}) if cal.get("available") else {}
     for scen, d in fl.items():
-        for bc in ("new", "old"):
-            v = d.get(f"{bc}_vs_experiment", {})
-            rows.append(f"<tr><td class='l'>{scen}</td><td class='l'>{bc}</td>" +
-                        "".join(f"<td>{_fmt(v.get(k), '{:.3f}', 1)}</td>" for k in ("nu", "w", "T")) + "</tr>")
+        for label, dd in (("", d), (" calibrated", cfl.get(scen))):
+            if not dd:
+                continue
+            for bc in ("new", "old"):
+                v = dd.get(f"{bc}_vs_experiment", {})
+                rows.append(f"<tr><td class='l'>{scen}</td><td class='l'>{bc}{label}</td>" +
+                            "".join(f"<td>{_fmt(v.get(k), '{:.3f}', 1)}</td>" for k in ("nu", "w", "T")) + "</tr>")
     return ("<p>Field distances: L1 of model − particles over the particles' (phase or time, z) grid, divided "
             "by the particles' L1 (w and T where the particles' ν ≥ 0.05).</p><table>" + "".join(rows) + "</table>")
 

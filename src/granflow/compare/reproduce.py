@@ -76,8 +76,10 @@ class Plan:
     def dem_config(self, scenario: str) -> RunConfig:
         return load_config(scenario, self.dem_overrides)
 
-    def continuum_config(self, scenario: str, bc: str) -> RunConfig:
-        return load_config(scenario, self.continuum_overrides[scenario], bc=bc)
+    def continuum_config(self, scenario: str, bc: str, calibrated: dict | None = None) -> RunConfig:
+        """The continuum config; ``calibrated``: the overlay's dotted keys, applied last."""
+        extra = [f"{k}={v}" for k, v in (calibrated or {}).items()]
+        return load_config(scenario, self.continuum_overrides[scenario] + extra, bc=bc)
 
 
 def config_hash(*parts) -> str:
@@ -122,24 +124,28 @@ class Stages:
 # --------------------------------------------------------------------------- stages
 
 
-def run_continuum(plan: Plan, scenario: str, bc: str, stages: Stages):
+def run_continuum(plan: Plan, scenario: str, bc: str, stages: Stages, calibrated: dict | None = None):
+    """One continuum run (reused if its file matches); ``calibrated``: the overlay's keys
+    (file ``{scenario}-{bc}-calibrated.nc``)."""
     from ..scenarios.runner import prepare, run
 
-    cfg = plan.continuum_config(scenario, bc)
+    cfg = plan.continuum_config(scenario, bc, calibrated)
     want = _cfg_hash(cfg)
-    path = plan.out / "continuum" / f"{scenario}-{bc}.nc"
+    tag = "-calibrated" if calibrated else ""
+    name = f"continuum {scenario} {bc}{' calibrated' if calibrated else ''}"
+    path = plan.out / "continuum" / f"{scenario}-{bc}{tag}.nc"
     t = time.perf_counter()
     ds = _open_matching(path, want)
     if ds is not None:
-        stages.add(f"continuum {scenario} {bc}", time.perf_counter() - t, "reused", str(path))
+        stages.add(name, time.perf_counter() - t, "reused", str(path))
         return ds, cfg
     prepared = prepare(cfg)
-    with progress_bar(f"continuum {scenario} bc={bc}", unit="s simulated", enabled=plan.progress) as bar:
+    with progress_bar(f"{name}", unit="s simulated", enabled=plan.progress) as bar:
         ds, _ = run(cfg, progress=bar, prepared=prepared)
     ds.attrs["reproduce_config_hash"] = want
     ds.attrs["config_json"] = cfg.model_dump_json()
     write_netcdf(ds, path)
-    stages.add(f"continuum {scenario} {bc}", time.perf_counter() - t, "ran",
+    stages.add(name, time.perf_counter() - t, "ran",
                f"{ds.attrs['steps']} steps, {ds.attrs['solver_wall_seconds']:.2f} s solver")
     return ds, cfg
 
@@ -300,10 +306,38 @@ def _lammps_engine(paths: list[Path]) -> str | None:
 # --------------------------------------------------------------------------- driver
 
 
+def calibrated_section(summary: dict, runs: dict, cal_summ: dict, overlay, thresholds: Thresholds) -> dict:
+    """``summary["calibrated"]``: the continuum with the calibrated overlay against the same
+    particles: rows (``new``, ``old``), ``field_l1``, ``agreement``, ``closer_to_particles``
+    and ``verdicts`` computed exactly as the paper's-e0 ones. Unavailable overlay (``overlay.available``
+    False): no rows, every verdict ``unavailable`` with the reason."""
+    out = {"available": bool(overlay.available), "message": overlay.message, "overlay": overlay.path,
+           "dem_key": overlay.key, "recorded_key": overlay.recorded_key, "overrides": overlay.overrides}
+    if not overlay.available:
+        out["verdicts"] = [{"claim": v["claim"], "title": v["title"], "status": "unavailable",
+                            "checks": [{"text": overlay.message, "passed": None}]} for v in summary["verdicts"]]
+        return out
+    pseudo = {"experiment": summary["experiment"], "new": cal_summ["new"], "old": cal_summ["old"]}
+    out["new"], out["old"] = cal_summ["new"], cal_summ["old"]
+    out["field_l1"] = {scen: field_comparison({"experiment": runs[scen]["experiment"],
+                                                "new": runs[scen]["new calibrated"],
+                                                "old": runs[scen]["old calibrated"]}, scen) for scen in SCENARIOS}
+    out["agreement"] = agreement(pseudo)
+    out["closer_to_particles"] = closer(pseudo)
+    out["verdicts"] = verdicts(pseudo, thresholds)
+    return out
+
+
 def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int | None = None,
               progress: bool = True, extra: list[str] | None = None,
-              thresholds: Thresholds = Thresholds()) -> dict:
-    """Run everything; returns the summary dict (also written to OUT/summary.json)."""
+              thresholds: Thresholds = Thresholds(), overlay=None) -> dict:
+    """Run everything; returns the summary dict (also written to OUT/summary.json).
+
+    ``overlay``: the calibration overlay for the calibrated rows (default: the checked-in steel
+    one, ``particles.calibrate.DEFAULT_OVERLAY``); one whose record does not match the DEM config
+    in use leaves the calibrated rows unavailable (docs/reproduce.md)."""
+    from ..particles.calibrate import DEFAULT_OVERLAY, check_overlay
+
     plan = Plan.make(out, repeats, quick, workers, progress, extra)
     try:
         plan.out.mkdir(parents=True, exist_ok=True)
@@ -317,6 +351,13 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
         plan.dem_config(scen)
         for bc in ("new", "old"):
             plan.continuum_config(scen, bc)
+    cal = check_overlay(overlay if overlay is not None else DEFAULT_OVERLAY, plan.dem_config("vibrated"))
+    if not cal.available:
+        _say(f"calibrated rows unavailable: {cal.message}", progress)
+    else:
+        for scen in SCENARIOS:
+            for bc in ("new", "old"):
+                plan.continuum_config(scen, bc, cal.overrides)
 
     runs: dict = {s: {} for s in SCENARIOS}
     cfgs: dict = {}
@@ -324,6 +365,12 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
         for bc in ("new", "old"):
             _say(f"continuum {scen} bc={bc}", progress)
             runs[scen][bc], cfgs[f"continuum {scen} {bc}"] = run_continuum(plan, scen, bc, stages)
+    if cal.available:
+        for scen in SCENARIOS:
+            for bc in ("new", "old"):
+                _say(f"continuum {scen} bc={bc} calibrated", progress)
+                runs[scen][f"{bc} calibrated"], cfgs[f"continuum {scen} {bc} calibrated"] = run_continuum(
+                    plan, scen, bc, stages, cal.overrides)
     dem_paths: dict = {}
     for scen in SCENARIOS:
         cfgs[f"dem {scen}"], dem_paths[scen] = run_dem(plan, scen, stages)
@@ -349,6 +396,14 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
     summary["agreement"] = agreement(summary)
     summary["closer_to_particles"] = closer(summary)
     summary["verdicts"] = verdicts(summary, thresholds)
+    cal_summ: dict = {"new": {}, "old": {}}
+    if cal.available:
+        for scen in SCENARIOS:
+            for bc in ("new", "old"):
+                ccfg = cfgs[f"continuum {scen} {bc} calibrated"]
+                cal_summ[bc][scen] = source_summary(runs[scen][f"{bc} calibrated"], scen, ccfg.cell.n_balls,
+                                                    thresholds.plate_layer, event_settings(ccfg.analysis))
+    summary["calibrated"] = calibrated_section(summary, runs, cal_summ, cal, thresholds)
     summary["thresholds"] = thresholds.as_dict()
     stages.add("summary", time.perf_counter() - t, "ran")
 

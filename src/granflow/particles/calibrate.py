@@ -30,6 +30,7 @@ import math
 import os
 import time as _time
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -40,6 +41,9 @@ from .contact import ContactModel, contact_time
 from .engine import new_instance
 from .geometry import Cell
 
+
+#: the checked-in overlay of the default (steel) DEM and its record (steel.json): docs/calibrate.md
+DEFAULT_OVERLAY = Path(__file__).resolve().parents[1] / "presets" / "calibrated" / "steel.toml"
 
 MONITOR_SAMPLES = 5  # the homogeneity monitor averages this many samples
 
@@ -597,8 +601,9 @@ def write_overlay(cal: Calibration, path, base: str = "vibrated"):
     return write_text(path, overlay_text(cal, base))
 
 
-def write_record(cal: Calibration, path):
-    """Every window and run of ``cal`` as JSON (beside the overlay), atomically."""
+def write_record(cal: Calibration, path, dem_cfg: RunConfig | None = None):
+    """Every window and run of ``cal`` as JSON (beside the overlay), atomically; with ``dem_cfg``
+    also its :func:`calibration_key` (``dem_key``) and the values it hashes (``dem_key_fields``)."""
     import json
 
     from ..atomic import write_text
@@ -614,7 +619,85 @@ def write_record(cal: Calibration, path):
 
     data = {k: v for k, v in asdict(cal).items()}
     data["overrides"] = cal.overrides()
+    if dem_cfg is not None:
+        data["dem_key"] = calibration_key(dem_cfg)
+        data["dem_key_fields"] = calibration_fields(dem_cfg)
     return write_text(path, json.dumps(clean(data), indent=1))
+
+
+# --------------------------------------------------------------------------- which DEM it fits
+#: the DEM keys a calibration depends on: the contact physics, the time-step rule, the ball size,
+#: g and the continuum's g(nu) and T0 used by the fit. Not in it: the drive (Gamma), the number
+#: of balls, the run length, the seed, the analysis (docs/calibrate.md, "Which DEM an overlay fits").
+KEY_FIELDS = {"dem": ("youngs_modulus", "poisson", "density", "restitution", "friction", "wall_restitution",
+                      "wall_friction", "collision_law", "viscoelastic_speed", "glass_drag", "steps_per_contact"),
+              "cell": ("diameter_mm", "g"), "material": ("nu_f", "nu_c", "T0")}
+
+
+def calibration_fields(cfg: RunConfig) -> dict:
+    """The values of :data:`KEY_FIELDS` in ``cfg`` (dotted key -> value)."""
+    return {f"{sec}.{k}": getattr(getattr(cfg, sec), k) for sec, ks in KEY_FIELDS.items() for k in ks}
+
+
+def calibration_key(cfg: RunConfig) -> str:
+    """16-character hash of :func:`calibration_fields`: an overlay fits a DEM config with the same key."""
+    from ..hashing import config_hash
+
+    return config_hash(calibration_fields(cfg), length=16)
+
+
+@dataclass(frozen=True)
+class Overlay:
+    """A calibration overlay checked against the DEM config in use (``check_overlay``)."""
+
+    path: str
+    available: bool
+    overrides: dict  # dotted continuum keys (empty if not available)
+    message: str  # why it is not available, or what it is
+    key: str | None  # the DEM config's calibration key
+    recorded_key: str | None  # the key in the overlay's record
+
+
+def read_overlay(path) -> dict:
+    """The dotted continuum keys of an overlay TOML (``material.*``, ``wall.*``; ``base`` dropped)."""
+    import tomllib
+    from pathlib import Path
+
+    data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    out = {}
+    for sec in ("material", "wall"):
+        for k, v in (data.get(sec) or {}).items():
+            out[f"{sec}.{k}"] = v
+    return out
+
+
+def check_overlay(path, dem_cfg: RunConfig) -> Overlay:
+    """Whether the overlay at ``path`` (with its record ``path.with_suffix('.json')``) was measured
+    on a DEM config with the same :func:`calibration_key` as ``dem_cfg``. Never raises for a
+    missing, unreadable or foreign overlay: it comes back ``available=False`` with the reason."""
+    import json
+    from pathlib import Path
+
+    path = Path(path)
+    key = calibration_key(dem_cfg)
+    rec_path = path.with_suffix(".json")
+    try:
+        over = read_overlay(path)
+        rec = json.loads(rec_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        why = getattr(exc, "strerror", None) or str(exc).splitlines()[0]
+        return Overlay(str(path), False, {}, f"calibration overlay '{path}' (or its record) unreadable: {why}",
+                       key, None)
+    recorded = rec.get("dem_key")
+    if recorded != key:
+        theirs = rec.get("dem_key_fields") or {}
+        mine = calibration_fields(dem_cfg)
+        diff = [f"{k} = {mine[k]!r} (overlay: {theirs.get(k)!r})" for k in mine if theirs.get(k) != mine[k]]
+        return Overlay(str(path), False, {},
+                       f"calibration overlay '{path}' was measured on another DEM config (key {recorded}, this "
+                       f"one {key}: {'; '.join(diff) or 'no record of its DEM'}); run `granflow calibrate` "
+                       "on this DEM config and pass the overlay", key, recorded)
+    return Overlay(str(path), True, over, f"calibration overlay '{path}' (DEM key {key})", key, recorded)
 
 
 def cli_calibrate(dem_config: str, overrides: list[str] | None, out, quick: bool = False,
@@ -632,7 +715,7 @@ def cli_calibrate(dem_config: str, overrides: list[str] | None, out, quick: bool
     base = dem_config if dem_config in PRESETS else cfg.scenario
     cal = calibrate(cfg, Plan.quick() if quick else Plan(), workers, progress)
     write_overlay(cal, out, base)
-    write_record(cal, out.with_suffix(".json"))
+    write_record(cal, out.with_suffix(".json"), cfg)
     lines = [f"{'nu':>6} {'e_eff':>8} {'SE':>7} {'windows':>7}"]
     lines += [f"{nu:6.3g} {m:8.4f} {se:7.4f} {n:7d}" for nu, (m, se, n) in cal.per_fraction.items()]
     lines += [f"e0 = {cal.e0:.4f} +- {cal.e0_se:.4f} at T0 = {cal.T0:g} g D, "
