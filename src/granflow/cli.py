@@ -403,6 +403,9 @@ def validate_command(
     workers: Optional[int] = typer.Option(None, "--workers", help="dask worker processes (default: all cores)"),
     calibration: Optional[Path] = typer.Option(None, "--calibration", help="calibration overlay (default: the "
                                                "checked-in steel overlay; must match the DEM config)"),
+    gamma: Optional[List[float]] = typer.Option(None, "--gamma", help="Gamma values instead of 2, 2.5, 3, 4 "
+                                                "(repeatable: a sub-matrix)"),
+    n_balls: Optional[List[int]] = typer.Option(None, "--n-balls", help="N values instead of 51, 85, 117 (repeatable)"),
 ) -> None:
     """Both wall conditions, calibrated, against the particles over Gamma x N -> validate.nc, report.html.
 
@@ -413,7 +416,7 @@ def validate_command(
 
     _workers(workers)
     with locked(out):
-        s = validate(out, quick, repeats, workers, calibration)
+        s = validate(out, quick, repeats, workers, calibration, gammas=gamma, n_balls=n_balls)
     n = len(s["points"])
     for bc, what in (("new", "new condition leaves the plate like the particles"), ("old", "old condition sticks")):
         c = s["counts"][bc]

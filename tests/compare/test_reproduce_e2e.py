@@ -25,7 +25,7 @@ def test_outputs_are_strict_json_and_cf(quick_run, strict_json, cf_check):
     for p in jsons:
         strict_json(p)
     ncs = sorted((out / "continuum").glob("*.nc")) + sorted((out / "fields").glob("*.nc"))
-    assert len(ncs) == 6
+    assert len(ncs) == 10  # 4 continuum runs with the paper's e0, 4 calibrated, 2 particle fields
     for p in ncs:
         assert cf_check(p) == [], p
 
@@ -50,6 +50,16 @@ def test_quick_run_writes_everything_and_rerun_reuses(quick_run, run_reproduce):
     assert [v["status"] for v in again] == [v["status"] for v in s["verdicts"]]
     for v in s["verdicts"]:
         assert v["status"] in r.stdout
+    # the calibrated rows: the checked-in steel overlay fits the default DEM (--quick changes
+    # only run lengths, which are not in its key); the same claims, judged on the same particles
+    cal = s["calibrated"]
+    assert cal["available"] is True, cal["message"]
+    assert [v["claim"] for v in cal["verdicts"]] == [v["claim"] for v in s["verdicts"]]
+    again = verdicts({"experiment": s["experiment"], "new": cal["new"], "old": cal["old"]},
+                     Thresholds(**s["thresholds"]))
+    assert [v["status"] for v in again] == [v["status"] for v in cal["verdicts"]]
+    assert m["configs"]["continuum vibrated new calibrated"]["material"]["e0"] == cal["overrides"]["material.e0"]
+    assert m["configs"]["continuum vibrated new"]["material"]["e0"] == 0.7
     for stem in ("spacetime", "flux", "a_b", "plate"):
         for ext in ("png", "pdf"):
             assert (out / "figures" / f"{stem}.{ext}").stat().st_size > 5000, (stem, ext)
@@ -69,6 +79,7 @@ def test_quick_run_writes_everything_and_rerun_reuses(quick_run, run_reproduce):
     st, s2 = _stages(out)
     assert st["continuum vibrated old"] == "ran"
     for k in ("continuum freefall new", "continuum freefall old", "continuum vibrated new",
+              "continuum vibrated old calibrated", "continuum freefall new calibrated",
               "DEM freefall", "DEM vibrated", "fields freefall", "fields vibrated"):
         assert st[k] == "reused", k
     for src in ("experiment", "new", "old"):

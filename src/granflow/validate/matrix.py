@@ -63,7 +63,7 @@ class Plan:
 
     @classmethod
     def make(cls, out, quick: bool = False, repeats: int | None = None, workers: int | None = None,
-             overlay=None, progress: bool = True) -> "Plan":
+             overlay=None, progress: bool = True, gammas=None, n_balls=None) -> "Plan":
         if repeats is not None and repeats < 1:
             raise GranflowError(f"invalid value --repeats = {repeats}: allowed: >= 1")
         if workers is not None and workers < 1:
@@ -73,6 +73,10 @@ class Plan:
                 overlay=Path(overlay) if overlay is not None else default_overlay())
         if quick:
             p.gammas, p.n_balls = QUICK_GAMMAS, QUICK_N_BALLS
+        if gammas:  # a sub-matrix (its points are the full matrix's: same names, same hashes)
+            p.gammas = tuple(float(g) for g in gammas)
+        if n_balls:
+            p.n_balls = tuple(int(n) for n in n_balls)
         p.repeats = repeats or (QUICK_REPEATS if quick else REPEATS)
         return p
 
@@ -239,15 +243,16 @@ def _say(msg: str, on: bool) -> None:
 
 
 def validate(out, quick: bool = False, repeats: int | None = None, workers: int | None = None,
-             overlay=None, progress: bool = True) -> dict:
-    """Run (or resume) the matrix; returns the summary dict (also OUT/summary.json)."""
+             overlay=None, progress: bool = True, gammas=None, n_balls=None) -> dict:
+    """Run (or resume) the matrix; returns the summary dict (also OUT/summary.json).
+    ``gammas``, ``n_balls``: a sub-matrix instead of the default (or --quick) one."""
     import xarray as xr
 
     from ..atomic import json_safe, write_json, write_netcdf
     from ..compare.verdict import Thresholds
     from ..sweep.run import run_sweep
 
-    plan = Plan.make(out, quick, repeats, workers, overlay, progress)
+    plan = Plan.make(out, quick, repeats, workers, overlay, progress, gammas, n_balls)
     ov = check_calibration(plan)
     try:
         plan.out.mkdir(parents=True, exist_ok=True)
