@@ -18,9 +18,7 @@ plate emptying), ``compare.reproduce.field_comparison`` (L1 of nu, w, T) and
 
 from __future__ import annotations
 
-import math
 import os
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -237,11 +235,6 @@ def counts(ds) -> dict:
 # --------------------------------------------------------------------------- the driver
 
 
-def _say(msg: str, on: bool) -> None:
-    if on:
-        print(msg, file=sys.stderr, flush=True)
-
-
 def validate(out, quick: bool = False, repeats: int | None = None, workers: int | None = None,
              overlay=None, progress: bool = True, gammas=None, n_balls=None) -> dict:
     """Run (or resume) the matrix; returns the summary dict (also OUT/summary.json).
@@ -249,6 +242,7 @@ def validate(out, quick: bool = False, repeats: int | None = None, workers: int 
     import xarray as xr
 
     from ..atomic import json_safe, write_json, write_netcdf
+    from ..compare.reproduce import _say
     from ..compare.verdict import Thresholds
     from ..sweep.run import run_sweep
 
