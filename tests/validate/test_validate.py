@@ -63,11 +63,20 @@ def test_compare_point_judges_each_model_with_compares_verdicts():
     assert old[0]["passed"] is True and "never releases" in old[0]["text"]
     assert old[-1]["passed"] is True and "tension" in old[-1]["text"]
     assert set(r["verdicts"]) == {"vibrated_new", "vibrated_old"}
+    assert r["new_events_within_tolerance"] is True and r["particles_leave_plate"] is True
+    # a new condition on time whose plate region stays filled: timing within tolerance, claim not confirmed
+    stays = compare_point(parts, dict(good, new=_vib(0.25, 0.61, leaves=False, cycles=[(0.25, 0.61)])), 85, cfgs)
+    assert stays["new_events_within_tolerance"] is True
+    assert stays["verdicts"]["vibrated_new"]["status"] == "not confirmed"
+    sticky = compare_point(_vib(0.23, 0.60, leaves=False, cycles=CYCLES), good, 85, cfgs)
+    assert sticky["particles_leave_plate"] is False
     # the old model's nu is the particles' outside the flight: a positive, finite distance
     assert r["field_l1"]["new_vs_experiment"]["nu"] < r["field_l1"]["old_vs_experiment"]["nu"]
     # a new condition that takes off 0.1 cycle late fails its claim (tolerance 0.05 > 2 SE = 0.026)
     late = dict(good, new=_vib(0.33, 0.61, cycles=[(0.33, 0.61)]))
-    assert compare_point(parts, late, 85, cfgs)["verdicts"]["vibrated_new"]["status"] == "not confirmed"
+    r_late = compare_point(parts, late, 85, cfgs)
+    assert r_late["verdicts"]["vibrated_new"]["status"] == "not confirmed"
+    assert r_late["new_events_within_tolerance"] is False
     # identical fields: zero distance
     same = dict(good, new=_vib(0.23, 0.60, cycles=[(0.23, 0.60)]))
     assert compare_point(parts, same, 85, cfgs)["field_l1"]["new_vs_experiment"]["nu"] == 0.0
@@ -81,7 +90,8 @@ def _point(tk, code_new, code_old, l1=0.2):
     return {"experiment": e, "new": m, "old": {"released": 0.0, "tension_start": 0.17},
             "field_l1": {"new_vs_experiment": {"nu": l1, "w": 0.1, "T": 0.5},
                          "old_vs_experiment": {"nu": 2 * l1, "w": 0.2, "T": 0.6}},
-            "verdicts": {"vibrated_new": {"status": status[code_new]}, "vibrated_old": {"status": status[code_old]}}}
+            "verdicts": {"vibrated_new": {"status": status[code_new]}, "vibrated_old": {"status": status[code_old]}},
+            "new_events_within_tolerance": code_new != 0, "particles_leave_plate": tk < 0.3}
 
 
 def test_assemble_puts_each_point_at_its_gamma_and_n_and_counts_verdicts():
@@ -100,7 +110,10 @@ def test_assemble_puts_each_point_at_its_gamma_and_n_and_counts_verdicts():
     assert ds["l1_T_old"].values[0, 0] == 0.6
     assert list(ds["verdict_new"].values[:, 0]) == [1, -1]
     assert counts(ds) == {"new": {"confirmed": 2, "not confirmed": 1, "undetermined": 1, "missing": 2},
-                          "old": {"confirmed": 3, "not confirmed": 1, "undetermined": 0, "missing": 2}}
+                          "old": {"confirmed": 3, "not confirmed": 1, "undetermined": 0, "missing": 2},
+                          "new_events_within_tolerance": {"yes": 3, "no": 1, "undefined": 2},
+                          "particles_leave_plate": {"yes": 2, "no": 2, "undefined": 2}}
+    assert ds["new_events_within_tolerance"].values[0, 1] == 0 and ds["particles_leave_plate"].values[1, 2] == 0
     assert ds.attrs["kind"] == "validate"
 
 

@@ -36,7 +36,8 @@ def _point(g, n):
             "verdicts": {"vibrated_new": {"claim": "vibrated_new", "title": "new leaves",
                                           "status": "confirmed" if g < 3 else "not confirmed", "checks": check},
                          "vibrated_old": {"claim": "vibrated_old", "title": "old sticks", "status": "confirmed",
-                                          "checks": check}}}
+                                          "checks": check}},
+            "new_events_within_tolerance": g < 3, "particles_leave_plate": True}
 
 
 def test_validate_report_renders_with_its_figures(tmp_path):

@@ -160,8 +160,15 @@ def compare_point(particles, models: dict, n_balls: int, cfgs: dict, thresholds=
                                               event_settings(cfgs[bc].analysis))
     fl = field_comparison({"experiment": particles, **models}, "vibrated")
     vs = {v["claim"]: v for v in verdicts(summ, th) if v["claim"] in CLAIMS}
+    # the timing part of the new claim on its own (its take-off and landing checks): the claim
+    # also asks that the plate region empties, which the particles themselves need not do
+    timing = [c["passed"] for c in vs["vibrated_new"]["checks"][:2]]
+    events_ok = None if any(t is None for t in timing) else all(timing)
+    ratio = e.get("nu_plate_ratio")
+    leaves = None if ratio is None or not np.isfinite(float(ratio)) else bool(float(ratio) < th.release_ratio)
     return {"experiment": e, "new": summ["new"]["vibrated"], "old": summ["old"]["vibrated"],
-            "field_l1": fl, "verdicts": vs}
+            "field_l1": fl, "verdicts": vs, "new_events_within_tolerance": events_ok,
+            "particles_leave_plate": leaves}
 
 
 # --------------------------------------------------------------------------- the matrix dataset
@@ -203,10 +210,16 @@ def assemble(points: dict, gammas, n_balls, attrs: dict | None = None):
                     put(f"l1_{f}_{bc}", i, j, None if r is None else r["field_l1"][f"{bc}_vs_experiment"].get(f))
             for claim, bc in zip(CLAIMS, MODELS):
                 put(f"verdict_{bc}", i, j, None if r is None else STATUS_CODE[r["verdicts"][claim]["status"]])
+            for k in ("new_events_within_tolerance", "particles_leave_plate"):
+                put(k, i, j, None if r is None or r.get(k) is None else int(r[k]))
     long = {"verdict_new": "claim vibrated_new (new leaves the plate like the particles): 1 confirmed, "
                            "0 not confirmed, -1 undetermined",
             "verdict_old": "claim vibrated_old (old sticks: no release, tension): 1 confirmed, 0 not confirmed, "
-                           "-1 undetermined"}
+                           "-1 undetermined",
+            "new_events_within_tolerance": "1 if the new condition's take-off and landing are both within "
+                                           "tolerance of the particles' per-cycle mean (the claim's timing checks)",
+            "particles_leave_plate": "1 if the particles' nu within 1 D of the plate falls below the release "
+                                     "ratio (the claim's plate-emptying test applied to the particles)"}
     dvars = {}
     for k, v in data.items():
         a = {"units": "g" if k.endswith("min_a_b") else "1"}
@@ -229,6 +242,10 @@ def counts(ds) -> dict:
         v = ds[f"verdict_{bc}"].values.ravel()
         out[bc] = {s: int(np.sum(v == c)) for s, c in STATUS_CODE.items()}
         out[bc]["missing"] = int(np.sum(~np.isfinite(v)))
+    for k in ("new_events_within_tolerance", "particles_leave_plate"):
+        if k in ds:
+            v = ds[k].values.ravel()
+            out[k] = {"yes": int(np.sum(v == 1)), "no": int(np.sum(v == 0)), "undefined": int(np.sum(~np.isfinite(v)))}
     return out
 
 

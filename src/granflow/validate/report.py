@@ -131,6 +131,7 @@ def _points_table(summary: dict) -> str:
     head = ("<tr><th>Γ</th><th>N</th><th>particles take-off<br>mean ± SD (pooled)</th>"
             "<th>new take-off</th><th>particles landing<br>mean ± SD (pooled)</th><th>new landing</th>"
             "<th>n cycles</th><th>old tension<br>phase</th><th>L1 ν<br>new / old</th><th>L1 T<br>new / old</th>"
+            "<th class='l'>new timing within tolerance</th>"
             "<th class='l'>new leaves like the particles</th><th class='l'>old sticks</th></tr>")
     rows = [head]
     for p in summary.get("points", []):
@@ -144,6 +145,7 @@ def _points_table(summary: dict) -> str:
             f"<td>{_f(n.get('landing_phase'))}</td><td>{_f(e.get('takeoff_phase_n'), '{:.0f}')}</td>"
             f"<td>{_f(o.get('tension_start'))}–{_f(o.get('tension_end'))}</td>"
             f"<td>{_f(ln.get('nu'))} / {_f(lo.get('nu'))}</td><td>{_f(ln.get('T'))} / {_f(lo.get('T'))}</td>"
+            f"<td class='l'>{ {True: 'yes', False: 'no'}.get(p.get('new_events_within_tolerance'), '–')}</td>"
             f"<td class='l'>{_status(p['verdicts'].get('vibrated_new'))}</td>"
             f"<td class='l'>{_status(p['verdicts'].get('vibrated_old'))}</td></tr>")
     return "<table>" + "".join(rows) + "</table>"
@@ -170,18 +172,24 @@ def _img(path: Path) -> str:
 def build_html(summary: dict, figures: dict) -> str:
     c = summary.get("counts", {})
     m = summary.get("metadata", {})
+    th = m.get("thresholds", {})
     n_pts = len(summary.get("points", []))
     cnt = "".join(f"<li>{'new condition leaves the plate like the particles' if bc == 'new' else 'old condition sticks'}"
                   f": confirmed at {c.get(bc, {}).get('confirmed', 0)} of {n_pts} points, not confirmed at "
                   f"{c.get(bc, {}).get('not confirmed', 0)}, undetermined at {c.get(bc, {}).get('undetermined', 0)}"
                   f"</li>" for bc in ("new", "old"))
+    ev, pl = c.get("new_events_within_tolerance", {}), c.get("particles_leave_plate", {})
+    if ev:
+        cnt += (f"<li>new condition's take-off and landing both within tolerance of the particles' per-cycle mean "
+                f"(the claim's timing checks alone): {ev.get('yes', 0)} of {n_pts} points</li>"
+                f"<li>the particles themselves empty the plate region (ν within 1 D below {th.get('release_ratio')} of "
+                f"its maximum): {pl.get('yes', 0)} of {n_pts} points</li>")
     figs = "".join(f"<figure>{_img(p)}<figcaption>({chr(97 + i)}) {html.escape(CAPTIONS.get(k, k))}</figcaption>"
                    f"</figure>" for i, (k, p) in enumerate(figures.items()))
     quick = " <b>(--quick smoke run: not the matrix's statistics)</b>" if m.get("quick") else ""
     stages = "".join(f"<tr><td class='l'>{html.escape(str(r.get('stage')))}</td><td>{_f(r.get('seconds'), '{:.1f}')}"
                      f"</td><td class='l'>{html.escape(json.dumps({k: v for k, v in r.items() if k not in ('stage', 'seconds')}))}"
                      f"</td></tr>" for r in m.get("stages", []))
-    th = m.get("thresholds", {})
     return (
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>granflow validate</title>"
         f"<style>{CSS}</style></head><body><h1>granflow validate — the wall conditions against the particles "
