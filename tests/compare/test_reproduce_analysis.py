@@ -54,8 +54,8 @@ def stubbed(monkeypatch):
     """reproduce() on synthetic datasets: no solver, no DEM, no figures."""
     data = {("vibrated", "continuum"): _vib("continuum"), ("vibrated", "particles"): _vib("particles"),
             ("freefall", "continuum"): _ff("continuum"), ("freefall", "particles"): _ff("particles")}
-    monkeypatch.setattr(rp, "run_continuum", lambda plan, scen, bc, stages:
-                        (data[scen, "continuum"], plan.continuum_config(scen, bc)))
+    monkeypatch.setattr(rp, "run_continuum", lambda plan, scen, bc, stages, calibrated=None:
+                        (data[scen, "continuum"], plan.continuum_config(scen, bc, calibrated)))
     monkeypatch.setattr(rp, "run_dem", lambda plan, scen, stages: (plan.dem_config(scen), []))
     monkeypatch.setattr(rp, "run_fields", lambda plan, scen, cfg, paths, stages:
                         (data[scen, "particles"], [data[scen, "particles"]] * 3))
