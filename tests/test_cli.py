@@ -200,7 +200,7 @@ def test_reproduce_summary_line_printed_once(monkeypatch, tmp_path):
     """The CLI prints the verdicts; the one 'wrote ... summary.json' line is reproduce's own."""
     import granflow.compare.reproduce as rp
 
-    def fake(out, repeats, quick, workers, extra=None):
+    def fake(out, repeats, quick, workers, extra=None, overlay=None):
         print(f"wrote '{out}/summary.json' and '{out}/report.html' in 0.1 s", file=sys.stderr)
         return {"verdicts": [{"status": "confirmed", "title": "t"}]}
 

@@ -371,7 +371,7 @@ def reproduce_command(
     cal = s.get("calibrated", {})
     cal_status = {v["claim"]: v["status"] for v in cal.get("verdicts", [])}
     for v in s["verdicts"]:
-        c = cal_status.get(v["claim"], "unavailable")
+        c = cal_status.get(v.get("claim"), "unavailable")
         typer.echo(f"{v['status']:>13} (calibrated: {c}): {v['title']}")
     if not cal.get("available"):
         typer.echo(f"calibrated rows unavailable: {cal.get('message')}")
