@@ -11,6 +11,12 @@ One definition for continuum runs, particle fields, sweep points and ``granflow 
 * ``takeoff_phase_pooled``, ``landing_phase_pooled``, ``flight_fraction_pooled``: the
   **pooled** reduction, the paper's method: the events of the phase-binned average a_b
   (particles); for the continuum the same last cycle (one periodic cycle pools to itself).
+* ``period_cycles``: the period k the run was reported with (continuum vibrated; NaN
+  otherwise) and ``period``: a list of the last k cycles, each a dict with ``cycle`` (its
+  index, 0 = the first drive cycle), ``of_period`` (1..k) and the ``takeoff_phase``,
+  ``landing_phase``, ``flight_fraction`` of the flight taking off in it (NaN where none does:
+  a flight longer than a cycle). A period-k state is so reported cycle by cycle, not averaged;
+  ``takeoff_phase`` etc. above are those of the last flight of the period.
 * ``released`` (1/0): did the reference wall release? Continuum: its contact state
   (``contact_bottom`` falls below 0.5 in the analysed cycle); particles: the a_b events
   themselves (grains cannot be pulled, so a_b below the take-off threshold is a release).
@@ -34,7 +40,8 @@ from .observables import event_stats, flight_events, passage_times, tension_inte
 from .signal import tophat
 
 EVENTS = ("takeoff_phase", "landing_phase", "flight_fraction")
-KEYS = (EVENTS + ("min_a_b", "t50", "t90", "released", "tension_start", "tension_end", "tension_fraction")
+KEYS = (EVENTS + ("min_a_b", "t50", "t90", "released", "tension_start", "tension_end", "tension_fraction",
+                  "period_cycles")
         + tuple(f"{k}_pooled" for k in EVENTS)
         + tuple(f"{k}_{x}" for k in EVENTS for x in ("sd", "se", "n")))
 CM_KEYS = (tuple(f"{k}_cm" for k in EVENTS) + tuple(f"{k}_cm_sd" for k in EVENTS)
@@ -95,11 +102,11 @@ def _particles_vibrated(ds, a, f, smoothing, takeoff, landing, out: dict) -> Non
 
 
 def _continuum_vibrated(ds, t, a, f, smoothing, takeoff, landing, out: dict) -> None:
-    ev = flight_events(t, a, 1.0 / f, smoothing, takeoff, landing)
+    ev_all = flight_events(t, a, 1.0 / f, smoothing, takeoff, landing)
     n_cyc = int(math.floor(t[-1] * f + 1e-9))
     last = n_cyc - 1
     # the last full cycle that has a take-off (landing may fall in the next one)
-    ev = ev[ev.cycle <= last]
+    ev = ev_all[ev_all.cycle <= last]
     if len(ev):
         ev = ev[ev.cycle == ev.cycle.max()]
     sel = (t >= last / f - 1e-9) & (t <= (last + 1) / f + 1e-9)
@@ -114,10 +121,28 @@ def _continuum_vibrated(ds, t, a, f, smoothing, takeoff, landing, out: dict) -> 
         _set_events(out, r, "_pooled")
         for k in EVENTS:
             out[f"{k}_n"] = 1.0
+    k = int(ds.attrs.get("period_cycles", 0))
+    if k >= 1:  # every cycle of the reported period, in cycle order (the last is the one above)
+        out["period_cycles"] = float(k)
+        out["period"] = _period_cycles(ev_all, n_cyc, k, released)
     one = sel & (t < (last + 1) / f - 1e-9)
     dt = float(np.median(np.diff(t)))
     out.update(tension_interval((t[one] * f) % 1.0, tophat(a, dt, smoothing)[one]))
     out["min_a_b"] = float(np.nanmin(a[sel]))
+
+
+def _period_cycles(ev, n_cyc: int, k: int, released: bool) -> list[dict]:
+    """The last ``k`` full cycles of a period-k run: for each, its index in the run
+    (``cycle``, 0 = the first drive cycle), its place in the period (``of_period``, 1..k) and
+    the flight taking off in it (NaN where none takes off: a flight longer than a cycle)."""
+    rows = []
+    for i, c in enumerate(range(n_cyc - k, n_cyc)):
+        row = {"cycle": float(c), "of_period": float(i + 1)}
+        e = ev[ev.cycle == c] if released else ev.iloc[:0]
+        for key in EVENTS:
+            row[key] = float(e[key].iloc[-1]) if len(e) else _nan()
+        rows.append(row)
+    return rows
 
 
 def summarize(ds, smoothing: float = 5e-3, takeoff: float = 0.05, landing: float = 0.25,

@@ -181,9 +181,32 @@ def run_command(
     path, ds = run_to_file(preset_or_config, bc, set_, out, resume=resume, progress=not quiet,
                            budget=budget)
     typer.echo(f"wrote {path} ({ds.attrs['steps']} steps, {ds.attrs['solver_wall_seconds']:.2f} s solver time)")
-    if "periodicity_change" in ds.attrs:
-        typer.echo(f"cycle-to-cycle change of nu over the last two cycles: "
-                   f"{100 * ds.attrs['periodicity_change']:.1f} % of its range")
+    for line in periodicity_lines(ds.attrs):
+        typer.echo(line)
+
+
+def periodicity_lines(a) -> list[str]:
+    """What ``granflow run`` says of a vibrated run's period (attributes of
+    ``scenarios.observers.Periodicity``): period k, cycles used, the change at lag k and at
+    lag 1, and for k >= 2 the take-off / landing of each cycle of the period."""
+    import numpy as np
+
+    k = int(a.get("period_cycles", 0))
+    if k < 1 or "periodicity_change" not in a:
+        return []
+    lag_k = a["periodicity_change"] if k == 1 else a.get("periodicity_change_period", float("nan"))
+    tol = a.get("config__vibration__periodic_tolerance", float("nan"))
+    lines = [f"period {k} after {int(a['cycles_used'])} cycles: change of nu from {k} cycle"
+             f"{'s' if k > 1 else ''} back {100 * lag_k:.2f} % of its range (tolerance {100 * tol:g} %)"
+             + (f", from the cycle before {100 * a['periodicity_change']:.1f} %" if k > 1 else "")]
+    if k > 1 and "period_takeoff_phase" in a:
+        first = int(a["period_first_cycle"])
+        for i, (to, la) in enumerate(zip(np.atleast_1d(a["period_takeoff_phase"]),
+                                         np.atleast_1d(a["period_landing_phase"]))):
+            what = (f"take-off {to:.4f}, landing {la:.4f}" if np.isfinite(to)
+                    else "no take-off (in contact, or in a flight from an earlier cycle)")
+            lines.append(f"  cycle {first + i} ({i + 1} of {k}): {what}")
+    return lines
 
 
 @app.command("plot")

@@ -1,4 +1,9 @@
-"""Vibrated runs are extended until periodic; a genuine period-2 state is reported as such."""
+"""Vibrated runs are extended until periodic; a genuine period-k state is reported as such.
+
+The synthetic feeds below are their own reference: nu(frame) = profile(cycle, phase) with a
+period built in by hand, so the period and the cycle at which it is first seen are known
+without the package (period k: the lag-k change within tolerance at 2k successive cycle
+ends, i.e. the last 3k cycles are three copies of one period: cycle end 3k at the earliest)."""
 import math
 from types import SimpleNamespace
 
@@ -11,7 +16,7 @@ from granflow.scenarios.observers import Periodicity, RunContext, cycle_change
 PER = 20  # frames per cycle
 
 
-def _drive(profile, cycles, min_cycles=3, tol=0.01):
+def _drive(profile, cycles, min_cycles=3, tol=0.01, max_period=None):
     """Feed a Periodicity observer frame by frame with nu(frame) = profile(cycle, phase);
     returns (observer, frames handled)."""
     n_frames = cycles * PER + 1
@@ -19,6 +24,8 @@ def _drive(profile, cycles, min_cycles=3, tol=0.01):
     rec = SimpleNamespace(nu=nu, n=0)
     setup = SimpleNamespace(period=1.0, output_dt=1.0 / PER, t_start=0.0, min_cycles=min_cycles,
                             periodic_tolerance=tol)
+    if max_period is not None:
+        setup.max_period = max_period
     ctx = RunContext(None, setup, np.arange(n_frames) / PER, None, 1.0)
     obs = Periodicity(rec)
     ctx.frame = 1
@@ -62,6 +69,54 @@ def test_genuine_period_two_is_reported_as_period_two():
     obs, j = _drive(lambda c, ph: base(ph) + 0.05 * (-1) ** c, cycles=40)
     assert obs.result["period_cycles"] == 2
     assert obs.result["periodicity_change"] > 0.1 and obs.result["periodicity_change_2"] <= 0.01
+    # exact from the first cycle: seen at cycle end 6 (= 3k), the period is cycles 4 and 5
+    assert obs.result["cycles_used"] == 6 and obs.result["period_first_cycle"] == 4
+    assert obs.result["periodicity_change_period"] == pytest.approx(0.0, abs=1e-12)
+
+
+OFF3 = (0.0, 0.06, -0.04)  # a period-3 orbit of offsets
+OFF4 = (0.0, 0.05, 0.012, 0.062)  # period 4: a period-2 alternation whose halves differ
+
+
+def test_genuine_period_three_is_reported_as_period_three():
+    obs, j = _drive(lambda c, ph: base(ph) + OFF3[c % 3], cycles=40, max_period=4)
+    r = obs.result
+    assert r["period_cycles"] == 3 and r["cycles_used"] == 9 and r["period_first_cycle"] == 6
+    # range of nu: 0.1 - 0.04 .. 0.7 + 0.06 (x profile 1.0 at z0): lag 1 and 2 differ by
+    # at least 0.04 / 0.8 = 5 %, lag 3 not at all
+    assert r["periodicity_change"] >= 0.04 and r["periodicity_change_2"] >= 0.04
+    assert r["periodicity_change_period"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_period_four_is_not_taken_for_period_two():
+    obs, j = _drive(lambda c, ph: base(ph) + OFF4[c % 4], cycles=40, max_period=4)
+    # lag 2 differs by 0.012 of a range of ~0.72: 1.7 % > 1 %, so period 4, seen at cycle 12
+    assert obs.result["period_cycles"] == 4 and obs.result["cycles_used"] == 12
+    assert obs.result["periodicity_change_2"] > 0.01
+
+
+def test_period_longer_than_max_period_is_an_error_naming_it():
+    with pytest.raises(SolverError, match=r"not periodic after 12 cycles.*"
+                                          r"vibration.max_period = 2 checked.*vibration.max_cycles"):
+        _drive(lambda c, ph: base(ph) + OFF3[c % 3], cycles=12, max_period=2)
+
+
+def test_decaying_period_three_pattern_converges_to_period_one():
+    """The lag-3 change of a pattern decaying by 0.6 per cycle falls below tolerance while
+    the shorter lags still shrink (by 0.6^3 over three cycles): period 1 must be reported."""
+    obs, j = _drive(lambda c, ph: base(ph) + 2 * OFF3[c % 3] * 0.6 ** c, cycles=40, max_period=4)
+    assert obs.result["period_cycles"] == 1
+
+
+def test_chaotic_sequence_is_never_periodic():
+    """The logistic map at r = 4 (chaotic). From x0 = 0.3 it passes within 1 % of an unstable
+    period-4 orbit at cycles 12-16: the confirmation over 2k cycle ends (not k) is what keeps
+    that from being reported as period 4 (a check of k cycle ends reports it at cycle 16)."""
+    x = [0.3]
+    for _ in range(40):
+        x.append(4.0 * x[-1] * (1.0 - x[-1]))
+    with pytest.raises(SolverError, match="not periodic after 40 cycles"):
+        _drive(lambda c, ph: base(ph) + 0.05 * x[c], cycles=40, max_period=6)
 
 
 def test_decaying_alternation_is_not_taken_for_period_two():
@@ -79,10 +134,15 @@ def test_never_periodic_is_a_clear_error():
 def test_default_vibrated_runs_are_periodic(runs):
     for bc in ("new", "old"):
         a = runs["vibrated", bc].attrs
-        assert a["cycles_used"] >= 10 and a["period_cycles"] in (1, 2)
-        key = "periodicity_change" if a["period_cycles"] == 1 else "periodicity_change_2"
+        k = a["period_cycles"]
+        assert a["cycles_used"] >= 10 and 1 <= k <= 4
+        key = "periodicity_change" if k == 1 else "periodicity_change_period"
         assert a[key] <= 0.01
-        assert runs["vibrated", bc].sizes["cycle"] == a["cycles_used"]
+        ds = runs["vibrated", bc]
+        assert ds.sizes["cycle"] == a["cycles_used"] and a["period_first_cycle"] == a["cycles_used"] - k
+        # each cycle of the period, in order, as the per-cycle variables have them
+        np.testing.assert_array_equal(np.atleast_1d(a["period_takeoff_phase"]),
+                                      ds.takeoff_phase.values[-k:])
 
 
 def test_one_cycle_smoke_run_is_neither_extended_nor_checked():

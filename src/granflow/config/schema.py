@@ -136,6 +136,8 @@ class Vibration(_Section):
                                   "z and phase, relative to its range) is below this", gt=0.0, le=1.0)
     max_cycles: int = q(40, "1", "give up (error) if not periodic after this many cycles "
                         "(at least vibration.cycles)", ge=1, le=100000)
+    max_period: int = q(4, "1", "longest period, in drive cycles, the periodicity check looks for "
+                        "(period k: each of the last k cycles repeats the one k back)", ge=1, le=16)
     sample_rate: float = q(840.0, "Hz", "position sampling rate (camera)", gt=0.0, le=1e7)
     smoothing: float = q(5e-3, "s", "top-hat width applied to the acceleration", ge=0.0, le=1.0)
     noise_mm: float = q(0.0, "mm", "rms noise added to the sampled position", ge=0.0, le=100.0)
@@ -254,11 +256,19 @@ def cross_field_problems(cfg: RunConfig) -> list[str]:
                    ("solver.nu_max", s.nu_max)):
         if not v < m.nu_c:
             out.append(f"{key} = {_g(v)} must be < material.nu_c = {_g(m.nu_c)}")
+    for key, warn, fail in (("net", s.net_budget_warn, s.net_budget_fail),
+                            ("fringe", s.fringe_budget_warn, s.fringe_budget_fail)):
+        if not warn <= fail:
+            out.append(f"solver.{key}_budget_warn = {_g(warn)} must be <= solver.{key}_budget_fail = "
+                       f"{_g(fail)} (allowed: 0 to {_g(fail)})")
     if not m.nu0 < m.nu_f:
         out.append(f"material.l0 = {_g(m.l0)} gives nu0 = {_g(m.nu0)}, which must be < "
                    f"material.nu_f = {_g(m.nu_f)} (raise material.l0)")
     if cfg.scenario == "vibrated":
         v, f = cfg.vibration, cfg.vibration.frequency
+        if v.max_cycles < v.cycles:
+            out.append(f"vibration.max_cycles = {v.max_cycles} must be >= vibration.cycles = {v.cycles} "
+                       f"(allowed: {v.cycles} to 100000)")
         need = MIN_SAMPLES_PER_CYCLE * f
         for key, rate in (("vibration.sample_rate", v.sample_rate),
                           ("vibration.output_rate", v.output_rate), ("dem.frame_rate", cfg.dem.frame_rate)):

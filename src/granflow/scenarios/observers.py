@@ -343,27 +343,70 @@ def cycle_change(nu: np.ndarray, n: int, per: float, lag: int) -> float:
 class Periodicity(BaseObserver):
     """Ends a vibrated run at the first periodic cycle at or after ``setup.min_cycles``.
 
-    At each cycle end it compares the last cycle of nu(z) with the one before (period 1:
-    change <= ``setup.periodic_tolerance``) and with the one two cycles back (period 2: that
-    change within tolerance at two successive cycle ends while the cycle-to-cycle change
-    stays put, within 10 %, so a decaying alternation is not taken for a period-2 state).
-    Not periodic by ``setup.t_max``: SolverError. ``result`` holds cycles_used,
-    period_cycles (1, 2, or 0 when fewer than 2 cycles were run) and the two changes."""
+    At each cycle end n it compares the last cycle of nu(z) with the one k cycles back,
+    k = 1 .. ``setup.max_period`` (``cycle_change``, relative to the range of nu):
+
+    - the tolerance is ``setup.periodic_tolerance``;
+    - period k (the smallest such k): the change at lag k within tolerance at ``CONFIRM``
+      x k = 2k successive cycle ends (each cycle repeats the one k back: the last 3k cycles
+      are three copies of one period), while the change at every shorter lag j < k stays
+      put: within 10 % of its value k cycles earlier (same place in the period). A decaying
+      alternation, which converges to a shorter period, is so not taken for period k.
+
+    Not periodic by ``setup.t_max``: SolverError (one line). ``result`` holds cycles_used,
+    period_cycles (1..max_period, or 0 when fewer than 2 cycles were run),
+    periodicity_change (lag 1), periodicity_change_2 (lag 2), periodicity_change_period (lag
+    k, the largest over the last 2k cycle ends) and period_first_cycle (index of the first
+    cycle of the reported period in the dataset's ``cycle`` coordinate)."""
+
+    #: a shorter lag's change must stay within this fraction of itself over one period
+    STEADY = 0.1
+    #: period k: the lag-k change within tolerance at CONFIRM * k successive cycle ends, so
+    #: a chaotic run passing close to an unstable period-k orbit is not taken for period k
+    CONFIRM = 2
 
     def __init__(self, recorder: Recorder):
         self.rec = recorder
         self.result: dict = {}
         self._done = 0
+        self._cache: dict[tuple[int, int], float] = {}
 
     def start(self, run: RunContext) -> None:
         self._run = run
         s = run.setup
         self.per = s.period / s.output_dt  # frames per cycle
+        self.max_period = max(int(getattr(s, "max_period", 2)), 1)
         self._done = int(math.floor((run.times[run.frame - 1] - s.t_start) / s.period + 1e-6)) \
             if run.frame > 0 else 0
 
-    def _change(self, n: int, lag: int) -> float:
-        return cycle_change(self.rec.nu, n, self.per, lag)
+    def _frames_at(self, c: int) -> int:
+        """Frames recorded when cycle ``c`` ends (frame 0 is the initial state)."""
+        return int(math.ceil(c * self.per - 1e-6)) + 1
+
+    def change(self, c: int, lag: int) -> float:
+        """The change of the cycle ending at cycle end ``c`` against the one ``lag`` back."""
+        key = (c, lag)
+        if key not in self._cache:
+            self._cache[key] = cycle_change(self.rec.nu, self._frames_at(c), self.per, lag) \
+                if c > lag else math.inf
+        return self._cache[key]
+
+    def lag_change(self, n: int, k: int) -> float:
+        """The largest lag-k change over the ``CONFIRM * k`` cycle ends up to ``n`` (what
+        must be within tolerance for period k; inf if the run is too short to tell)."""
+        seen = self.CONFIRM * k
+        if n - seen + 1 <= k:  # the earliest of those cycle ends needs k cycles before it
+            return math.inf
+        return max(self.change(n - i, k) for i in range(seen))
+
+    def period(self, n: int, tol: float) -> int:
+        """The smallest period k <= max_period the cycles up to cycle end ``n`` show, else 0."""
+        for k in range(1, self.max_period + 1):
+            if self.lag_change(n, k) <= tol and all(
+                    abs(self.change(n, j) - self.change(n - k, j)) <= self.STEADY * self.change(n, j)
+                    for j in range(1, k)):
+                return k
+        return 0
 
     def handle(self, state: State, frame: int) -> None:
         run, s = self._run, self._run.setup
@@ -372,29 +415,28 @@ class Periodicity(BaseObserver):
             return
         self._done = cycles
         last = frame == run.times.size - 1
-        n, tol, per = self.rec.n, s.periodic_tolerance, self.per
+        tol = s.periodic_tolerance
         if cycles < max(s.min_cycles, 2):
             if last:
                 self.result = {"cycles_used": cycles, "period_cycles": 0}
             return
-        p1 = self._change(n, 1)
-        p2 = self._change(n, 2) if cycles >= 3 else math.inf
-        self.result = {"cycles_used": cycles, "periodicity_change": p1, "periodicity_change_2": p2}
-        if p1 <= tol:
-            self.result["period_cycles"] = 1
-        elif cycles >= 4 and p2 <= tol:
-            m = int(round(per))
-            p1_prev, p2_prev = self._change(n - m, 1), self._change(n - m, 2)
-            if p2_prev <= tol and abs(p1 - p1_prev) <= 0.1 * p1:
-                self.result["period_cycles"] = 2
-        if "period_cycles" in self.result:
+        p1 = self.change(cycles, 1)
+        self.result = {"cycles_used": cycles, "periodicity_change": p1,
+                       "periodicity_change_2": self.change(cycles, 2)}
+        k = self.period(cycles, tol)
+        if k:
+            self.result.update(period_cycles=k, period_first_cycle=cycles - k,
+                               periodicity_change_period=self.lag_change(cycles, k))
             run.stop = True
         elif last:
+            best = min(range(1, self.max_period + 1), key=lambda j: self.lag_change(cycles, j))
             raise SolverError(
-                f"vibrated run not periodic after {cycles} cycles: the cycle-to-cycle change of nu "
-                f"is {100 * p1:.2g} % of its range (period 2: {100 * p2:.2g} %), above "
-                f"vibration.periodic_tolerance = {100 * tol:g} %; raise vibration.max_cycles "
-                f"(a measured trajectory CSV must also cover the cycles)")
+                f"vibrated run not periodic after {cycles} cycles: the change of nu from {best} "
+                f"cycle(s) back over the last {self.CONFIRM * best} cycle ends is "
+                f"{100 * self.lag_change(cycles, best):.3g} % of its range at best (lag 1: "
+                f"{100 * self.lag_change(cycles, 1):.3g} %), above vibration.periodic_tolerance = "
+                f"{100 * tol:g} % (periods 1..vibration.max_period = {self.max_period} checked); "
+                f"raise vibration.max_cycles (a measured trajectory CSV must also cover the cycles)")
 
 
 class ProgressCallback(BaseObserver):

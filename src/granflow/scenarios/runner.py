@@ -116,5 +116,11 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
             print(f"granflow: warning: {w}", file=sys.stderr)
         ds.attrs["net_warnings"] = "; ".join(budget.warnings)
     if periodic is not None:
-        ds.attrs.update({k: v for k, v in periodic.result.items() if np.isfinite(v)})
+        res = periodic.result
+        ds.attrs.update({k: v for k, v in res.items() if np.isfinite(v)})
+        if res.get("period_cycles", 0) >= 1 and "period_first_cycle" in res:
+            # each cycle of the period, in order (cycles period_first_cycle .. cycles_used - 1)
+            sl = slice(res["period_first_cycle"], res["period_first_cycle"] + res["period_cycles"])
+            ds.attrs["period_takeoff_phase"] = ds.takeoff_phase.values[sl].copy()
+            ds.attrs["period_landing_phase"] = ds.landing_phase.values[sl].copy()
     return ds, cost

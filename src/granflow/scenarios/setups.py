@@ -37,6 +37,7 @@ class Setup:
     t_max: float | None = None  # the run may be extended up to here (t0) until periodic
     min_cycles: int = 0  # cycles always run before the periodicity check (vibrated)
     periodic_tolerance: float = 0.0
+    max_period: int = 1  # longest period [cycles] the periodicity check looks for
 
     @property
     def normal_sign(self) -> float:
@@ -110,7 +111,7 @@ def vibrated_setup(cfg: RunConfig, grid: StaggeredGrid) -> Setup:
     return Setup("vibrated", "boundary", "bottom", initial_layer(cfg, grid, bottom=True), body_force,
                  0.0, t_end, 0.0, 1.0 / (cfg.vibration.output_rate * t0), None, drive, period,
                  t_max=max_cycles * period, min_cycles=vib.cycles,
-                 periodic_tolerance=vib.periodic_tolerance)
+                 periodic_tolerance=vib.periodic_tolerance, max_period=vib.max_period)
 
 
 def make_setup(cfg: RunConfig, grid: StaggeredGrid) -> Setup:
