@@ -252,3 +252,35 @@ def test_dem_dry_run_estimate(tmp_path, monkeypatch):
     assert code == 0, err
     assert "4 repeat(s) of 1009 frames x 85 balls" in out and "steps each" in out
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("sets,needle", [
+    (["vibration.cycles=5", "vibration.max_cycles=4"], "vibration.max_cycles = 4 must be >= vibration.cycles = 5"),
+    (["solver.net_budget_warn=0.1"], "solver.net_budget_warn = 0.1 must be <= solver.net_budget_fail"),
+    (["solver.fringe_budget_fail=0.001"], "solver.fringe_budget_warn = 0.01 must be <= solver.fringe_budget_fail"),
+])
+def test_run_config_checks_exit_2_with_one_line(sets, needle, tmp_path):
+    args = ["run", "vibrated", "--quiet", "--out", tmp_path / "x.nc"]
+    for s in sets:
+        args += ["--set", s]
+    code, out, err = invoke(*args)
+    assert code == 2 and needle in err and err.strip().count("\n") == 0 and "Traceback" not in err
+    assert not (tmp_path / "x.nc").exists()
+
+
+def test_periodicity_lines_name_period_cycles_and_lag():
+    from granflow.cli import periodicity_lines
+
+    a = {"period_cycles": 2, "cycles_used": 17, "periodicity_change": 0.5,
+         "periodicity_change_period": 0.0033, "config__vibration__periodic_tolerance": 0.01,
+         "period_first_cycle": 15, "period_takeoff_phase": [0.1724, float("nan")],
+         "period_landing_phase": [1.5, float("nan")]}
+    lines = periodicity_lines(a)
+    assert lines[0].startswith("period 2 after 17 cycles: change of nu from 2 cycles back 0.33 %")
+    assert "tolerance 1 %" in lines[0] and "from the cycle before 50.0 %" in lines[0]
+    assert lines[1] == "  cycle 15 (1 of 2): take-off 0.1724, landing 1.5000"
+    assert lines[2].startswith("  cycle 16 (2 of 2): no take-off")
+    one = periodicity_lines({"period_cycles": 1, "cycles_used": 13, "periodicity_change": 0.0081,
+                             "config__vibration__periodic_tolerance": 0.01})
+    assert one == ["period 1 after 13 cycles: change of nu from 1 cycle back 0.81 % of its range (tolerance 1 %)"]
+    assert periodicity_lines({"period_cycles": 0, "cycles_used": 1}) == []

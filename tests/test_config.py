@@ -62,6 +62,13 @@ def test_missing_and_invalid_files(tmp_path):
     (["analysis.smoothing=0.002"], ["analysis.smoothing = 0.002", "vibration.output_rate = 840"]),
     (["vibration.frequency=50", "vibration.sample_rate=5000", "vibration.output_rate=5000"],
      ["dem.frame_rate = 840"]),
+    # issue 11: a run cannot give up before its minimum; a warning budget above its failure
+    (["vibration.cycles=12", "vibration.max_cycles=11"],
+     ["vibration.max_cycles = 11", "vibration.cycles = 12", "allowed: 12 to 100000"]),
+    (["solver.net_budget_warn=0.002"], ["solver.net_budget_warn = 0.002", "solver.net_budget_fail = 0.001",
+                                        "allowed: 0 to 0.001"]),
+    (["solver.fringe_budget_warn=0.5", "solver.fringe_budget_fail=0.3"],
+     ["solver.fringe_budget_warn = 0.5", "solver.fringe_budget_fail = 0.3"]),
 ])
 def test_cross_field_errors_name_both_keys(ov, needles):
     with pytest.raises(ConfigError) as e:
@@ -81,6 +88,10 @@ def test_cross_field_boundaries_accepted():
     load_config("freefall", ["freefall.output_rate=50"])  # 12 frames in 0.25 s: allowed
     with pytest.raises(ConfigError, match="freefall.output_rate = 4 Hz gives fewer than 2 frames"):
         load_config("freefall", ["freefall.output_rate=4"])  # 1 frame after the flip
+    # equal is allowed: max_cycles = cycles (no extension), warn = fail budgets
+    c = load_config("vibrated", ["vibration.cycles=40", "vibration.max_cycles=40",
+                                 "solver.net_budget_warn=0.001", "solver.fringe_budget_warn=0.2"])
+    assert c.vibration.max_cycles == c.vibration.cycles == 40
 
 
 @pytest.mark.parametrize("ov,needle", [
