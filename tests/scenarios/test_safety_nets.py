@@ -62,4 +62,4 @@ def test_net_past_warn_budget_warns_on_stderr_and_in_attrs(capsys):
 
 def test_net_past_fail_budget_is_a_solver_error():
     with pytest.raises(SolverError, match="safety net 'cap'.*net_budget_fail"):
-        run(_packed_freefall(["solver.net_budget_fail=1e-9"]))
+        run(_packed_freefall(["solver.net_budget_warn=0", "solver.net_budget_fail=1e-9"]))
