@@ -4,8 +4,9 @@ Reads every point file of a finished `granflow sweep examples/robustness.toml --
 prints whether every point finished, the largest nu, the safety-net totals and budget
 warnings, and draws take-off and landing phase over (Gamma, N), one column per frequency,
 rows: new wall take-off, new landing, old take-off, old landing (DIR/robustness.png).
-A period-2 point shows the mean of its last two cycles; a blank cell has no flight event
-in its last cycle(s).
+A period-k point (k >= 2) shows each cycle of its period, "a/b" ("-" for a cycle in which no
+flight takes off), coloured by their mean; a blank cell has no flight event in its period; a
+cross marks a point that did not finish (its error is printed).
 
     .venv/bin/python benchmarks/robustness_figure.py DIR
 """
@@ -45,8 +46,14 @@ def collect(d: Path) -> list[dict]:
                            limiter_dense=int(a["limiter_dense_total"]),
                            warnings=a.get("net_warnings", ""), cycles=int(a.get("cycles_used", 0)),
                            period=int(a.get("period_cycles", 0)),
-                           takeoff=float(np.nanmean(ds.takeoff_phase.values[-per:])),
-                           landing=float(np.nanmean(ds.landing_phase.values[-per:])))
+                           takeoff_k=ds.takeoff_phase.values[-per:].copy(),
+                           landing_k=ds.landing_phase.values[-per:].copy())
+                row["takeoff"] = float(np.nanmean(row["takeoff_k"])) if np.isfinite(row["takeoff_k"]).any() else np.nan
+                row["landing"] = float(np.nanmean(row["landing_k"])) if np.isfinite(row["landing_k"]).any() else np.nan
+        else:
+            v = p["values"]
+            row.update(N=int(v["cell.n_balls"]), gamma=float(v["vibration.gamma"]),
+                       f=float(v["vibration.frequency"]), bc=v["bc"])
         rows.append(row)
     return rows
 
@@ -69,8 +76,13 @@ def main() -> None:
     ld = [r for r in done if r["limiter_dense"]]
     print(f"positivity limiter at nu >= 0.01: {len(ld)} points, densest cell "
           f"{max(r['limiter_nu'] for r in done):.3f}")
-    print(f"cycles used: {min(r['cycles'] for r in done)}-{max(r['cycles'] for r in done)}, "
-          f"period 2: {sum(1 for r in done if r['period'] == 2)} points")
+    periods = sorted({r["period"] for r in done})
+    print(f"cycles used: {min(r['cycles'] for r in done)}-{max(r['cycles'] for r in done)}; periods: "
+          + ", ".join(f"{k}: {sum(1 for r in done if r['period'] == k)} points" for k in periods))
+    for k in periods:
+        if k >= 2:
+            print(f"  period {k}: " + ", ".join(f"(N={r['N']}, G={r['gamma']:g}, f={r['f']:g}, {r['bc']})"
+                                               for r in done if r["period"] == k))
     nof = [r for r in done if not (np.isfinite(r["takeoff"]) and np.isfinite(r["landing"]))]
     print(f"no flight event in the last cycle: {len(nof)} points "
           + ", ".join(f"(N={r['N']}, G={r['gamma']:g}, f={r['f']:g}, {r['bc']})" for r in nof))
@@ -78,26 +90,35 @@ def main() -> None:
     Ns = sorted({r["N"] for r in done})
     Gs = sorted({r["gamma"] for r in done})
     fs = sorted({r["f"] for r in done})
-    fig, axes = plt.subplots(4, len(fs), figsize=(3.2 * len(fs), 10), squeeze=False,
-                             constrained_layout=True)
-    for row, (bc, key) in enumerate([("new", "takeoff"), ("new", "landing"),
-                                     ("old", "takeoff"), ("old", "landing")]):
+    bcs = [b for b in ("new", "old") if any(r["bc"] == b for r in rows)]
+    panels = [(bc, key) for bc in bcs for key in ("takeoff", "landing")]
+    fig, axes = plt.subplots(len(panels), len(fs), figsize=(3.2 * len(fs), 2.5 * len(panels)),
+                             squeeze=False, constrained_layout=True)
+    for row, (bc, key) in enumerate(panels):
         for col, f in enumerate(fs):
             grid = np.full((len(Ns), len(Gs)), np.nan)
-            for r in done:
-                if r["bc"] == bc and r["f"] == f:
-                    grid[Ns.index(r["N"]), Gs.index(r["gamma"])] = r[key]
+            label = {}
+            for r in rows:
+                if r["bc"] != bc or r["f"] != f or r["N"] not in Ns or r["gamma"] not in Gs:
+                    continue
+                ij = (Ns.index(r["N"]), Gs.index(r["gamma"]))
+                if r["status"] != "done":
+                    label[ij] = "×"
+                    continue
+                grid[ij] = r[key]
+                vals = r[f"{key}_k"]
+                if np.isfinite(vals).any():
+                    label[ij] = "/".join("-" if not np.isfinite(x) else f"{x:.2f}" for x in vals)
             ax = axes[row, col]
             im = ax.imshow(grid, origin="lower", vmin=0, vmax=1, cmap="viridis", aspect="auto")
-            for i in range(len(Ns)):
-                for j in range(len(Gs)):
-                    if np.isfinite(grid[i, j]):
-                        ax.text(j, i, f"{grid[i, j]:.2f}", ha="center", va="center", fontsize=7,
-                                color="w" if grid[i, j] < 0.5 else "k")
+            for (i, j), text in label.items():
+                dark = np.isfinite(grid[i, j]) and grid[i, j] < 0.5
+                ax.text(j, i, text, ha="center", va="center", fontsize=7 if "/" not in text else 5,
+                        color="w" if dark else "k")
             ax.set_xticks(range(len(Gs)), [f"{g:g}" for g in Gs])
             ax.set_yticks(range(len(Ns)), [str(n) for n in Ns])
             ax.set_title(f"{bc} wall, {key}, f = {f:g} Hz", fontsize=9)
-            if row == 3:
+            if row == len(panels) - 1:
                 ax.set_xlabel("Γ")
             if col == 0:
                 ax.set_ylabel("N")
