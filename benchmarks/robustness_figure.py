@@ -67,8 +67,8 @@ def main() -> None:
     print(f"{len(done)} of {len(rows)} points finished")
     for r in rows:
         if r["status"] != "done":
-            print(f"  failed: {r.get('cell.n_balls')} {r.get('vibration.gamma')} "
-                  f"{r.get('vibration.frequency')} {r.get('bc')}: {r['error']}")
+            print(f"  {r['status']}: (N={r['N']}, G={r['gamma']:g}, f={r['f']:g}, {r['bc']}): "
+                  f"{r['error'] or ''}")
     print(f"largest nu: {max(r['nu_max'] for r in done):.4f} (nu_c = 0.82)")
     print(f"activations of the nets that move matter ({', '.join(MOVING)}): "
           f"{sum(r['moving'] for r in done)}")
