@@ -6,7 +6,8 @@ warnings, and draws take-off and landing phase over (Gamma, N), one column per f
 rows: new wall take-off, new landing, old take-off, old landing (DIR/robustness.png).
 A period-k point (k >= 2) shows each cycle of its period, "a/b" ("-" for a cycle in which no
 flight takes off), coloured by their mean; a blank cell has no flight event in its period; a
-cross marks a point that did not finish (its error is printed).
+cross marks a point that failed (its error is printed), a question mark one not run (a sweep
+stopped before its end).
 
     .venv/bin/python benchmarks/robustness_figure.py DIR
 """
@@ -102,8 +103,8 @@ def main() -> None:
                 if r["bc"] != bc or r["f"] != f or r["N"] not in Ns or r["gamma"] not in Gs:
                     continue
                 ij = (Ns.index(r["N"]), Gs.index(r["gamma"]))
-                if r["status"] != "done":
-                    label[ij] = "×"
+                if r["status"] != "done":  # failed: a cross; not run (yet): a question mark
+                    label[ij] = "×" if r["status"] == "failed" else "?"
                     continue
                 grid[ij] = r[key]
                 vals = r[f"{key}_k"]
