@@ -54,8 +54,12 @@ def collect(d: Path) -> list[dict]:
         else:
             v = p["values"]
             row.update(N=int(v["cell.n_balls"]), gamma=float(v["vibration.gamma"]),
-                       f=float(v["vibration.frequency"]), bc=v["bc"])
+                       f=float(v["vibration.frequency"]), bc=v.get("bc"))
         rows.append(row)
+    fixed = {r["bc"] for r in rows if r["status"] == "done"}
+    for r in rows:  # a sweep with a fixed top-level bc: the one its finished points have
+        if r["bc"] is None and len(fixed) == 1:
+            r["bc"] = next(iter(fixed))
     return rows
 
 
