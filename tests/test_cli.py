@@ -121,7 +121,8 @@ def test_estimate_against_a_real_run(tmp_path):
     from granflow.scenarios.estimate import estimate_run
 
     # max_cycles = cycles: the run is not extended, so its length is the estimate's bound
-    for scenario, sets in (("vibrated", ["vibration.cycles=2", "vibration.max_cycles=2",
+    # (3 cycles: the least in which period 1 can be confirmed, the last three agreeing)
+    for scenario, sets in (("vibrated", ["vibration.cycles=3", "vibration.max_cycles=3",
                                          "vibration.periodic_tolerance=1", "grid.nz=81"]),
                            ("freefall", ["freefall.fall_time=0.1", "grid.nz=321"])):
         cfg = load_config(scenario, sets)
