@@ -181,6 +181,9 @@ def run_command(
     path, ds = run_to_file(preset_or_config, bc, set_, out, resume=resume, progress=not quiet,
                            budget=budget)
     typer.echo(f"wrote {path} ({ds.attrs['steps']} steps, {ds.attrs['solver_wall_seconds']:.2f} s solver time)")
+    if "shaking_parameter" in ds.attrs:
+        typer.echo(f"drive: {ds.attrs['waveform']}, Gamma = {ds.attrs['gamma']:.4g}, "
+                   f"S = A^2 omega^2/(g D) = {ds.attrs['shaking_parameter']:.4g}")
     if "periodicity_change" in ds.attrs:
         typer.echo(f"cycle-to-cycle change of nu over the last two cycles: "
                    f"{100 * ds.attrs['periodicity_change']:.1f} % of its range")

@@ -28,6 +28,15 @@ def half_sine(t: np.ndarray, amplitude: float, frequency: float) -> np.ndarray:
     return amplitude * np.maximum(0.0, np.sin(2.0 * math.pi * frequency * np.asarray(t, float)))
 
 
+def sine(t: np.ndarray, amplitude: float, frequency: float) -> np.ndarray:
+    """Boundary position z_b = A sin 2 pi f t [units of amplitude] (the literature's drive)."""
+    return amplitude * np.sin(2.0 * math.pi * frequency * np.asarray(t, float))
+
+
+#: the synthesised plate motions, by ``vibration.waveform``
+WAVEFORMS = {"half_sine": half_sine, "sine": sine}
+
+
 def acceleration_from_position(z: np.ndarray, rate: float, smoothing: float,
                                periodic: bool) -> np.ndarray:
     """Lab recipe: second difference of sampled position, top-hat, mean removed [mm/s^2]."""
@@ -92,6 +101,7 @@ class PlateDrive:
     amplitude: float  # mm
     frequency: float  # Hz
     g_mm: float  # mm/s^2
+    waveform: str = "half_sine"  # the synthesised motion (WAVEFORMS); measured traces: "measured"
 
     # -- evaluation ----------------------------------------------------------------
     def _wrap(self, t: np.ndarray | float) -> np.ndarray:
@@ -125,10 +135,17 @@ class PlateDrive:
         return self._interp(t, self.z)
 
     def true_position(self, t):
-        """Noise-free trajectory [mm]: the analytic half-sine, or the measured samples."""
+        """Noise-free trajectory [mm]: the analytic half-sine or sine, or the measured samples."""
         if self.period is not None:
-            return half_sine(np.asarray(t, float), self.amplitude, self.frequency)
+            return WAVEFORMS[self.waveform](np.asarray(t, float), self.amplitude, self.frequency)
         return self.position(t)
+
+    @property
+    def floor_offset(self) -> float:
+        """Height [mm] added to the trajectory where the plate is a floor that cannot go below
+        z = 0 (the particle cell): A for the sine (its lowest point is then the floor), 0
+        for the half-sine and a measured trace (which are clipped at 0, SPEC §6)."""
+        return self.amplitude if (self.period is not None and self.waveform == "sine") else 0.0
 
     def acceleration(self, t):
         """Processed plate acceleration [mm/s^2] at time t [s]."""
@@ -143,24 +160,30 @@ class PlateDrive:
         return self.period if self.period is not None else float(self.t[-1] - self.t[0])
 
     def gamma_estimate(self) -> float:
-        """Gamma recovered from the position samples: A_measured (2 pi f)^2 / g."""
+        """Gamma recovered from the position samples: A_measured (2 pi f)^2 / g, with A the
+        full range for the half-sine (0 to A) and half of it for the sine (-A to A)."""
         amp = float(np.max(self.z) - np.min(self.z))
+        if self.waveform == "sine":
+            amp *= 0.5
         return gamma_from_amplitude(amp, self.frequency, self.g_mm * 1e-3)
 
 
 def synthesised_drive(gamma: float, frequency: float, sample_rate: float = 840.0,
                       smoothing: float = 5e-3, noise_mm: float = 0.0, seed: int = 0,
-                      g: float = G_SI) -> PlateDrive:
-    """The half-sine sampled over one period at ``sample_rate`` and processed as in the lab."""
+                      g: float = G_SI, waveform: str = "half_sine") -> PlateDrive:
+    """The half-sine (or the sine, ``waveform="sine"``) sampled over one period at
+    ``sample_rate`` and processed as in the lab."""
+    if waveform not in WAVEFORMS:
+        raise ConfigError(f"vibration.waveform = {waveform!r}: allowed: {', '.join(WAVEFORMS)}")
     n = max(8, int(round(sample_rate / frequency)))
     dt = 1.0 / (n * frequency)  # an exact number of samples per period
     t = np.arange(n) * dt
     amp = amplitude_mm(gamma, frequency, g)
-    z = half_sine(t, amp, frequency)
+    z = WAVEFORMS[waveform](t, amp, frequency)
     if noise_mm > 0:
         z = z + np.random.default_rng(seed).normal(0.0, noise_mm, n)
     a = acceleration_from_position(z, 1.0 / dt, smoothing, periodic=True)
-    return PlateDrive(t, z, a, 1.0 / frequency, amp, frequency, g * 1e3)
+    return PlateDrive(t, z, a, 1.0 / frequency, amp, frequency, g * 1e3, waveform)
 
 
 def measured_drive(path: str | Path, frequency: float, sample_rate: float | None = None,
@@ -176,14 +199,26 @@ def measured_drive(path: str | Path, frequency: float, sample_rate: float | None
         z = z + np.random.default_rng(seed).normal(0.0, noise_mm, n)
     a = acceleration_from_position(z, rate, smoothing, periodic=False)
     amp = 0.5 * float(np.max(z) - np.min(z))
-    return PlateDrive(t - t[0], z, a, None, 2 * amp, frequency, g * 1e3)
+    return PlateDrive(t - t[0], z, a, None, 2 * amp, frequency, g * 1e3, "measured")
 
 
 def drive_from_config(cfg: RunConfig) -> PlateDrive:
-    """The plate drive a config describes (synthesised half-sine or measured CSV)."""
+    """The plate drive a config describes (synthesised half-sine or sine, or measured CSV)."""
     v = cfg.vibration
     if v.trajectory_csv:
         return measured_drive(v.trajectory_csv, v.frequency, v.sample_rate, v.smoothing,
                               v.noise_mm, v.noise_seed, cfg.cell.g)
     return synthesised_drive(v.gamma, v.frequency, v.sample_rate, v.smoothing,
-                             v.noise_mm, v.noise_seed, cfg.cell.g)
+                             v.noise_mm, v.noise_seed, cfg.cell.g, v.waveform)
+
+
+def drive_numbers(cfg: RunConfig) -> dict[str, float | str]:
+    """Gamma, S = A^2 omega^2 / (g D), the amplitude A [mm] and the waveform of a config's
+    drive (reported as dataset attributes, in summaries and on the CLI)."""
+    from .units import shaking_parameter
+
+    v = cfg.vibration
+    wave = "measured" if v.trajectory_csv else v.waveform
+    return {"waveform": wave, "gamma": v.gamma,
+            "shaking_parameter": shaking_parameter(v.gamma, v.frequency, cfg.cell.diameter_mm, cfg.cell.g),
+            "amplitude_mm": amplitude_mm(v.gamma, v.frequency, cfg.cell.g)}

@@ -36,6 +36,15 @@ def gamma_from_amplitude(amplitude: float, frequency: float, g: float = G_SI) ->
     return amplitude * (2.0 * math.pi * frequency) ** 2 / (g * 1e3)
 
 
+def shaking_parameter(gamma: float, frequency: float, diameter_mm: float, g: float = G_SI) -> float:
+    """Shaking parameter S = A^2 omega^2 / (g D) of a sine of peak acceleration Gamma g at
+    ``frequency`` [Hz], ball diameter ``diameter_mm`` [mm] (Eshuis et al. 2005): the plate's
+    kinetic energy scale over g D. With A omega^2 = Gamma g: S = Gamma^2 g / (omega^2 D)."""
+    omega = 2.0 * math.pi * frequency
+    amp = gamma * g / omega**2  # m
+    return amp**2 * omega**2 / (g * diameter_mm * 1e-3)
+
+
 #: granflow's reduced units, with what each stands for (m: the mass of one ball). UDUNITS
 #: does not know them ("g" even reads as gram), so outputs write values in these units with
 #: ``units = "1"`` and the unit named in the ``long_name`` ("..., in units of g").

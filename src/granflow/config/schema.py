@@ -127,7 +127,13 @@ class FreeFall(_Section):
 
 
 class Vibration(_Section):
-    """The vibrated plate (SPEC §6): half-sine z_b = A max(0, sin 2 pi f t)."""
+    """The vibrated plate (SPEC §6): half-sine z_b = A max(0, sin 2 pi f t), or a sine
+    z_b = A sin 2 pi f t (``waveform = "sine"``, the literature's drive; docs/dem.md)."""
+
+    waveform: Literal["half_sine", "sine"] = Field(
+        "half_sine", description="plate motion: the paper's half-sine A max(0, sin 2 pi f t) or a "
+        "full sine A sin 2 pi f t (ignored with trajectory_csv)", json_schema_extra={"unit": "choice"},
+    )
 
     gamma: float = q(3.0, "1", "Gamma = A (2 pi f)^2 / g", gt=0.0, le=100.0)
     frequency: float = q(10.0, "Hz", "drive frequency f", gt=0.0, le=10000.0)

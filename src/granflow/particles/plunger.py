@@ -37,14 +37,17 @@ class DrivenPlate:
 
     At rest on the floor (z = 0) for t < 0 (settling), then ``max(0, drive.true_position)``:
     a measured trace that dips below the floor leaves the floor as the lower boundary.
+    The sine is raised by its amplitude (``drive.floor_offset``): it rests at z = A for
+    t < 0 and moves as A (1 + sin 2 pi f t), touching the floor at its lowest point.
     """
 
     drive: PlateDrive
 
     def position(self, t):
         t = np.asarray(t, float)
-        z = np.maximum(0.0, self.drive.true_position(np.maximum(t, 0.0))) * 1e-3
-        return np.where(t < 0.0, 0.0, z)
+        off = self.drive.floor_offset
+        z = np.maximum(0.0, off + self.drive.true_position(np.maximum(t, 0.0))) * 1e-3
+        return np.where(t < 0.0, off * 1e-3, z)
 
     def max_speed(self) -> float:
         """Largest plate speed [m/s] over one period (or the measured trace)."""

@@ -103,8 +103,9 @@ def prepare_vibrated(cfg: RunConfig, rng: np.random.Generator) -> Setup:
         )
     if plate.drive.period is None:
         plate.drive.true_position(np.array([duration]))  # a measured trace must cover the run
-    layer = loose_layer_on_floor(cell, 0.0, cfg.dem.jitter_position, rng)
-    xz, v = _initial(cfg, cell, layer, rng, floor=0.0)
+    rest = float(plate.position(np.array([-1.0]))[0])  # 0, or A for the sine
+    layer = loose_layer_on_floor(cell, rest, cfg.dem.jitter_position, rng)
+    xz, v = _initial(cfg, cell, layer, rng, floor=rest)
     fr = cfg.dem.frame_rate
     times = np.arange(int(round(duration * fr)) + 1) / fr
     info = _info(cfg, cell, reference_speed(cfg, cell, plate.max_speed()), None)

@@ -8,6 +8,7 @@ import xarray as xr
 from .. import __version__
 from ..atomic import CF_CONVENTIONS, json_text
 from ..config import RunConfig
+from ..drive import drive_numbers
 from ..observables import flight_events
 from ..signal import second_difference_at
 from ..units import variable_attrs
@@ -155,6 +156,8 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
     if setup.name == "vibrated":
         f = cfg.vibration.frequency
         attrs.update(gamma=cfg.vibration.gamma, frequency=f)
+        dn = drive_numbers(cfg)
+        attrs.update(waveform=dn["waveform"], shaking_parameter=dn["shaking_parameter"])
         coords["phase"] = ("time", np.mod(t_s * f, 1.0), {"units": "1", "long_name": "drive phase (0: plunger emerges)"})
         data["z_plate"] = _var(("time",), setup.drive.position(t_s), "mm", "plate (boundary) position, lab frame")
         data["a_plate"] = _var(("time",), setup.drive.acceleration(t_s) / g_mm, "g",
