@@ -390,6 +390,42 @@ def calibrate_command(
         typer.echo(line)
 
 
+@app.command("study")
+@user_errors
+def study_command(
+    name: str = typer.Argument(..., help="waves (subharmonic standing waves) or leidenfrost "
+                               "(Leidenfrost state and convection)"),
+    quick: bool = typer.Option(False, "--quick", help="tiny cell, two scan points, few cycles: a smoke "
+                               "run of the whole pipeline (under a minute)"),
+    out: Optional[Path] = typer.Option(None, "--out", help="output folder (default: study-NAME)"),
+    sources: str = typer.Option("particles,new,old", "--sources", help="comma-separated subset of "
+                                "particles, new, old"),
+    values: Optional[str] = typer.Option(None, "--values", help="comma-separated scan values (Gamma for "
+                                         "waves, S for leidenfrost) instead of the plan's"),
+    frequencies: Optional[str] = typer.Option(None, "--frequencies", help="comma-separated drive "
+                                              "frequencies [Hz] instead of the plan's"),
+    cycles: Optional[int] = typer.Option(None, "--cycles", help="drive cycles per run (>= 4)"),
+    transient: Optional[int] = typer.Option(None, "--transient", help="cycles dropped before measuring"),
+) -> None:
+    """Wide-cell study: particles and the continuum (new and old walls) -> figures, summary.json, report.html.
+
+    \b
+    Example: granflow study waves --quick --out study-waves
+    """
+    from .study import plan_of, run_study
+    from .study.run import with_choices
+
+    srcs = tuple(s.strip() for s in sources.split(",") if s.strip())
+    bad = [s for s in srcs if s not in ("particles", "new", "old")]
+    if bad or not srcs:
+        raise GranflowError(f"--sources {sources!r}: allowed: a comma-separated subset of particles, new, old")
+    plan = plan_of(name, quick, srcs)
+    plan = with_choices(plan, values, frequencies, cycles, transient)
+    folder = out or Path(f"study-{name}")
+    summary = run_study(plan, folder, say=lambda m: typer.echo(m, err=True))
+    typer.echo(f"wrote {folder}/report.html and summary.json ({summary['wall_seconds']:.0f} s)")
+
+
 def main() -> None:  # pragma: no cover - entry point helper
     app()
 

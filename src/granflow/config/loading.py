@@ -14,7 +14,7 @@ from .messages import ConfigError, format_error
 from .schema import RunConfig
 
 
-PRESETS = ("freefall", "vibrated")
+PRESETS = ("freefall", "vibrated", "waves", "leidenfrost")  # waves, leidenfrost: wide cells (granflow study)
 
 
 def _parse_value(text: str) -> Any:

@@ -97,6 +97,8 @@ def track_maps(tracks, frames, diameter: float, mg: MapGrid, plate_frame: bool =
     """(times [s], maps (n_frames, 5, nz, nx)) of a tracks table (SPEC §10 columns frame,
     x, z [, vx, vz]) and its frames table (index frame; time, z_plate), every ``every``-th
     frame. ``plate_frame``: z and vz relative to the plate max(0, z_plate)."""
+    if "frame" in frames.columns:  # the DEM's frames table carries frame as a column
+        frames = frames.set_index("frame")
     ft = frames.iloc[::every]
     t = ft["time"].to_numpy(float)
     zb = (np.maximum(np.nan_to_num(ft["z_plate"].to_numpy(float)), 0.0)

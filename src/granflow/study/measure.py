@@ -1,0 +1,125 @@
+"""The measures of the two studies on a :class:`~granflow.study.sources.SourceRecord`
+(definitions in :mod:`granflow.fields.surface` and docs/analysis.md, "Wide cells").
+
+Thresholds (documented, not tuned to any source):
+
+* f/2 standing waves: the alternating surface amplitude exceeds ``WAVE_THRESHOLD`` D and
+  twice the noise floor of the same frames (:func:`control_amplitude`);
+* period doubling: the plate-force cycle-to-cycle rms difference exceeds
+  ``DOUBLING_THRESHOLD`` of the force's rms;
+* Leidenfrost state: the time-averaged profile's density inversion exceeds
+  ``INVERSION_THRESHOLD`` (the densest bin at least twice as dense as the dilute gas under it);
+* convection: the x-varying part of the time-averaged vertical mass flux at the layer's
+  centre of mass (its mean over x removed: that is the layer's net motion) reaches
+  ``CONVECTION_THRESHOLD`` sqrt(g D) times the mean nu there (a mean circulation, not noise).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..fields.surface import (density_inversion, dominant_wavelength, period_doubling, roll_count,
+                              subharmonic_pattern, surface_height)
+from ..units import G_SI
+
+WAVE_THRESHOLD = 0.5  # D
+DOUBLING_THRESHOLD = 0.2  # 1
+INVERSION_THRESHOLD = 2.0  # 1
+CONVECTION_THRESHOLD = 0.05  # sqrt(g D) * nu
+
+
+def _cycles(rec, frequency: float, transient: int) -> tuple[np.ndarray, int]:
+    """Frame indices (n_cycles, per_cycle) of whole cycles after ``transient`` cycles."""
+    t = rec.t
+    per = int(round(1.0 / (frequency * np.median(np.diff(t)))))
+    start = int(np.searchsorted(t, transient / frequency - 1e-9))
+    n = (len(t) - start) // per
+    return start + np.arange(n * per).reshape(n, per), per
+
+
+def control_amplitude(h_strobe: np.ndarray) -> float:
+    """The f/2 estimator with the signs + + - - (period 4 cycles) instead of + -: blind to an
+    f/2 wave and to a steady pattern, it measures the noise floor of the same frames (NaN
+    with fewer than 4 cycles). Waves count only where the f/2 amplitude is twice this."""
+    hs = np.asarray(h_strobe, float)
+    n = hs.shape[0] - hs.shape[0] % 4
+    if n < 4:
+        return math.nan
+    d = hs[:n] - hs[:n].mean(axis=-1, keepdims=True)
+    sign = np.where((np.arange(n) // 2) % 2 == 0, 1.0, -1.0)[:, None]
+    a = (sign * d).mean(axis=0)
+    return float(np.sqrt(np.mean(a * a)))
+
+
+def heights(rec) -> np.ndarray:
+    """h(t, x) [D] of a record (the surface where nu first reaches half the column's bulk)."""
+    return surface_height(rec.nu, rec.z)
+
+
+def waves(rec, frequency: float, transient: int) -> dict:
+    """Period doubling (plate force), f/2 amplitude [D], its wavelength [D], h(x, t)."""
+    idx, per = _cycles(rec, frequency, transient)
+    out = {"cycles_used": int(idx.shape[0]), "frames_per_cycle": per}
+    h = heights(rec)
+    if idx.shape[0] >= 2:
+        hc = h[idx]  # (cycle, phase, x)
+        amps = []
+        for s in range(per):
+            a, _ = subharmonic_pattern(hc[:, s, :])
+            amps.append(float(np.sqrt(np.mean(a * a))))
+        s_best = int(np.argmax(amps))
+        a, _ = subharmonic_pattern(hc[:, s_best, :])
+        out["control_amplitude"] = control_amplitude(hc[:, s_best, :])
+        dx = float(rec.x[1] - rec.x[0]) if rec.x.size > 1 else 1.0
+        out.update(subharmonic_amplitude=max(amps), best_phase=(s_best + 0.5) / per,
+                   wavelength=dominant_wavelength(a, dx))
+        f = rec.force[idx.ravel()]
+        out["period_doubling"] = period_doubling(f, per) if np.isfinite(f).all() else math.nan
+    else:
+        out.update(subharmonic_amplitude=math.nan, best_phase=math.nan, wavelength=math.nan,
+                   period_doubling=math.nan)
+    ctrl = out.get("control_amplitude", math.nan)
+    out["waves"] = bool(out["subharmonic_amplitude"] > WAVE_THRESHOLD and
+                        not (np.isfinite(ctrl) and out["subharmonic_amplitude"] <= 2.0 * ctrl))
+    out["doubled"] = bool(out["period_doubling"] > DOUBLING_THRESHOLD)
+    if not out["waves"]:
+        out["wavelength_of_pattern"] = out.pop("wavelength")
+        out["wavelength"] = math.nan
+    return out
+
+
+def leidenfrost(rec, frequency: float, transient: int, diameter_mm: float, g: float = G_SI,
+                periodic: bool = False) -> dict:
+    """Time-averaged nu(z), density inversion, convection strength and roll count."""
+    idx, _ = _cycles(rec, frequency, transient)
+    sel = idx.ravel() if idx.size else np.arange(len(rec.t))
+    nu_zx = rec.nu[sel].mean(axis=0)
+    q_zx = rec.flux[sel].mean(axis=0)
+    prof = nu_zx.mean(axis=1)
+    inv = density_inversion(prof)
+    zc = float((prof * rec.z).sum() / max(prof.sum(), 1e-300))
+    k = int(np.clip(np.searchsorted(rec.z, zc), 0, rec.z.size - 1))
+    ks = slice(max(0, k - 1), k + 2)
+    q = q_zx[ks].mean(axis=0)
+    q = q - q.mean()  # the x-uniform part is the layer's net motion, not a circulation
+    nu_here = float(nu_zx[ks].mean())
+    vgd = math.sqrt(g * 1e3 * diameter_mm)  # mm/s
+    strength = float(np.max(np.abs(q)) / (max(nu_here, 1e-12) * vgd)) if q.size else 0.0
+    conv = strength > CONVECTION_THRESHOLD
+    return {"profile_z": rec.z.tolist(), "profile_nu": prof.tolist(), "density_inversion": inv,
+            "leidenfrost": bool(inv > INVERSION_THRESHOLD), "z_cm": zc,
+            "convection_strength": strength, "convection": bool(conv),
+            "rolls": roll_count(q, periodic) if conv else 0, "cycles_used": int(idx.shape[0])}
+
+
+def onset(values: list[float], flags: list[bool]) -> float | None:
+    """The first scanned value from which the flag holds for every larger value (None: never)."""
+    order = np.argsort(values)
+    v = np.asarray(values, float)[order]
+    f = np.asarray(flags, bool)[order]
+    for i in range(len(v)):
+        if f[i:].all():
+            return float(v[i])
+    return None
