@@ -1,0 +1,98 @@
+"""The study's measures on synthetic records of known answer (no solver, no LAMMPS)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from granflow.study.measure import control_amplitude, leidenfrost, onset, waves
+from granflow.study.sources import SourceRecord, perturb_layer
+
+
+def _record(nu, flux=None, force=None, f=10.0, per=20):
+    nt, nz, nx = nu.shape
+    t = np.arange(nt) / (f * per)
+    return SourceRecord("new", t, np.arange(nx) + 0.5, np.arange(nz) + 0.5, nu,
+                        np.zeros_like(nu) if flux is None else flux,
+                        np.zeros(nt) if force is None else force, 0.0, "periodic")
+
+
+def _layer(h):  # nu(z, x) of a layer with surface h(x): half of bulk exactly at h
+    z = np.arange(30) + 0.5
+    return 0.8 / (1.0 + np.exp((z[:, None] - h[None, :]) / 0.4))
+
+
+def test_an_f2_standing_wave_is_found_with_its_wavelength_and_doubling():
+    f, per, ncyc, nx, lam, amp = 10.0, 20, 8, 96, 24.0, 1.5
+    x = np.arange(nx) + 0.5
+    frames, force = [], []
+    for k in range(ncyc * per):
+        n, s = divmod(k, per)
+        # an f/2 standing wave: sign flips every cycle, envelope sin(pi s/per) within it
+        h = 6.0 + amp * (-1) ** n * math.sin(math.pi * (s + 0.5) / per) * np.cos(2 * np.pi * x / lam)
+        frames.append(_layer(h))
+        # plate force: period 2 (alternating impacts of size 1 and 2)
+        force.append((1.0 if n % 2 == 0 else 2.0) * (s == 3))
+    rec = _record(np.asarray(frames), force=np.asarray(force, float), f=f, per=per)
+    m = waves(rec, f, transient=0)
+    assert m["subharmonic_amplitude"] == pytest.approx(amp / math.sqrt(2), rel=0.03)
+    assert m["wavelength"] == pytest.approx(lam)
+    assert m["waves"] and m["doubled"]
+    assert m["control_amplitude"] < 1e-6
+    assert m["best_phase"] == pytest.approx(0.5, abs=0.05)
+
+
+def test_a_harmonic_pattern_is_not_an_f2_wave():
+    f, per, ncyc, nx = 10.0, 20, 8, 64
+    x = np.arange(nx) + 0.5
+    frames = [_layer(6.0 + 2.0 * np.cos(2 * np.pi * x / 16.0)) for _ in range(ncyc * per)]
+    force = np.tile(np.r_[np.ones(3), np.zeros(per - 3)], ncyc)
+    m = waves(_record(np.asarray(frames), force=force, f=f, per=per), f, transient=2)
+    assert m["subharmonic_amplitude"] < 1e-6
+    assert not m["waves"] and not m["doubled"]
+    assert m["period_doubling"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_control_amplitude_sees_period_four_noise_not_f2():
+    x = np.arange(32.0)
+    n = np.arange(8)[:, None]
+    f2 = (-1.0) ** n * np.sin(2 * np.pi * x / 8)
+    assert control_amplitude(f2) == pytest.approx(0.0, abs=1e-12)
+    p4 = np.where((n // 2) % 2 == 0, 1.0, -1.0) * np.sin(2 * np.pi * x / 8)
+    assert control_amplitude(p4) == pytest.approx(1 / math.sqrt(2), rel=1e-12)
+    assert math.isnan(control_amplitude(f2[:3]))
+
+
+def test_leidenfrost_inversion_and_two_rolls():
+    nt, nz, nx = 40, 30, 40
+    z = np.arange(nz) + 0.5
+    x = np.arange(nx) + 0.5
+    prof = 0.05 + 0.6 * np.exp(-((z - 15.5) / 3) ** 2)
+    nu = np.broadcast_to(prof[None, :, None], (nt, nz, nx)).copy()
+    # two rolls in a periodic cell: up at x < 20, down beyond, plus a uniform net flux
+    q = 20.0 * np.sign(np.sin(2 * np.pi * x / nx)) + 7.0
+    flux = np.broadcast_to(q[None, None, :], (nt, nz, nx)).copy()
+    m = leidenfrost(_record(nu, flux=flux), 10.0, transient=0, diameter_mm=1.0, periodic=True)
+    assert m["density_inversion"] == pytest.approx(prof.max() / prof[0], rel=1e-9)
+    assert m["leidenfrost"] and m["convection"] and m["rolls"] == 2
+    # strength: |q - mean q| = 20 mm/s over nu at the centre of mass times sqrt(g D) = 99.05 mm/s
+    nu_here = prof[14:17].mean()
+    assert m["convection_strength"] == pytest.approx(20.0 / (nu_here * math.sqrt(9810.0)), rel=1e-6)
+    # a net flux alone is no circulation
+    m0 = leidenfrost(_record(nu, flux=np.full_like(nu, 7.0)), 10.0, 0, 1.0, periodic=True)
+    assert not m0["convection"] and m0["rolls"] == 0
+
+
+def test_onset_is_the_start_of_the_final_run_of_true():
+    assert onset([2, 3, 4, 5], [False, True, False, True]) == 5
+    assert onset([5, 2, 4, 3], [True, False, True, True]) == 3
+    assert onset([2, 3], [False, False]) is None
+
+
+def test_perturbation_keeps_the_mass():
+    rho = np.full((50, 20), 0.7)
+    m0 = rho.sum()
+    perturb_layer(rho, 0.01, seed=3)
+    assert rho.sum() == pytest.approx(m0, rel=1e-13)
+    col = rho[:, 0] / 0.7 - 1
+    assert col.std() == pytest.approx(0.01, rel=1e-9)
