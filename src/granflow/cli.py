@@ -406,6 +406,8 @@ def study_command(
                                               "frequencies [Hz] instead of the plan's"),
     cycles: Optional[int] = typer.Option(None, "--cycles", help="drive cycles per run (>= 4)"),
     transient: Optional[int] = typer.Option(None, "--transient", help="cycles dropped before measuring"),
+    set_: Optional[List[str]] = typer.Option(None, "--set", help="override KEY=VALUE in every run's config, "
+                                             "e.g. grid.nx=50 (repeatable)"),
 ) -> None:
     """Wide-cell study: particles and the continuum (new and old walls) -> figures, summary.json, report.html.
 
@@ -420,7 +422,7 @@ def study_command(
     if bad or not srcs:
         raise GranflowError(f"--sources {sources!r}: allowed: a comma-separated subset of particles, new, old")
     plan = plan_of(name, quick, srcs)
-    plan = with_choices(plan, values, frequencies, cycles, transient)
+    plan = with_choices(plan, values, frequencies, cycles, transient, set_)
     folder = out or Path(f"study-{name}")
     summary = run_study(plan, folder, say=lambda m: typer.echo(m, err=True))
     typer.echo(f"wrote {folder}/report.html and summary.json ({summary['wall_seconds']:.0f} s)")

@@ -79,7 +79,8 @@ def _numbers(text: str, flag: str) -> tuple[float, ...]:
 
 
 def with_choices(plan: Plan, values: str | None = None, frequencies: str | None = None,
-                 cycles: int | None = None, transient: int | None = None) -> Plan:
+                 cycles: int | None = None, transient: int | None = None,
+                 overrides: list[str] | None = None) -> Plan:
     """``plan`` with the CLI's choices (one-line errors for impossible ones)."""
     import dataclasses
 
@@ -94,7 +95,11 @@ def with_choices(plan: Plan, values: str | None = None, frequencies: str | None 
         kw["cycles"] = cycles
     if transient is not None:
         kw["transient"] = transient
+    if overrides:
+        kw["overrides"] = tuple(plan.overrides) + tuple(overrides)
     new = dataclasses.replace(plan, **kw)
+    if overrides:
+        config_for(new, new.values[0], new.frequencies[0])  # a bad key or value: a one-line error now
     if not 0 <= new.transient <= new.cycles - 2:
         raise GranflowError(f"--transient {new.transient}: allowed: 0 to cycles - 2 = {new.cycles - 2}")
     return new
