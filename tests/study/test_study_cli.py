@@ -44,7 +44,9 @@ def _check_outputs(out: Path, study: str, sources: list[str]):
 
 def test_quick_continuum_only_waves_end_to_end(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    code, _, err = invoke("study", "waves", "--quick", "--sources", "new,old", "--out", "w")
+    # grid.nx = 12 in a 24 D cell: cells coarser than the 1 D bins are kept as they are
+    code, _, err = invoke("study", "waves", "--quick", "--sources", "new,old", "--out", "w",
+                          "--set", "grid.nx=12")
     assert code == 0, err[-2000:]
     s = _check_outputs(tmp_path / "w", "waves", ["new", "old"])
     assert set(s["onsets"]["15 Hz"]) == {"new", "old"}

@@ -48,7 +48,7 @@ class MapGrid:
         return (np.arange(self.nz) + 0.5) * self.height / self.nz
 
 
-def _block_mean(img: np.ndarray, ny: int, nx: int) -> np.ndarray:
+def block_mean(img: np.ndarray, ny: int, nx: int) -> np.ndarray:
     """Mean of (..., rows, cols) over ny x nx nearly equal blocks (every pixel counted once)."""
     r = np.linspace(0, img.shape[-2], ny + 1).round().astype(int)
     c = np.linspace(0, img.shape[-1], nx + 1).round().astype(int)
@@ -89,7 +89,7 @@ def frame_map(points: np.ndarray, diameter: float, mg: MapGrid, velocities: np.n
     vals = np.vstack([nu_c, nu_c * vx, nu_c * vz, nu_c * vx * vx, nu_c * vz * vz])
     size = avg.kernel_size(average_diameters * diameter, grid.h)
     sm = avg.cell_averages(label, vals, size, sc.setdefault("avg", {}))
-    return _block_mean(sm, mg.nz, mg.nx)
+    return block_mean(sm, mg.nz, mg.nx)
 
 
 def track_maps(tracks, frames, diameter: float, mg: MapGrid, plate_frame: bool = True,

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import RunConfig
+from ..fields.maps import block_mean
 from ..scenarios.observers import BaseObserver
 
 #: rms relative x-perturbation of the continuum's initial layer (seeded, zero mean)
@@ -73,13 +74,6 @@ def perturb_layer(rho: np.ndarray, amplitude: float, seed: int) -> None:
     rho *= (1.0 + amplitude * r)[:, None]
 
 
-def _block(a: np.ndarray, nz: int, nx: int) -> np.ndarray:
-    r = np.linspace(0, a.shape[-2], nz + 1).round().astype(int)
-    c = np.linspace(0, a.shape[-1], nx + 1).round().astype(int)
-    rows = np.add.reduceat(a, r[:-1], axis=-2) / np.diff(r)[:, None]
-    return np.add.reduceat(rows, c[:-1], axis=-1) / np.diff(c)[None, :]
-
-
 def run_continuum(cfg: RunConfig, seed: int = 0) -> SourceRecord:
     """The continuum run of ``cfg`` (its ``bc``) with the 2 D recorder, on 1 D bins."""
     from ..scenarios.runner import prepare, run
@@ -92,9 +86,11 @@ def run_continuum(cfg: RunConfig, seed: int = 0) -> SourceRecord:
     ds, _ = run(cfg, prepared=(solver, setup), observers=[rec])
     wall = _time.perf_counter() - t0
     D = cfg.cell.diameter_mm
-    nxb, nzb = int(round(cfg.cell.width)), int(round(cfg.cell.height))
-    nu = _block(np.asarray(rec.nu), nzb, nxb)
-    flux = _block(np.asarray(rec.flux), nzb, nxb) * D / cfg.cell.t0  # mm/s
+    # 1 D bins, or the grid's own cells where it is coarser than 1 D (no upsampling)
+    nxb = min(int(round(cfg.cell.width)), cfg.grid.nx)
+    nzb = min(int(round(cfg.cell.height)), cfg.grid.nz)
+    nu = block_mean(np.asarray(rec.nu), nzb, nxb)
+    flux = block_mean(np.asarray(rec.flux), nzb, nxb) * D / cfg.cell.t0  # mm/s
     n = min(len(rec.t), ds.sizes["time"])
     xb = getattr(cfg.grid, "x_boundary", "periodic")
     return SourceRecord(cfg.bc, ds["time"].values[:n], (np.arange(nxb) + 0.5) * cfg.cell.width / nxb,
