@@ -78,6 +78,12 @@ def test_leidenfrost_inversion_and_two_rolls():
     # strength: |q - mean q| = 20 mm/s over nu at the centre of mass times sqrt(g D) = 99.05 mm/s
     nu_here = prof[14:17].mean()
     assert m["convection_strength"] == pytest.approx(20.0 / (nu_here * math.sqrt(9810.0)), rel=1e-6)
+    assert m["convection_persistence"] == pytest.approx(1.0, rel=1e-12)
+    # a pattern that flips between the halves of the record is noise, not a roll pair
+    flip = flux.copy()
+    flip[nt // 2:] = -flip[nt // 2:] + 14.0
+    mf = leidenfrost(_record(nu, flux=flip), 10.0, transient=0, diameter_mm=1.0, periodic=True)
+    assert mf["convection_persistence"] == pytest.approx(-1.0, rel=1e-12) and not mf["convection"]
     # a net flux alone is no circulation
     m0 = leidenfrost(_record(nu, flux=np.full_like(nu, 7.0)), 10.0, 0, 1.0, periodic=True)
     assert not m0["convection"] and m0["rolls"] == 0

@@ -11,7 +11,9 @@ Thresholds (documented, not tuned to any source):
   ``INVERSION_THRESHOLD`` (the densest bin at least twice as dense as the dilute gas under it);
 * convection: the x-varying part of the time-averaged vertical mass flux at the layer's
   centre of mass (its mean over x removed: that is the layer's net motion) reaches
-  ``CONVECTION_THRESHOLD`` sqrt(g D) times the mean nu there (a mean circulation, not noise).
+  ``CONVECTION_THRESHOLD`` sqrt(g D) times the mean nu there, and the pattern persists: the
+  first and second halves of the frames correlate by more than ``PERSISTENCE_THRESHOLD``
+  (a mean circulation, not the noise of a short particle record).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ WAVE_THRESHOLD = 0.5  # D
 DOUBLING_THRESHOLD = 0.2  # 1
 INVERSION_THRESHOLD = 2.0  # 1
 CONVECTION_THRESHOLD = 0.05  # sqrt(g D) * nu
+PERSISTENCE_THRESHOLD = 0.5  # 1
 
 
 def _cycles(rec, frequency: float, transient: int) -> tuple[np.ndarray, int]:
@@ -104,14 +107,24 @@ def leidenfrost(rec, frequency: float, transient: int, diameter_mm: float, g: fl
     ks = slice(max(0, k - 1), k + 2)
     q = q_zx[ks].mean(axis=0)
     q = q - q.mean()  # the x-uniform part is the layer's net motion, not a circulation
+    half = len(sel) // 2
+    qa = rec.flux[sel[:half]][:, ks].mean(axis=(0, 1))
+    qb = rec.flux[sel[half:]][:, ks].mean(axis=(0, 1))
+    persistence = _correlation(qa - qa.mean(), qb - qb.mean())
     nu_here = float(nu_zx[ks].mean())
     vgd = math.sqrt(g * 1e3 * diameter_mm)  # mm/s
     strength = float(np.max(np.abs(q)) / (max(nu_here, 1e-12) * vgd)) if q.size else 0.0
-    conv = strength > CONVECTION_THRESHOLD
+    conv = strength > CONVECTION_THRESHOLD and persistence > PERSISTENCE_THRESHOLD
     return {"profile_z": rec.z.tolist(), "profile_nu": prof.tolist(), "density_inversion": inv,
             "leidenfrost": bool(inv > INVERSION_THRESHOLD), "z_cm": zc,
-            "convection_strength": strength, "convection": bool(conv),
+            "convection_strength": strength, "convection_persistence": persistence,
+            "convection": bool(conv),
             "rolls": roll_count(q, periodic) if conv else 0, "cycles_used": int(idx.shape[0])}
+
+
+def _correlation(a: np.ndarray, b: np.ndarray) -> float:
+    na, nb = float(np.sqrt(np.sum(a * a))), float(np.sqrt(np.sum(b * b)))
+    return float(np.sum(a * b) / (na * nb)) if na > 0 and nb > 0 else 0.0
 
 
 def onset(values: list[float], flags: list[bool]) -> float | None:

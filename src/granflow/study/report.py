@@ -197,7 +197,8 @@ def _f(v, fmt="{:.3g}") -> str:
 def _points_table(summary: dict) -> str:
     st = summary["study"]
     cols = (["subharmonic_amplitude", "wavelength", "period_doubling", "waves", "doubled"] if st == "waves"
-            else ["density_inversion", "leidenfrost", "convection_strength", "convection", "rolls"])
+            else ["density_inversion", "leidenfrost", "convection_strength", "convection_persistence",
+                  "convection", "rolls"])
     head = "".join(f"<th>{c}</th>" for c in ["f [Hz]", "Γ", "S", "source", "x walls"] + cols + ["wall s", "load"])
     rows = []
     for p in summary["points"]:

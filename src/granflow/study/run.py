@@ -171,6 +171,7 @@ def run_study(plan: Plan, out: Path, say: Callable[[str], None] = print) -> dict
                      "load_after": _load(), **m}
                 points.append(p)
                 keep[(f, v, src)] = rec
+                save_record(out / f"record-{src}-{f:g}Hz-{plan.scan}{v:g}.npz", rec)
                 write_text(out / "points.partial.json", json_text(_clean(points)))  # survives a stop
                 say(f"study {plan.study}: f = {f:g} Hz, {plan.scan} = {v:g} (Gamma {dn['gamma']:.3g}, "
                     f"S {dn['shaking_parameter']:.3g}), {src}: {rec.wall_seconds:.1f} s; " +
@@ -191,12 +192,26 @@ def run_study(plan: Plan, out: Path, say: Callable[[str], None] = print) -> dict
     return summary
 
 
+def save_record(path: Path, rec: SourceRecord) -> None:
+    """The run's reduced record (float32 maps) beside the summary, to re-measure without re-running."""
+    import io
+
+    buf = io.BytesIO()
+    np.savez_compressed(buf, t=rec.t, x=rec.x, z=rec.z, nu=rec.nu.astype(np.float32),
+                        flux=rec.flux.astype(np.float32), force=rec.force,
+                        meta=np.array(json.dumps({"source": rec.source, "x_boundary": rec.x_boundary,
+                                                  "wall_seconds": rec.wall_seconds, "note": rec.note})))
+    from ..atomic import write_bytes
+
+    write_bytes(path, buf.getvalue())
+
+
 def _brief(plan: Plan, m: dict) -> str:
     if plan.study == "waves":
         return (f"f/2 amplitude {m['subharmonic_amplitude']:.3g} D, wavelength {m['wavelength']:.3g} D, "
                 f"period doubling {m['period_doubling']:.3g}")
-    return (f"inversion {m['density_inversion']:.3g}, convection {m['convection_strength']:.3g}, "
-            f"rolls {m['rolls']}")
+    return (f"inversion {m['density_inversion']:.3g}, convection {m['convection_strength']:.3g} "
+            f"(persistence {m['convection_persistence']:.2f}), rolls {m['rolls']}")
 
 
 def onsets_of(plan: Plan, points: list[dict]) -> dict:
