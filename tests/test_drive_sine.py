@@ -66,3 +66,18 @@ def test_bad_waveform_is_a_one_line_config_error():
 
     with pytest.raises(ConfigError, match="waveform"):
         load_config("vibrated", ["vibration.waveform=square"])
+
+
+def test_the_particle_layer_is_built_on_the_raised_sine_plate():
+    from granflow.particles.protocols import prepare
+
+    cfg = load_config("vibrated", ["vibration.waveform=sine", "vibration.gamma=4", "cell.width=60",
+                                   "cell.n_balls=300", "cell.height=30"])
+    s = prepare(cfg, np.random.default_rng(1))
+    a_m = s.path.drive.amplitude * 1e-3
+    r = 0.5 * cfg.cell.diameter_mm * 1e-3
+    assert float(s.xz[:, 1].min()) >= a_m + r  # on the plate at rest (z = A), not in it
+    assert float(s.xz[:, 0].max()) <= cfg.cell.width * 2 * r - r  # inside the wide cell's side walls
+    # the half-sine layer sits on the floor itself
+    s0 = prepare(load_config("vibrated"), np.random.default_rng(1))
+    assert float(s0.xz[:, 1].min()) == pytest.approx(r, rel=0.05)

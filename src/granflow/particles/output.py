@@ -53,6 +53,11 @@ def tracks_meta(cfg: RunConfig, rec: Recording, info: RunInfo, *, repeat: int, s
         "config_digest": config_digest(cfg), "dem": cfg.dem.model_dump(mode="json"),
         "config": cfg.flat(),
     }
+    if vib:  # Gamma is a SPEC key; the waveform and S = A^2 omega^2 / (g D) ride along
+        from ..drive import drive_numbers
+
+        dn = drive_numbers(cfg)
+        extra["waveform"], extra["shaking_parameter"] = dn["waveform"], dn["shaking_parameter"]
     if rec.max_overlap is not None:
         extra["max_overlap_d"] = rec.max_overlap / (d * 1e-3)
     return TracksMeta(
