@@ -102,3 +102,36 @@ def test_perturbation_keeps_the_mass():
     assert rho.sum() == pytest.approx(m0, rel=1e-13)
     col = rho[:, 0] / 0.7 - 1
     assert col.std() == pytest.approx(0.01, rel=1e-9)
+
+
+def test_a_failed_run_is_reported_and_the_study_goes_on(tmp_path, monkeypatch):
+    import json
+
+    from granflow.errors import GranflowError
+    from granflow.study import run as study_run
+
+    plan = study_run.plan_of("waves", quick=True, sources=("new",))
+    calls = []
+
+    def fake_run_point(plan, v, f, src):
+        calls.append(v)
+        if v == plan.values[0]:
+            raise GranflowError("safety net 'cap' acted past its budget")
+        x = np.arange(24) + 0.5
+        nt = plan.cycles * plan.frames_per_cycle
+        nu = np.broadcast_to(_layer(np.full(24, 6.0))[None], (nt, 30, 24)).copy()
+        rec = SourceRecord("new", np.arange(nt) / (f * plan.frames_per_cycle), x, np.arange(30) + 0.5, nu,
+                           np.zeros_like(nu), np.zeros(nt), 1.0, "periodic")
+        return rec, study_run.config_for(plan, v, f, "new")
+
+    monkeypatch.setattr(study_run, "run_point", fake_run_point)
+    s = study_run.run_study(plan, tmp_path, say=lambda m: None)
+    assert calls == list(plan.values)
+    failed = [p for p in s["points"] if "failed" in p]
+    assert len(failed) == 1 and "cap" in failed[0]["failed"]
+    on = s["onsets"]["15 Hz"]["new"]
+    assert on["failed"] == {str(plan.values[0]): failed[0]["failed"]}
+    assert on["waves"] is None  # a flat layer has no f/2 waves
+    js = json.loads((tmp_path / "summary.json").read_text())
+    assert js["points"][0]["failed"].startswith("safety net")
+    assert "failed: safety net" in (tmp_path / "report.html").read_text()

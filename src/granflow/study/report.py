@@ -29,9 +29,13 @@ def _save(fig, path: Path) -> Path:
 
 
 def _show_point(plan, keep: dict, points: list[dict]):
-    """(frequency, value) shown in the snapshots: the largest scan value at the first frequency."""
-    f = plan.frequencies[0]
-    return f, max(plan.values)
+    """(frequency, value) shown in the snapshots: at the first frequency, the largest scan value
+    with the most sources that ran (None: no run at all)."""
+    if not keep:
+        return None
+    f = plan.frequencies[0] if any(k[0] == plan.frequencies[0] for k in keep) else next(iter(keep))[0]
+    vals = {v for (ff, v, _) in keep if ff == f}
+    return f, max(vals, key=lambda v: (sum((f, v, s) in keep for s in plan.sources), v))
 
 
 def _last_frames(rec, frequency: float, n_cycles: int = 2) -> np.ndarray:
@@ -94,7 +98,8 @@ def scan_figure(plan, points, path: Path) -> Path:
     for ax, (k, lab) in zip(axes, keys):
         for f, ls in zip(plan.frequencies, ("-", "--", ":")):
             for s, c in zip(plan.sources, ("k", "C0", "C3")):
-                pts = sorted((p for p in points if p["source"] == s and p["frequency"] == f), key=lambda p: p[plan.scan])
+                pts = sorted((p for p in points if p["source"] == s and p["frequency"] == f and "failed" not in p),
+                             key=lambda p: p[plan.scan])
                 y = [np.nan if p.get(k) is None else p[k] for p in pts]
                 ax.plot([p[plan.scan] for p in pts], y, ls, color=c, marker="o", ms=3,
                         label=f"{LABEL[s]}, {f:g} Hz")
@@ -109,7 +114,7 @@ def profiles_figure(plan, points, path: Path) -> Path:
     fig, axes = plt.subplots(1, len(plan.sources), figsize=(4 * len(plan.sources), 3.4), squeeze=False, sharey=True)
     for j, s in enumerate(plan.sources):
         ax = axes[0, j]
-        for p in sorted((p for p in points if p["source"] == s), key=lambda p: p[plan.scan]):
+        for p in sorted((p for p in points if p["source"] == s and "failed" not in p), key=lambda p: p[plan.scan]):
             ax.plot(p["profile_nu"], p["profile_z"], label=f"S = {p['S']:.3g}")
         ax.set_title(LABEL[s], fontsize=9)
         ax.set_xlabel("time-averaged ν")
@@ -153,7 +158,10 @@ def animation(plan, keep, f, v, path: Path, frames: int = 24) -> Path | None:
 
 def write_figures(plan, keep: dict, points: list[dict], out: Path) -> dict:
     """name -> path of every figure (in report order)."""
-    f, v = _show_point(plan, keep, points)
+    shown = _show_point(plan, keep, points)
+    if shown is None:
+        return {}
+    f, v = shown
     figs = {"snapshots": snapshots(plan, keep, f, v, out / "snapshots.png"),
             "spacetime_h": spacetime_h(plan, keep, f, v, out / "spacetime_h.png"),
             "scan": scan_figure(plan, points, out / "scan.png")}
@@ -204,7 +212,8 @@ def _points_table(summary: dict) -> str:
     for p in summary["points"]:
         rows.append("<tr>" + "".join(f"<td>{_f(x)}</td>" for x in (p["frequency"], p["gamma"], p["S"])) +
                     f"<td class='l'>{html.escape(p['source'])}</td><td class='l'>{html.escape(p['x_boundary'])}</td>" +
-                    "".join(f"<td>{_f(p.get(c))}</td>" for c in cols) +
+                    ("".join(f"<td>{_f(p.get(c))}</td>" for c in cols) if "failed" not in p else
+                     f"<td class='l fail' colspan='{len(cols)}'>failed: {html.escape(p['failed'])}</td>") +
                     f"<td>{_f(p['wall_seconds'], '{:.0f}')}</td><td>{_f(p['load_before'], '{:.1f}')}</td></tr>")
     return f"<table><tr>{head}</tr>{''.join(rows)}</table>"
 
@@ -215,11 +224,14 @@ def _onsets_table(summary: dict) -> str:
         for s, o in d.items():
             extra = o.get("wavelengths", o.get("rolls", {}))
             rows.append(f"<tr><td class='l'>{html.escape(f)}</td><td class='l'>{html.escape(LABEL.get(s, s))}</td>" +
-                        "".join(f"<td>{_f(v)}</td>" for k, v in o.items() if k not in ("wavelengths", "rolls")) +
-                        f"<td class='l'>{html.escape(json.dumps(extra))}</td></tr>")
+                        "".join(f"<td>{_f(v)}</td>" for k, v in o.items()
+                                if k not in ("wavelengths", "rolls", "failed")) +
+                        f"<td class='l'>{html.escape(json.dumps(extra))}</td>"
+                        f"<td class='l'>{html.escape(json.dumps(o.get('failed', {})))}</td></tr>")
     keys = ("f/2 waves onset", "period doubling onset", "wavelength [D] per Γ") if summary["study"] == "waves" \
         else ("Leidenfrost onset S", "convection onset S", "rolls per S")
-    head = "<tr><th class='l'>f</th><th class='l'>source</th>" + "".join(f"<th>{k}</th>" for k in keys) + "</tr>"
+    head = ("<tr><th class='l'>f</th><th class='l'>source</th>" + "".join(f"<th>{k}</th>" for k in keys) +
+            "<th>failed runs</th></tr>")
     return f"<table>{head}{''.join(rows)}</table>"
 
 

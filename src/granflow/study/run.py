@@ -161,7 +161,23 @@ def run_study(plan: Plan, out: Path, say: Callable[[str], None] = print) -> dict
         for v in plan.values:
             for src in plan.sources:
                 load0 = _load()
-                rec, cfg = run_point(plan, v, f, src)
+                t_run = _time.perf_counter()
+                try:
+                    rec, cfg = run_point(plan, v, f, src)
+                except GranflowError as exc:  # a run the model or solver refuses: reported, not hidden
+                    cfg = config_for(plan, v, f, "new" if src == "particles" else src)
+                    dn = drive_numbers(cfg)
+                    msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+                    points.append({"study": plan.study, "source": src, "frequency": f, plan.scan: v,
+                                   "gamma": dn["gamma"], "S": dn["shaking_parameter"], "waveform": dn["waveform"],
+                                   "x_boundary": "walls" if src == "particles" else
+                                   getattr(cfg.grid, "x_boundary", "periodic"),
+                                   "n_balls": cfg.cell.n_balls, "width_D": cfg.cell.width,
+                                   "wall_seconds": _time.perf_counter() - t_run, "load_before": load0,
+                                   "load_after": _load(), "failed": msg})
+                    write_text(out / "points.partial.json", json_text(_clean(points)))
+                    say(f"study {plan.study}: f = {f:g} Hz, {plan.scan} = {v:g}, {src}: FAILED: {msg}")
+                    continue
                 m = measure_point(plan, rec, cfg)
                 dn = drive_numbers(cfg)
                 p = {"study": plan.study, "source": src, "frequency": f, plan.scan: v,
@@ -221,13 +237,15 @@ def onsets_of(plan: Plan, points: list[dict]) -> dict:
     out: dict = {}
     for f in plan.frequencies:
         for src in plan.sources:
-            pts = [p for p in points if p["frequency"] == f and p["source"] == src]
+            pts = [p for p in points if p["frequency"] == f and p["source"] == src and "failed" not in p]
             vals = [p[plan.scan] for p in pts]
             d = {k: measure.onset(vals, [bool(p[k]) for p in pts]) for k in flags}
             if plan.study == "waves":
                 d["wavelengths"] = {str(p[plan.scan]): p["wavelength"] for p in pts}
             else:
                 d["rolls"] = {str(p[plan.scan]): p["rolls"] for p in pts}
+            d["failed"] = {str(p[plan.scan]): p["failed"] for p in points
+                           if p["frequency"] == f and p["source"] == src and "failed" in p}
             out.setdefault(f"{f:g} Hz", {})[src] = d
     return out
 
