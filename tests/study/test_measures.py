@@ -113,7 +113,7 @@ def test_a_failed_run_is_reported_and_the_study_goes_on(tmp_path, monkeypatch):
     plan = study_run.plan_of("waves", quick=True, sources=("new",))
     calls = []
 
-    def fake_run_point(plan, v, f, src):
+    def fake_run_point(plan, v, f, src, out=None):
         calls.append(v)
         if v == plan.values[0]:
             raise GranflowError("safety net 'cap' acted past its budget")
@@ -135,3 +135,30 @@ def test_a_failed_run_is_reported_and_the_study_goes_on(tmp_path, monkeypatch):
     js = json.loads((tmp_path / "summary.json").read_text())
     assert js["points"][0]["failed"].startswith("safety net")
     assert "failed: safety net" in (tmp_path / "report.html").read_text()
+
+
+def test_saved_records_are_reused_only_for_the_same_config(tmp_path, monkeypatch):
+    from granflow.study import run as study_run
+
+    plan = study_run.plan_of("waves", quick=True, sources=("old",))
+    runs = []
+
+    def fake_continuum(cfg, seed=0):
+        runs.append(cfg.vibration.gamma)
+        nt = plan.cycles * plan.frames_per_cycle
+        nu = np.broadcast_to(_layer(np.full(24, 5.0))[None], (nt, 30, 24)).copy()
+        return SourceRecord("old", np.arange(nt) / (15.0 * plan.frames_per_cycle), np.arange(24) + 0.5,
+                            np.arange(30) + 0.5, nu, np.zeros_like(nu), np.ones(nt), 2.5, "periodic")
+
+    monkeypatch.setattr(study_run, "run_continuum", fake_continuum)
+    s1 = study_run.run_study(plan, tmp_path, say=lambda m: None)
+    assert runs == list(plan.values)
+    s2 = study_run.run_study(plan, tmp_path, say=lambda m: None)
+    assert runs == list(plan.values)  # nothing ran again
+    assert [p["subharmonic_amplitude"] for p in s2["points"]] == pytest.approx(
+        [p["subharmonic_amplitude"] for p in s1["points"]], abs=1e-6)
+    assert s2["points"][0]["wall_seconds"] == 2.5  # the saved run's own cost
+    # another config (a changed key) runs again
+    plan3 = study_run.with_choices(plan, overrides=["material.e0=0.8"])
+    study_run.run_study(plan3, tmp_path, say=lambda m: None)
+    assert runs == list(plan.values) * 2

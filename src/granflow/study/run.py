@@ -135,9 +135,27 @@ def _load() -> float:
         return math.nan
 
 
-def run_point(plan: Plan, value: float, frequency: float, source: str) -> tuple[SourceRecord, RunConfig]:
+def record_path(out: Path, plan: Plan, value: float, frequency: float, source: str) -> Path:
+    return Path(out) / f"record-{source}-{frequency:g}Hz-{plan.scan}{value:g}.npz"
+
+
+def _digest(cfg: RunConfig, source: str) -> str:
+    from ..hashing import config_hash
+
+    return config_hash({"source": source, "config": cfg.model_dump(mode="json")}, length=16)
+
+
+def run_point(plan: Plan, value: float, frequency: float, source: str,
+              out: Path | None = None) -> tuple[SourceRecord, RunConfig]:
+    """One run, or its saved record in ``out`` if that was made from the same config."""
     cfg = config_for(plan, value, frequency, "new" if source == "particles" else source)
+    if out is not None:
+        rec = load_record(record_path(out, plan, value, frequency, source), _digest(cfg, source))
+        if rec is not None:
+            return rec, cfg
     rec = run_particles(cfg) if source == "particles" else run_continuum(cfg)
+    if out is not None:
+        save_record(record_path(out, plan, value, frequency, source), rec, _digest(cfg, source))
     return rec, cfg
 
 
@@ -163,7 +181,7 @@ def run_study(plan: Plan, out: Path, say: Callable[[str], None] = print) -> dict
                 load0 = _load()
                 t_run = _time.perf_counter()
                 try:
-                    rec, cfg = run_point(plan, v, f, src)
+                    rec, cfg = run_point(plan, v, f, src, out)
                 except GranflowError as exc:  # a run the model or solver refuses: reported, not hidden
                     cfg = config_for(plan, v, f, "new" if src == "particles" else src)
                     dn = drive_numbers(cfg)
@@ -187,7 +205,6 @@ def run_study(plan: Plan, out: Path, say: Callable[[str], None] = print) -> dict
                      "load_after": _load(), **m}
                 points.append(p)
                 keep[(f, v, src)] = rec
-                save_record(out / f"record-{src}-{f:g}Hz-{plan.scan}{v:g}.npz", rec)
                 write_text(out / "points.partial.json", json_text(_clean(points)))  # survives a stop
                 say(f"study {plan.study}: f = {f:g} Hz, {plan.scan} = {v:g} (Gamma {dn['gamma']:.3g}, "
                     f"S {dn['shaking_parameter']:.3g}), {src}: {rec.wall_seconds:.1f} s; " +
@@ -208,18 +225,34 @@ def run_study(plan: Plan, out: Path, say: Callable[[str], None] = print) -> dict
     return summary
 
 
-def save_record(path: Path, rec: SourceRecord) -> None:
-    """The run's reduced record (float32 maps) beside the summary, to re-measure without re-running."""
+def save_record(path: Path, rec: SourceRecord, digest: str = "") -> None:
+    """The run's reduced record (float32 maps) beside the summary: a rerun of the study with
+    the same configs measures it again instead of running it (``load_record``)."""
     import io
 
     buf = io.BytesIO()
     np.savez_compressed(buf, t=rec.t, x=rec.x, z=rec.z, nu=rec.nu.astype(np.float32),
                         flux=rec.flux.astype(np.float32), force=rec.force,
                         meta=np.array(json.dumps({"source": rec.source, "x_boundary": rec.x_boundary,
-                                                  "wall_seconds": rec.wall_seconds, "note": rec.note})))
+                                                  "wall_seconds": rec.wall_seconds, "note": rec.note,
+                                                  "digest": digest})))
     from ..atomic import write_bytes
 
     write_bytes(path, buf.getvalue())
+
+
+def load_record(path: Path, digest: str | None = None) -> SourceRecord | None:
+    """A saved record (None if missing, unreadable, or made from another config than ``digest``)."""
+    try:
+        with np.load(path) as z:
+            meta = json.loads(str(z["meta"]))
+            if digest is not None and meta.get("digest") != digest:
+                return None
+            return SourceRecord(meta["source"], z["t"], z["x"], z["z"], z["nu"].astype(float),
+                                z["flux"].astype(float), z["force"], float(meta["wall_seconds"]),
+                                meta["x_boundary"], meta.get("note", "") + " (saved record)")
+    except (OSError, KeyError, ValueError, json.JSONDecodeError):
+        return None
 
 
 def _brief(plan: Plan, m: dict) -> str:
