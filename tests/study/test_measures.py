@@ -162,3 +162,13 @@ def test_saved_records_are_reused_only_for_the_same_config(tmp_path, monkeypatch
     plan3 = study_run.with_choices(plan, overrides=["material.e0=0.8"])
     study_run.run_study(plan3, tmp_path, say=lambda m: None)
     assert runs == list(plan.values) * 2
+
+
+def test_a_lone_ball_above_the_bed_is_not_the_surface():
+    from granflow.study.measure import heights
+
+    nu = np.broadcast_to(_layer(np.full(40, 6.0))[None], (2, 30, 40)).copy()
+    nu[:, 20, 17] = 0.8  # one ball's bin, 14 D above the bed
+    h = heights(_record(nu))
+    np.testing.assert_allclose(h[:, 17], 6.0, atol=0.3)
+    np.testing.assert_allclose(h[:, 5], 6.0, atol=0.05)

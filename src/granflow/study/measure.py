@@ -56,9 +56,23 @@ def control_amplitude(h_strobe: np.ndarray) -> float:
     return float(np.sqrt(np.mean(a * a)))
 
 
+#: h is taken on nu averaged over SURFACE_WINDOW x SURFACE_WINDOW bins (1 D each): a lone
+#: ball fills most of a 1 D bin (nu ~ 0.8, like the bed), but only ~0.09 of a 3 D x 3 D window
+SURFACE_WINDOW = 3
+
+
+def smoothed(nu: np.ndarray, window: int = SURFACE_WINDOW) -> np.ndarray:
+    """Running mean of maps (..., z, x) over ``window`` bins in z and x (edges: nearest)."""
+    from scipy.ndimage import uniform_filter
+
+    size = (1,) * (nu.ndim - 2) + (window, window)
+    return uniform_filter(np.nan_to_num(np.asarray(nu, float)), size=size, mode="nearest")
+
+
 def heights(rec) -> np.ndarray:
-    """h(t, x) [D] of a record (the surface where nu first reaches half the column's bulk)."""
-    return surface_height(rec.nu, rec.z)
+    """h(t, x) [D] of a record: where nu, averaged over 3 D x 3 D, first reaches half the
+    column's bulk (the same definition for every source)."""
+    return surface_height(smoothed(rec.nu), rec.z)
 
 
 def waves(rec, frequency: float, transient: int) -> dict:

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..atomic import write_bytes, write_text
 from ..compare.report import CSS
-from ..fields.surface import surface_height
+from .measure import heights
 from ..plotting import pyplot
 
 LABEL = {"particles": "particles (DEM)", "new": "continuum, new wall", "old": "continuum, old wall"}
@@ -58,7 +58,7 @@ def snapshots(plan, keep, f, v, path: Path, n_phases: int = 4) -> Path:
             ax = axes[i, j]
             im = ax.imshow(rec.nu[k], origin="lower", aspect="auto", vmin=0, vmax=NU_MAX, cmap="viridis",
                            extent=(0, rec.x[-1] + rec.x[0], 0, rec.z[-1] + rec.z[0]))
-            ax.plot(rec.x, surface_height(rec.nu[k], rec.z), color="w", lw=0.8)
+            ax.plot(rec.x, heights(rec)[k], color="w", lw=0.8)
             ph = (rec.t[k] * f) % 2.0
             ax.set_title(f"{LABEL[s]}: t f mod 2 = {ph:.2f}", fontsize=8)
             if j == 0:
@@ -75,7 +75,7 @@ def spacetime_h(plan, keep, f, v, path: Path) -> Path:
     fig, axes = plt.subplots(1, len(srcs), figsize=(4.2 * len(srcs), 3.2), squeeze=False, sharey=True)
     for j, s in enumerate(srcs):
         rec = keep[(f, v, s)]
-        h = surface_height(rec.nu, rec.z)
+        h = heights(rec)
         dh = h - h.mean(axis=1, keepdims=True)
         lim = max(float(np.nanmax(np.abs(dh))), 1e-3)
         ax = axes[0, j]
