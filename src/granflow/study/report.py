@@ -225,13 +225,14 @@ def _onsets_table(summary: dict) -> str:
             extra = o.get("wavelengths", o.get("rolls", {}))
             rows.append(f"<tr><td class='l'>{html.escape(f)}</td><td class='l'>{html.escape(LABEL.get(s, s))}</td>" +
                         "".join(f"<td>{_f(v)}</td>" for k, v in o.items()
-                                if k not in ("wavelengths", "rolls", "failed")) +
+                                if k not in ("wavelengths", "rolls", "failed", "measured")) +
                         f"<td class='l'>{html.escape(json.dumps(extra))}</td>"
+                        f"<td class='l'>{html.escape(json.dumps(o.get('measured', [])))}</td>"
                         f"<td class='l'>{html.escape(json.dumps(o.get('failed', {})))}</td></tr>")
     keys = ("f/2 waves onset", "period doubling onset", "wavelength [D] per Γ") if summary["study"] == "waves" \
         else ("Leidenfrost onset S", "convection onset S", "rolls per S")
     head = ("<tr><th class='l'>f</th><th class='l'>source</th>" + "".join(f"<th>{k}</th>" for k in keys) +
-            "<th>failed runs</th></tr>")
+            "<th>values measured</th><th>failed runs</th></tr>")
     return f"<table>{head}{''.join(rows)}</table>"
 
 

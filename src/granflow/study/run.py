@@ -186,8 +186,9 @@ def run_study(plan: Plan, out: Path, say: Callable[[str], None] = print) -> dict
                     cfg = config_for(plan, v, f, "new" if src == "particles" else src)
                     dn = drive_numbers(cfg)
                     msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-                    points.append({"study": plan.study, "source": src, "frequency": f, plan.scan: v,
-                                   "gamma": dn["gamma"], "S": dn["shaking_parameter"], "waveform": dn["waveform"],
+                    points.append({"study": plan.study, "source": src, "frequency": f,
+                                   "gamma": dn["gamma"], "S": dn["shaking_parameter"], plan.scan: v,
+                                   "waveform": dn["waveform"],
                                    "x_boundary": "walls" if src == "particles" else
                                    getattr(cfg.grid, "x_boundary", "periodic"),
                                    "n_balls": cfg.cell.n_balls, "width_D": cfg.cell.width,
@@ -198,8 +199,9 @@ def run_study(plan: Plan, out: Path, say: Callable[[str], None] = print) -> dict
                     continue
                 m = measure_point(plan, rec, cfg)
                 dn = drive_numbers(cfg)
-                p = {"study": plan.study, "source": src, "frequency": f, plan.scan: v,
-                     "gamma": dn["gamma"], "S": dn["shaking_parameter"], "amplitude_mm": dn["amplitude_mm"],
+                p = {"study": plan.study, "source": src, "frequency": f,
+                     "gamma": dn["gamma"], "S": dn["shaking_parameter"], plan.scan: v,  # the scan value wins
+                     "amplitude_mm": dn["amplitude_mm"],
                      "waveform": dn["waveform"], "x_boundary": rec.x_boundary, "n_balls": cfg.cell.n_balls,
                      "width_D": cfg.cell.width, "wall_seconds": rec.wall_seconds, "load_before": load0,
                      "load_after": _load(), **m}
@@ -273,6 +275,7 @@ def onsets_of(plan: Plan, points: list[dict]) -> dict:
             pts = [p for p in points if p["frequency"] == f and p["source"] == src and "failed" not in p]
             vals = [p[plan.scan] for p in pts]
             d = {k: measure.onset(vals, [bool(p[k]) for p in pts]) for k in flags}
+            d["measured"] = sorted(vals)  # the onset is within these (failed runs left out)
             if plan.study == "waves":
                 d["wavelengths"] = {str(p[plan.scan]): p["wavelength"] for p in pts}
             else:
