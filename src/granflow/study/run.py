@@ -205,6 +205,8 @@ def run_study(plan: Plan, out: Path, say: Callable[[str], None] = print) -> dict
                      "waveform": dn["waveform"], "x_boundary": rec.x_boundary, "n_balls": cfg.cell.n_balls,
                      "width_D": cfg.cell.width, "wall_seconds": rec.wall_seconds, "load_before": load0,
                      "load_after": _load(), **m}
+                if rec.note.endswith("(saved record)"):  # measured again from a saved run: its load is not known
+                    p.update(load_before=None, load_after=None, reused_record=True)
                 points.append(p)
                 keep[(f, v, src)] = rec
                 write_text(out / "points.partial.json", json_text(_clean(points)))  # survives a stop
