@@ -181,6 +181,9 @@ def run_command(
     path, ds = run_to_file(preset_or_config, bc, set_, out, resume=resume, progress=not quiet,
                            budget=budget)
     typer.echo(f"wrote {path} ({ds.attrs['steps']} steps, {ds.attrs['solver_wall_seconds']:.2f} s solver time)")
+    if "shaking_parameter" in ds.attrs:
+        typer.echo(f"drive: {ds.attrs['waveform']}, Gamma = {ds.attrs['gamma']:.4g}, "
+                   f"S = A^2 omega^2/(g D) = {ds.attrs['shaking_parameter']:.4g}")
     for line in periodicity_lines(ds.attrs):
         typer.echo(line)
 
@@ -445,6 +448,44 @@ def validate_command(
         c = s["counts"][bc]
         typer.echo(f"{what}: confirmed at {c['confirmed']} of {n} points "
                    f"({c['not confirmed']} not confirmed, {c['undetermined']} undetermined)")
+
+
+@app.command("study")
+@user_errors
+def study_command(
+    name: str = typer.Argument(..., help="waves (subharmonic standing waves) or leidenfrost "
+                               "(Leidenfrost state and convection)"),
+    quick: bool = typer.Option(False, "--quick", help="tiny cell, two scan points, few cycles: a smoke "
+                               "run of the whole pipeline (under a minute)"),
+    out: Optional[Path] = typer.Option(None, "--out", help="output folder (default: study-NAME)"),
+    sources: str = typer.Option("particles,new,old", "--sources", help="comma-separated subset of "
+                                "particles, new, old"),
+    values: Optional[str] = typer.Option(None, "--values", help="comma-separated scan values (Gamma for "
+                                         "waves, S for leidenfrost) instead of the plan's"),
+    frequencies: Optional[str] = typer.Option(None, "--frequencies", help="comma-separated drive "
+                                              "frequencies [Hz] instead of the plan's"),
+    cycles: Optional[int] = typer.Option(None, "--cycles", help="drive cycles per run (>= 4)"),
+    transient: Optional[int] = typer.Option(None, "--transient", help="cycles dropped before measuring"),
+    set_: Optional[List[str]] = typer.Option(None, "--set", help="override KEY=VALUE in every run's config, "
+                                             "e.g. grid.nx=50 (repeatable)"),
+) -> None:
+    """Wide-cell study: particles and the continuum (new and old walls) -> figures, summary.json, report.html.
+
+    \b
+    Example: granflow study waves --quick --out study-waves
+    """
+    from .study import plan_of, run_study
+    from .study.run import with_choices
+
+    srcs = tuple(s.strip() for s in sources.split(",") if s.strip())
+    bad = [s for s in srcs if s not in ("particles", "new", "old")]
+    if bad or not srcs:
+        raise GranflowError(f"--sources {sources!r}: allowed: a comma-separated subset of particles, new, old")
+    plan = plan_of(name, quick, srcs)
+    plan = with_choices(plan, values, frequencies, cycles, transient, set_)
+    folder = out or Path(f"study-{name}")
+    summary = run_study(plan, folder, say=lambda m: typer.echo(m, err=True))
+    typer.echo(f"wrote {folder}/report.html and summary.json ({summary['wall_seconds']:.0f} s)")
 
 
 def main() -> None:  # pragma: no cover - entry point helper
