@@ -36,7 +36,7 @@ GROUPS: dict[str, tuple[list[str], list[str], dict]] = {
                ["tests/test_signal.py", "tests/test_promises_signal_drive.py", "tests/test_drive.py",
                 "tests/test_promises_events.py"], {}),
     "drive": (["drive.py"],
-              ["tests/test_drive.py", "tests/test_promises_signal_drive.py"], {}),
+              ["tests/test_drive.py", "tests/test_promises_signal_drive.py", "tests/test_drive_values.py"], {}),
     "observables": (["observables.py", "analysis.py"],
                     ["tests/test_promises_events.py", "tests/compare/test_reproduce_units.py",
                      "tests/test_observables_promises.py", "tests/test_summary_promises.py"], {}),
