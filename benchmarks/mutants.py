@@ -12,9 +12,11 @@ results and a rerun only retests what changed. Prints per group: mutants, killed
 score = killed / (killed + survived) (timeouts count as killed, as in mutmut), and the
 surviving mutants' names (``cd .mutmut/<group> && mutmut show NAME`` shows the diff).
 
-The sweep driver (sweep/run.py) starts dask clusters in its tests; in mutmut's forked
-workers an interrupted test leaves scheduler processes behind that mutmut waits for, so
-that group runs with ``process_isolation = "spawn"``.
+The sweep driver's group (sweep/run.py) runs only the pure bookkeeping tests
+(tests/sweep/test_run_units.py): the end-to-end tests start dask clusters (minutes per
+mutant here, and in mutmut's forked workers an interrupted test leaves scheduler processes
+behind that mutmut waits for; with them the group would need ``process_isolation =
+"spawn"``), so run_point, run_sweep and _client count as "no tests".
 """
 
 from __future__ import annotations
@@ -51,7 +53,10 @@ GROUPS: dict[str, tuple[list[str], list[str], dict]] = {
                  "tests/particles/test_contact_estimates.py"], {}),
     "hashing": (["hashing.py", "sweep/spec.py"],
                 ["tests/test_hashing.py", "tests/sweep/test_spec.py", "tests/sweep/test_dem.py"], {}),
-    "sweep_run": (["sweep/run.py"], ["tests/sweep/test_run.py"], {"process_isolation": "spawn"}),
+    # the pure bookkeeping tests only: tests/sweep/test_run.py runs continuum points on a dask
+    # cluster (minutes per mutant on 2 shared cores); run_point, run_sweep and _client are
+    # left to it and show as "no tests" here
+    "sweep_run": (["sweep/run.py"], ["tests/sweep/test_run_units.py"], {}),
 }
 
 # Case changes of string literals (message text) are not run: every literal still gets
