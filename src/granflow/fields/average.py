@@ -122,9 +122,14 @@ def horizontal_average(img: np.ndarray, h: float, width: float) -> np.ndarray:
 
 
 def phase_of(time: np.ndarray, frequency: float, phase0: float = 0.0) -> np.ndarray:
-    """Drive phase phi = ((t - phase0) f) mod 1 in [0, 1); phase 0 where the plunger emerges."""
-    ph = np.mod((np.asarray(time, float) - phase0) * frequency, 1.0)
-    return np.where(ph >= 1.0, 0.0, ph)
+    """Drive phase phi = ((t - phase0) f) mod 1 in [0, 1); phase 0 where the plunger emerges.
+
+    A time a whole number of periods after ``phase0`` often comes out one rounding error
+    short of the cycle boundary (0.12 s at 10 Hz from 0.02 s: 0.9999999999999999); within
+    1e-12 x (cycles, at least 1) of the boundary the phase is 0 of the next cycle."""
+    x = (np.asarray(time, float) - phase0) * frequency
+    ph = np.mod(x, 1.0)
+    return np.where(ph >= 1.0 - 1e-12 * np.maximum(1.0, np.abs(x)), 0.0, ph)
 
 
 def phase_bin(time: np.ndarray, frequency: float, nbins: int, phase0: float = 0.0) -> np.ndarray:
