@@ -26,14 +26,14 @@ GOOD = {
 BAD = {
     "freefall_new": ("undetermined", [
         ("t50: new 50.0 ms vs particles 42.0 ms, |difference| 8.0 ms > tolerance 5.0 ms", False),
-        ("t90: new n/a vs particles 54.0 ms, |difference| n/a > tolerance 5.0 ms", None),
+        ("t90: new n/a vs particles 54.0 ms, |difference| n/a not compared with tolerance 5.0 ms", None),
         ("no tension: min a_b new -0.200 g (particles 0.000 g) < -0.05 g", False)]),
     "freefall_old": ("not confirmed", [
         ("t90 lag: old 56.0 ms - particles 54.0 ms = 2.0 ms <= 5.0 ms", False),
         ("tension: min a_b old 0.000 g >= -0.05 g (particles 0.000 g)", False)]),
     "vibrated_new": ("undetermined", [
         ("take-off phase: new 0.400 vs particles' per-cycle mean 0.250 (± 0.010 s.e.; pooled n/a), |difference| 0.150 > tolerance 0.050", False),
-        ("landing phase: new n/a vs particles' per-cycle mean 0.600 (± n/a s.e.; pooled n/a), |difference| n/a > tolerance 0.050", None),
+        ("landing phase: new n/a vs particles' per-cycle mean 0.600 (± n/a s.e.; pooled n/a), |difference| n/a not compared with tolerance 0.050", None),
         ("the layer leaves the plate: min/max of nu within 1 D of the plate new 0.500 >= 0.1 (particles 0.020)", False)]),
     "vibrated_old": ("not confirmed", [
         ("never releases: min/max of nu within 1 D of the plate old 0.010 < 0.1", False),
@@ -194,3 +194,14 @@ def test_two_values_have_a_standard_error_and_the_plate_layer_edge_counts():
     ds = xr.Dataset({"nu": (("time", "z"), [[0.2, 0.4, 9.0], [0.6, 0.8, 9.0]])},
                     coords={"time": [0.0, 1.0], "z": [1.0, 2.5, 4.0]}, attrs={"diameter_mm": 2.5})
     assert plate_emptying(ds)["nu_plate_min"] == pytest.approx(0.3)  # z = 2.5 is within 1 D
+
+
+def test_a_check_without_its_number_shows_no_comparison():
+    # every number missing: each check is undecided (None) and its text says it was not
+    # compared, instead of the operator of a failed check (">" and the like)
+    vs = verdicts({})
+    checks = [c for v in vs for c in v["checks"]]
+    assert len(checks) == 10 and all(c["passed"] is None for c in checks)
+    for c in checks:
+        assert "not compared with" in c["text"], c["text"]
+        assert not any(f" {op} " in c["text"] for op in ("<", "<=", ">", ">=")), c["text"]

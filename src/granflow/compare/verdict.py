@@ -182,6 +182,12 @@ def _verdict(claim: str, title: str, checks: list[tuple[str, bool | None]]) -> d
             "checks": [{"text": t, "passed": p} for t, p in checks]}
 
 
+def _op(ok: bool | None, yes: str, no: str) -> str:
+    """The comparison a check's text shows: ``yes`` if it held, ``no`` if not, and "not
+    compared with" when a number was missing (ok is None)."""
+    return "not compared with" if ok is None else yes if ok else no
+
+
 def _ms_text(x: float) -> str:
     """A time [s] as text in ms."""
     return "n/a" if not math.isfinite(x) else f"{1e3 * x:.1f} ms"
@@ -211,11 +217,11 @@ def verdicts(summary: dict, th: Thresholds = Thresholds()) -> list[dict]:
         tol = max(th.time_tol, th.n_stderr * sem) if _all_finite(sem) else th.time_tol
         ok = abs(n - e) <= tol if _all_finite(e, n) else None
         checks.append((f"{k}: new {_ms_text(n)} vs particles {_ms_text(e)}, "
-                       f"|difference| {_ms_text(abs(n - e))} {'<=' if ok else '>'} tolerance {_ms_text(tol)}", ok))
+                       f"|difference| {_ms_text(abs(n - e))} {_op(ok, '<=', '>')} tolerance {_ms_text(tol)}", ok))
     mn, me = value("new", "freefall", "min_a_b"), value("experiment", "freefall", "min_a_b")
     ok = mn >= -th.tension_tol if _all_finite(mn) else None
     checks.append((f"no tension: min a_b new {mn:.3f} g (particles {me:.3f} g) "
-                   f"{'>=' if ok else '<'} -{th.tension_tol:g} g", ok))
+                   f"{_op(ok, '>=', '<')} -{th.tension_tol:g} g", ok))
     out.append(_verdict("freefall_new", "Free fall: the new condition follows the particles", checks))
 
     # --- free fall: old lags and pulls
@@ -227,10 +233,10 @@ def verdicts(summary: dict, th: Thresholds = Thresholds()) -> list[dict]:
         lag = o - e
         ok = (lag > th.time_tol) if _all_finite(e, o) else None
         checks.append((f"t90 lag: old {_ms_text(o)} - particles {_ms_text(e)} = {_ms_text(lag)} "
-                       f"{'>' if ok else '<='} {_ms_text(th.time_tol)}", ok))
+                       f"{_op(ok, '>', '<=')} {_ms_text(th.time_tol)}", ok))
     mo = value("old", "freefall", "min_a_b")
     ok = mo < -th.tension_tol if _all_finite(mo) else None
-    checks.append((f"tension: min a_b old {mo:.3f} g {'<' if ok else '>='} -{th.tension_tol:g} g "
+    checks.append((f"tension: min a_b old {mo:.3f} g {_op(ok, '<', '>=')} -{th.tension_tol:g} g "
                    f"(particles {me:.3f} g)", ok))
     out.append(_verdict("freefall_old", "Free fall: the old condition holds the layer to the lid (lags, pulls)",
                         checks))
@@ -245,11 +251,11 @@ def verdicts(summary: dict, th: Thresholds = Thresholds()) -> list[dict]:
         ok = abs(n - e) <= tol if _all_finite(e, n) else None
         checks.append((f"{name} phase: new {_phase_text(n)} vs particles' per-cycle mean {_phase_text(e)} "
                        f"(± {_phase_text(sem)} s.e.; pooled {_phase_text(pooled)}), |difference| "
-                       f"{_phase_text(abs(n - e))} {'<=' if ok else '>'} tolerance {_phase_text(tol)}", ok))
+                       f"{_phase_text(abs(n - e))} {_op(ok, '<=', '>')} tolerance {_phase_text(tol)}", ok))
     rn, re_ = value("new", "vibrated", "nu_plate_ratio"), value("experiment", "vibrated", "nu_plate_ratio")
     ok = rn < th.release_ratio if _all_finite(rn) else None
     checks.append((f"the layer leaves the plate: min/max of nu within {th.plate_layer:g} D of the plate "
-                   f"new {rn:.3f} {'<' if ok else '>='} {th.release_ratio:g} (particles {re_:.3f})", ok))
+                   f"new {rn:.3f} {_op(ok, '<', '>=')} {th.release_ratio:g} (particles {re_:.3f})", ok))
     out.append(_verdict("vibrated_new", "Vibrated: the new condition leaves the plate like the particles", checks))
 
     # --- vibrated: old sticks
@@ -257,7 +263,7 @@ def verdicts(summary: dict, th: Thresholds = Thresholds()) -> list[dict]:
     ro = value("old", "vibrated", "nu_plate_ratio")
     ok = ro >= th.release_ratio if _all_finite(ro) else None
     checks.append((f"never releases: min/max of nu within {th.plate_layer:g} D of the plate old {ro:.3f} "
-                   f"{'>=' if ok else '<'} {th.release_ratio:g}", ok))
+                   f"{_op(ok, '>=', '<')} {th.release_ratio:g}", ok))
     rel = value("old", "vibrated", "released")
     if _all_finite(rel):
         checks.append((f"contact state: the old wall {'released' if rel else 'never released'} "
@@ -265,7 +271,7 @@ def verdicts(summary: dict, th: Thresholds = Thresholds()) -> list[dict]:
                        f"{_phase_text(value('old', 'vibrated', 'tension_end'))})", not bool(rel)))
     mo, me = value("old", "vibrated", "min_a_b"), value("experiment", "vibrated", "min_a_b")
     ok = mo < -th.tension_tol if _all_finite(mo) else None
-    checks.append((f"tension: min a_b old {mo:.3f} g {'<' if ok else '>='} -{th.tension_tol:g} g "
+    checks.append((f"tension: min a_b old {mo:.3f} g {_op(ok, '<', '>=')} -{th.tension_tol:g} g "
                    f"(particles {me:.3f} g)", ok))
     out.append(_verdict("vibrated_old", "Vibrated: the old condition sticks to the plate (no release, tension)",
                         checks))
