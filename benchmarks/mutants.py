@@ -3,6 +3,7 @@
     .venv/bin/python benchmarks/mutants.py                 # every group
     .venv/bin/python benchmarks/mutants.py verdict drive   # some groups
     .venv/bin/python benchmarks/mutants.py --max-children 1 fields
+    .venv/bin/python benchmarks/mutants.py --survivors drive   # retest last run's survivors
 
 Each group mutates its modules and runs only the fast tests listed for it (mutmut then runs,
 per mutant, the subset of those that execute the mutated function). A group runs in its own
@@ -53,7 +54,8 @@ GROUPS: dict[str, tuple[list[str], list[str], dict]] = {
                 ["tests/particles/test_units.py", "tests/particles/test_contact_promises.py",
                  "tests/particles/test_contact_estimates.py"], {}),
     "hashing": (["hashing.py", "sweep/spec.py"],
-                ["tests/test_hashing.py", "tests/sweep/test_spec.py", "tests/sweep/test_dem.py"], {}),
+                ["tests/test_hashing.py", "tests/sweep/test_spec.py", "tests/sweep/test_dem.py",
+                 "tests/sweep/test_spec_values.py"], {}),
     # the pure bookkeeping tests only: tests/sweep/test_run.py runs continuum points on a dask
     # cluster (minutes per mutant on 2 shared cores); run_point, run_sweep and _client are
     # left to it and show as "no tests" here
@@ -104,14 +106,20 @@ def _results(d: Path) -> dict[str, str]:
     return out
 
 
-def run_group(group: str, max_children: int) -> dict:
+def run_group(group: str, max_children: int, survivors: bool = False) -> dict:
     d = _prepare(group)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # mutants/src must win
     t0 = time.perf_counter()
+    names = []
+    if survivors:  # only the mutants that survived the group's last run (after new tests)
+        names = [n for n, s in _results(d).items() if s == "survived"]
+        if not names:
+            print(f"{group:12s} no survivors recorded: run the whole group first")
+            return {"group": group, "killed": 0, "survived": 0, "other": {}}
     log = d / "run.log"
     with open(log, "w") as fh:
-        subprocess.run([str(MUTMUT), "run", "--max-children", str(max_children)], cwd=d, env=env,
-                       stdout=fh, stderr=subprocess.STDOUT)
+        subprocess.run([str(MUTMUT), "run", "--max-children", str(max_children), *names], cwd=d,
+                       env=env, stdout=fh, stderr=subprocess.STDOUT)
     res = _results(d)
     counts: dict[str, int] = {}
     for s in res.values():
@@ -133,12 +141,15 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("groups", nargs="*", help=f"groups (default all): {', '.join(GROUPS)}")
     ap.add_argument("--max-children", type=int, default=2)
+    ap.add_argument("--survivors", action="store_true",
+                    help="rerun only the mutants that survived the group's last run (the others "
+                         "keep their result: new tests only kill more)")
     a = ap.parse_args()
     unknown = set(a.groups) - set(GROUPS)
     if unknown:
         ap.error(f"unknown group(s): {', '.join(sorted(unknown))}")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; mutmut {MUTMUT}")
-    rows = [run_group(g, a.max_children) for g in (a.groups or GROUPS)]
+    rows = [run_group(g, a.max_children, a.survivors) for g in (a.groups or GROUPS)]
     k = sum(r["killed"] for r in rows)
     s = sum(r["survived"] for r in rows)
     if k + s:
