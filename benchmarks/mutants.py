@@ -23,6 +23,7 @@ behind that mutmut waits for; with them the group would need ``process_isolation
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import subprocess
@@ -111,8 +112,10 @@ def run_group(group: str, max_children: int, survivors: bool = False) -> dict:
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # mutants/src must win
     t0 = time.perf_counter()
     names = []
+    saved = d / "results.json"  # the group's last complete statuses (mutmut forgets the
+    prev = json.loads(saved.read_text()) if saved.exists() else _results(d)  # unnamed ones)
     if survivors:  # only the mutants that survived the group's last run (after new tests)
-        names = [n for n, s in _results(d).items() if s == "survived"]
+        names = [n for n, s in prev.items() if s == "survived"]
         if not names:
             print(f"{group:12s} no survivors recorded: run the whole group first")
             return {"group": group, "killed": 0, "survived": 0, "other": {}}
@@ -121,6 +124,9 @@ def run_group(group: str, max_children: int, survivors: bool = False) -> dict:
         subprocess.run([str(MUTMUT), "run", "--max-children", str(max_children), *names], cwd=d,
                        env=env, stdout=fh, stderr=subprocess.STDOUT)
     res = _results(d)
+    if survivors:  # the mutants not rerun keep their last status
+        res = {n: (st if n in names else prev.get(n, st)) for n, st in res.items()}
+    saved.write_text(json.dumps(res, indent=0, sort_keys=True))
     counts: dict[str, int] = {}
     for s in res.values():
         counts[s] = counts.get(s, 0) + 1

@@ -123,7 +123,7 @@ def test_last_cycle_when_the_record_ends_on_a_cycle_boundary():
     ds = xr.Dataset({"a_b": ("time", t)}, coords={"time": t}, attrs={"frequency": 10.0})
     one = last_cycle(ds)
     assert one.sizes["time"] == 11 and one.time.values[0] == pytest.approx(0.2)
-    # 0.7 s at 10/7 Hz: t f = 0.9999999999999999, one cycle, not zero
+    # 0.7 s at 10/7 Hz: a record of exactly one cycle keeps all of it
     t7 = np.linspace(0.0, 0.7, 71)
     ds7 = xr.Dataset({"a_b": ("time", t7)}, coords={"time": t7}, attrs={"frequency": 1.0 / 0.7})
     assert last_cycle(ds7).sizes["time"] == 71

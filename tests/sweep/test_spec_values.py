@@ -191,3 +191,20 @@ def test_engine_and_duplicate_point_messages():
         "invalid value engine = 'lammps': allowed: continuum, dem"
     assert _err({"base": "vibrated", "grid": {"vibration.gamma": [2, 2.0]}}) == \
         "two sweep points resolve to the same configuration (a swept key has no effect?)"
+
+
+def test_set_and_top_level_errors_name_their_place():
+    g = {"vibration.gamma": [2.0]}
+    assert _err({"base": "vibrated", "nmae": 1, "grid": g}) == \
+        "unknown sweep key 'nmae' (allowed: base, engine, repeats, set, grid, bc, scenario)"
+    assert _err({"base": "vibrated", "set": {"vibration.cycles": True}, "grid": g}) == \
+        "invalid value set.vibration.cycles = True: allowed: numbers or strings"
+    assert _err({"base": "vibrated", "bc": "", "grid": g}) == \
+        "invalid value <top>.bc = '': strings must be 1-200 printable characters"
+    with pytest.raises(SweepError):  # an empty table in [set]: the sweep's own error
+        parse_sweep({"base": "vibrated", "set": {"vibration": {}}, "grid": g})
+    s = parse_sweep({"base": "vibrated", "engine": "dem", "repeats": 1000, "grid": g})
+    assert s.repeats == 1000  # the limit is inclusive
+    h = "0123456789abcdef" * 4
+    assert point_name({".k": 1}, h) == "point-0123456789abcdef"  # no hidden files
+    assert point_name({"-k": 1}, h) == "point-0123456789abcdef"  # no option-like names
