@@ -180,3 +180,33 @@ def test_workers_get_one_thread_and_the_parents_numba_cache(monkeypatch):
                    "NUMBA_NUM_THREADS": "1"}
     monkeypatch.setenv("NUMBA_CACHE_DIR", "/tmp/nb")
     assert _worker_env()["NUMBA_CACHE_DIR"] == "/tmp/nb"
+
+
+def test_combined_file_metadata_by_hand():
+    spec = parse_sweep({"base": "vibrated", "set": {"cell.g": 9.5, "cell.diameter_mm": 4.0},
+                        "grid": {"vibration.gamma": [2.0, 3.0], "bc": ["old", "new"],
+                                 "cell.width": [20.0]}})
+    ds = combine(spec, {}, {(1, 0, 0): "boom"}, None)
+    a = ds.attrs
+    assert a["title"] == "granflow parameter sweep: per-point summaries" and a["base"] == "vibrated"
+    assert a["fixed"] == '{"cell.diameter_mm": 4.0, "cell.g": 9.5}'
+    assert a["grid"] == '{"vibration.gamma": [2.0, 3.0], "bc": ["old", "new"], "cell.width": [20.0]}'
+    assert a["errors"] == '{"1,0,0": "boom"}'
+    assert json.loads(a["base_config"])["cell"]["g"] == 9.5
+    assert a["history"] == "granflow 0.1.0: sweep of 4 point(s)" and a["granflow_version"] == "0.1.0"
+    assert a["Conventions"] == "CF-1.10"
+    assert ds.status.attrs == {"long_name": "done or failed"}
+    assert ds.point_file.attrs == {"long_name": "point file, relative to the sweep folder"}
+    assert ds.bc.attrs == {"long_name": "swept config key bc"}
+    # reduced units carry the base config's g and D (9.5 m/s^2, 4 mm)
+    assert ds["cell.width"].attrs["in_units_of"] == "4 mm"
+    assert ds.min_a_b.attrs["in_units_of"] == "9.5 m s-2"
+    assert ds.flight_fraction.attrs["long_name"] == \
+        "fraction of the cycle in flight (NaN if the wall never released)"
+
+
+def test_out_dir_check_makes_the_points_folder_and_units_of_deeper_keys(tmp_path):
+    _check_out_dir(tmp_path / "o")
+    assert (tmp_path / "o" / "points").is_dir()
+    assert _key_unit("vibration.gamma.x") == "1"  # below a plain field: no unit
+    assert _os_text(OSError(28, "quota", "/x/f"), Path("/p")) == "no space left on device writing '/x/f'"
