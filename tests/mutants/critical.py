@@ -87,6 +87,14 @@ MUTANTS = (
            "return (a + g) / g * normal_z", "return (a + g) / g",
            ("tests/fields/test_pipeline.py::test_freefall_dataset_contract_and_physics",),
            "a_b_cm without the reference wall's normal (the lid pulls instead of pushing)"),
+    Mutant("sweep_hash_separators", "sweep/spec.py",
+           "return _hash(d, compact=True)", "return _hash(d, compact=False)",
+           ("tests/sweep/test_spec_values.py::test_point_hash_is_the_sha256_of_the_compact_sorted_json",),
+           "the sweep point hash with other JSON separators: every stored receipt goes stale"),
+    Mutant("dem_timestep_longer_contact", "particles/contact.py",
+           "return min(bb, bw)", "return max(bb, bw)",
+           ("tests/particles/test_contact_estimates.py::test_model_takes_the_shorter_contact_time_and_the_larger_overlap",),
+           "the DEM time step resolves the longer (ball-wall) contact, not the shorter ball-ball one"),
 )
 
 # Further planted bugs, one per new test that the critical list does not already exercise:
