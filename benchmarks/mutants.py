@@ -3,6 +3,7 @@
     .venv/bin/python benchmarks/mutants.py                 # every group
     .venv/bin/python benchmarks/mutants.py verdict drive   # some groups
     .venv/bin/python benchmarks/mutants.py --max-children 1 fields
+    .venv/bin/python benchmarks/mutants.py --survivors drive   # retest last run's survivors
 
 Each group mutates its modules and runs only the fast tests listed for it (mutmut then runs,
 per mutant, the subset of those that execute the mutated function). A group runs in its own
@@ -12,14 +13,17 @@ results and a rerun only retests what changed. Prints per group: mutants, killed
 score = killed / (killed + survived) (timeouts count as killed, as in mutmut), and the
 surviving mutants' names (``cd .mutmut/<group> && mutmut show NAME`` shows the diff).
 
-The sweep driver (sweep/run.py) starts dask clusters in its tests; in mutmut's forked
-workers an interrupted test leaves scheduler processes behind that mutmut waits for, so
-that group runs with ``process_isolation = "spawn"``.
+The sweep driver's group (sweep/run.py) runs only the pure bookkeeping tests
+(tests/sweep/test_run_units.py): the end-to-end tests start dask clusters (minutes per
+mutant here, and in mutmut's forked workers an interrupted test leaves scheduler processes
+behind that mutmut waits for; with them the group would need ``process_isolation =
+"spawn"``), so run_point, run_sweep and _client count as "no tests".
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import subprocess
@@ -36,10 +40,11 @@ GROUPS: dict[str, tuple[list[str], list[str], dict]] = {
                ["tests/test_signal.py", "tests/test_promises_signal_drive.py", "tests/test_drive.py",
                 "tests/test_promises_events.py"], {}),
     "drive": (["drive.py"],
-              ["tests/test_drive.py", "tests/test_promises_signal_drive.py"], {}),
+              ["tests/test_drive.py", "tests/test_promises_signal_drive.py", "tests/test_drive_values.py"], {}),
     "observables": (["observables.py", "analysis.py"],
                     ["tests/test_promises_events.py", "tests/compare/test_reproduce_units.py",
-                     "tests/test_observables_promises.py", "tests/test_summary_promises.py"], {}),
+                     "tests/test_observables_promises.py", "tests/test_summary_promises.py",
+                     "tests/test_observables_stats.py", "tests/test_observables_values.py"], {}),
     "verdict": (["compare/verdict.py"],
                 ["tests/compare/test_reproduce_units.py", "tests/compare/test_verdict_tolerances.py",
                  "tests/compare/test_verdict_texts.py"], {}),
@@ -47,10 +52,15 @@ GROUPS: dict[str, tuple[list[str], list[str], dict]] = {
                ["tests/fields/test_voronoi.py", "tests/fields/test_pipeline.py",
                 "tests/fields/test_promises_fields.py", "tests/test_promises_signal_drive.py"], {}),
     "contact": (["particles/contact.py"],
-                ["tests/particles/test_units.py", "tests/particles/test_contact_promises.py"], {}),
+                ["tests/particles/test_units.py", "tests/particles/test_contact_promises.py",
+                 "tests/particles/test_contact_estimates.py"], {}),
     "hashing": (["hashing.py", "sweep/spec.py"],
-                ["tests/test_hashing.py", "tests/sweep/test_spec.py", "tests/sweep/test_dem.py"], {}),
-    "sweep_run": (["sweep/run.py"], ["tests/sweep/test_run.py"], {"process_isolation": "spawn"}),
+                ["tests/test_hashing.py", "tests/sweep/test_spec.py", "tests/sweep/test_dem.py",
+                 "tests/sweep/test_spec_values.py"], {}),
+    # the pure bookkeeping tests only: tests/sweep/test_run.py runs continuum points on a dask
+    # cluster (minutes per mutant on 2 shared cores); run_point, run_sweep and _client are
+    # left to it and show as "no tests" here
+    "sweep_run": (["sweep/run.py"], ["tests/sweep/test_run_units.py"], {}),
 }
 
 # Case changes of string literals (message text) are not run: every literal still gets
@@ -97,15 +107,26 @@ def _results(d: Path) -> dict[str, str]:
     return out
 
 
-def run_group(group: str, max_children: int) -> dict:
+def run_group(group: str, max_children: int, survivors: bool = False) -> dict:
     d = _prepare(group)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # mutants/src must win
     t0 = time.perf_counter()
+    names = []
+    saved = d / "results.json"  # the group's last complete statuses (mutmut forgets the
+    prev = json.loads(saved.read_text()) if saved.exists() else _results(d)  # unnamed ones)
+    if survivors:  # only the mutants that survived the group's last run (after new tests)
+        names = [n for n, s in prev.items() if s == "survived"]
+        if not names:
+            print(f"{group:12s} no survivors recorded: run the whole group first")
+            return {"group": group, "killed": 0, "survived": 0, "other": {}}
     log = d / "run.log"
     with open(log, "w") as fh:
-        subprocess.run([str(MUTMUT), "run", "--max-children", str(max_children)], cwd=d, env=env,
-                       stdout=fh, stderr=subprocess.STDOUT)
+        subprocess.run([str(MUTMUT), "run", "--max-children", str(max_children), *names], cwd=d,
+                       env=env, stdout=fh, stderr=subprocess.STDOUT)
     res = _results(d)
+    if survivors:  # the mutants not rerun keep their last status
+        res = {n: (st if n in names else prev.get(n, st)) for n, st in res.items()}
+    saved.write_text(json.dumps(res, indent=0, sort_keys=True))
     counts: dict[str, int] = {}
     for s in res.values():
         counts[s] = counts.get(s, 0) + 1
@@ -126,12 +147,15 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("groups", nargs="*", help=f"groups (default all): {', '.join(GROUPS)}")
     ap.add_argument("--max-children", type=int, default=2)
+    ap.add_argument("--survivors", action="store_true",
+                    help="rerun only the mutants that survived the group's last run (the others "
+                         "keep their result: new tests only kill more)")
     a = ap.parse_args()
     unknown = set(a.groups) - set(GROUPS)
     if unknown:
         ap.error(f"unknown group(s): {', '.join(sorted(unknown))}")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; mutmut {MUTMUT}")
-    rows = [run_group(g, a.max_children) for g in (a.groups or GROUPS)]
+    rows = [run_group(g, a.max_children, a.survivors) for g in (a.groups or GROUPS)]
     k = sum(r["killed"] for r in rows)
     s = sum(r["survived"] for r in rows)
     if k + s:
