@@ -116,6 +116,97 @@ def cell_averages(label: np.ndarray, values: np.ndarray, size: int, scratch: dic
     return out
 
 
+@numba.njit(cache=True)
+def _row_box_sums(label, vt, r, half, gather, dst):
+    """x-direction box sums (window 2 half + 1, zero beyond the image) of row ``r`` of the images
+    that hold ``vt[label, c]`` on labelled pixels (``vt`` (N, C + 1) with a last column of
+    ones: the mask) into ``dst`` (nx, C + 1); per channel, the additions of :func:`_box_sums`
+    in the same order. Pixel-major: the channels' running sums are independent chains."""
+    nx = label.shape[1]
+    m = vt.shape[1]
+    for j in range(nx):
+        lab = label[r, j]
+        if lab >= 0:
+            for c in range(m):
+                gather[j, c] = vt[lab, c]
+        else:
+            for c in range(m):
+                gather[j, c] = 0.0
+    acc = np.zeros(m)
+    for j in range(min(half, nx)):
+        for c in range(m):
+            acc[c] += gather[j, c]
+    for j in range(nx):
+        if j + half < nx:
+            for c in range(m):
+                acc[c] += gather[j + half, c]
+        if j - half - 1 >= 0:
+            for c in range(m):
+                acc[c] -= gather[j - half - 1, c]
+        for c in range(m):
+            dst[j, c] = acc[c]
+
+
+@numba.njit(cache=True)
+def _cell_profile_kernel(label, vt, half, prof, ring, col, gather):
+    """Row sums of :func:`_cell_average_kernel`'s output without the images: the z-direction
+    box sums run over a ring of the last 2 half + 2 rows' x-sums (same additions in the same
+    order as :func:`_box_sums`), and each finished row is divided and summed at once."""
+    m = vt.shape[1]
+    nc = m - 1
+    nz, nx = label.shape
+    nring = ring.shape[0]
+    for j in range(nx):
+        for c in range(m):
+            col[j, c] = 0.0
+    for i in range(nz):
+        for c in range(nc):
+            prof[c, i] = 0.0
+    for r in range(min(half, nz)):
+        _row_box_sums(label, vt, r, half, gather, ring[r % nring])
+        for j in range(nx):
+            for c in range(m):
+                col[j, c] += ring[r % nring, j, c]
+    for i in range(nz):
+        r_in = i + half
+        if r_in < nz:
+            _row_box_sums(label, vt, r_in, half, gather, ring[r_in % nring])
+            for j in range(nx):
+                for c in range(m):
+                    col[j, c] += ring[r_in % nring, j, c]
+        r_out = i - half - 1
+        if r_out >= 0:
+            for j in range(nx):
+                for c in range(m):
+                    col[j, c] -= ring[r_out % nring, j, c]
+        for j in range(nx):
+            den = col[j, nc]
+            if label[i, j] >= 0 and den > 0.5:
+                inv = 1.0 / den
+                for c in range(nc):
+                    prof[c, i] += col[j, c] * inv
+
+
+def cell_average_profiles(label: np.ndarray, values: np.ndarray, size: int,
+                          scratch: dict | None = None) -> np.ndarray:
+    """``cell_averages(label, values, size).sum(axis=2)``: the row sums (C, nz) of the averaged
+    images, for the horizontal average, without building the images (the z box sums run over a
+    ring buffer of rows). Equal to the images' row sums up to rounding of the final sum
+    (relative 1e-12); ``scratch`` as in :func:`cell_averages` (the result is not kept in it)."""
+    values = np.ascontiguousarray(values, float)
+    sc = {} if scratch is None else scratch
+    nc = values.shape[0]
+    nz, nx = label.shape
+    half = max(size, 1) // 2
+    prof = np.empty((nc, nz))
+    vt = np.ones((values.shape[1], nc + 1))  # cell-major values, last column the mask
+    vt[:, :nc] = values.T
+    _cell_profile_kernel(np.ascontiguousarray(label), vt, half, prof,
+                         _buffer(sc, "prof_ring", (2 * half + 2, nx, nc + 1)),
+                         _buffer(sc, "prof_col", (nx, nc + 1)), _buffer(sc, "prof_gather", (nx, nc + 1)))
+    return prof
+
+
 def horizontal_average(img: np.ndarray, h: float, width: float) -> np.ndarray:
     """nu(z) = sum_x img dx / W over the cell width W (zero pixels count) [per row]."""
     return img.sum(axis=1) * (h / width)

@@ -200,8 +200,11 @@ def repeat_sums(rep: Repeat, s: Settings, progress: Callable[[int], None] | None
         all_ok = bool(ok.all())
         if not all_ok:
             vals.append(w)
-        sm = avg.cell_averages(label, np.vstack(vals), size, avg_scratch)
-        prof = sm.sum(axis=2) * hw  # horizontal average, per channel
+        if nu2d is None:  # the horizontal average only: row sums without the images
+            prof = avg.cell_average_profiles(label, np.vstack(vals), size, avg_scratch) * hw
+        else:
+            sm = avg.cell_averages(label, np.vstack(vals), size, avg_scratch)
+            prof = sm.sum(axis=2) * hw  # horizontal average, per channel
         k = b[n_f]
         nu_sum[k, i0:i1] += prof[0]
         vel_sum[k, 0, i0:i1] += prof[0] if all_ok else prof[5]

@@ -75,6 +75,48 @@ def _pixel_box(xlo, xhi, zlo, zhi, x0, z0, h, nx, nz):
     return j0, j1, i0, i1
 
 
+@numba.njit(cache=True, inline="always")
+def _affine_bounds(c, k, lo, hi):
+    """The interval of u on which lo <= c u + k e <= hi, as u in [a e + b0, a e + b1]:
+    (a, b0, b1). For c == 0 the interval is every u (the caller tests lo <= k e <= hi)."""
+    if c > 0.0:
+        return -k / c, lo / c, hi / c
+    if c < 0.0:
+        return -k / c, hi / c, lo / c
+    return 0.0, -np.inf, np.inf
+
+
+@numba.njit(cache=True, inline="always")
+def _chord(cx, cz, radius, zc, margin):
+    """The row z = zc's chord of the disk (centre, radius) narrowed by ``margin`` at each end
+    (pixel centres inside it pass the disk test with room to spare); (inf, -inf) if none."""
+    w2 = radius * radius - (zc - cz) ** 2
+    if w2 <= 0.0:
+        return np.inf, -np.inf
+    w = math.sqrt(w2) - margin
+    if w <= margin:
+        return np.inf, -np.inf
+    return cx - w, cx + w
+
+
+@numba.njit(cache=True, inline="always")
+def _stadium_scan(label, i, zc, lo, hi, ax, az, dx, dz, L2, r2, x0, z0, h, nx, nz):
+    """The reference point-to-segment test on the pixels of row i whose centres may lie in [lo, hi]."""
+    if lo > hi:
+        return
+    j0, j1, _, _ = _pixel_box(max(lo, x0 - h), min(hi, x0 + (nx + 1) * h), zc, zc, x0, z0, h, nx, nz)
+    for j in range(j0, j1 + 1):
+        if label[i, j] == -2:
+            continue
+        xc = x0 + (j + 0.5) * h
+        t = ((xc - ax) * dx + (zc - az) * dz) / L2
+        t = min(1.0, max(0.0, t))
+        ex = xc - ax - t * dx
+        ez = zc - az - t * dz
+        if ex * ex + ez * ez <= r2:
+            label[i, j] = -2
+
+
 @numba.njit(cache=True)
 def _raster_kernel(px, pz, pairs, radius, x0, z0, h, nx, nz, xmin, xmax, zmin, zmax,
                    label, best):
@@ -98,36 +140,68 @@ def _raster_kernel(px, pz, pairs, radius, x0, z0, h, nx, nz, xmin, xmax, zmin, z
                 xc = x0 + (j + 0.5) * h
                 if (xc - px[k]) ** 2 + (zc - pz[k]) ** 2 <= r2:
                     label[i, j] = -2
+    margin = 1e-7 * radius
     for m in range(pairs.shape[0]):
         a = pairs[m, 0]
         b = pairs[m, 1]
         ax, az = px[a], pz[a]
-        dx, dz = px[b] - ax, pz[b] - az
+        bx, bz = px[b], pz[b]
+        dx, dz = bx - ax, bz - az
         L2 = dx * dx + dz * dz
-        j0, j1, i0, i1 = _pixel_box(min(ax, px[b]) - radius, max(ax, px[b]) + radius,
-                                    min(az, pz[b]) - radius, max(az, pz[b]) + radius, x0, z0, h, nx, nz)
+        if not L2 > 0.0:  # coincident centres: the stadium is the own disk
+            continue
+        rL = radius * math.sqrt(L2)
+        # On a row z = zc, with u = x - ax and e = zc - az: the segment parameter
+        # t = (u dx + e dz)/L2 in [0, 1] and the distance from the line |u dz - e dx|/L <= r
+        # each bound u to an interval (an affine function of e, coefficients per pair). Off
+        # their intersection (the slab) a pixel is in the stadium only through an end disk, and
+        # inside an end disk's chord it is marked already: only the rest of the slab (widened,
+        # the chords narrowed, by a margin) takes the exact test.
+        tk, t0, t1 = _affine_bounds(dx, dz, 0.0, L2)
+        qk, q0, q1 = _affine_bounds(dz, -dx, -rL, rL)
+        _, _, i0, i1 = _pixel_box(min(ax, bx) - radius, max(ax, bx) + radius,
+                                  min(az, bz) - radius, max(az, bz) + radius, x0, z0, h, nx, nz)
         for i in range(i0, i1 + 1):
             zc = z0 + (i + 0.5) * h
-            for j in range(j0, j1 + 1):
-                if label[i, j] == -2:
-                    continue
-                xc = x0 + (j + 0.5) * h
-                t = ((xc - ax) * dx + (zc - az) * dz) / L2
-                t = min(1.0, max(0.0, t))
-                ex = xc - ax - t * dx
-                ez = zc - az - t * dz
-                if ex * ex + ez * ez <= r2:
-                    label[i, j] = -2
+            e = zc - az
+            if dx == 0.0 and not (e * dz >= 0.0 and e * dz <= L2):
+                continue
+            if dz == 0.0 and not (e * dx >= -rL and e * dx <= rL):
+                continue
+            lo = max(tk * e + t0, qk * e + q0) + ax - margin
+            hi = min(tk * e + t1, qk * e + q1) + ax + margin
+            if lo > hi:
+                continue
+            al, ar = _chord(ax, az, radius, zc, margin)
+            bl, br = _chord(bx, bz, radius, zc, margin)
+            if bl < al:
+                al, ar, bl, br = bl, br, al, ar
+            if al > ar:  # no chord: the whole slab row
+                _stadium_scan(label, i, zc, lo, hi, ax, az, dx, dz, L2, r2, x0, z0, h, nx, nz)
+            elif bl > br:  # one chord
+                _stadium_scan(label, i, zc, lo, min(hi, al), ax, az, dx, dz, L2, r2, x0, z0, h, nx, nz)
+                _stadium_scan(label, i, zc, max(lo, ar), hi, ax, az, dx, dz, L2, r2, x0, z0, h, nx, nz)
+            else:
+                _stadium_scan(label, i, zc, lo, min(hi, al), ax, az, dx, dz, L2, r2, x0, z0, h, nx, nz)
+                _stadium_scan(label, i, zc, max(lo, ar), min(hi, bl), ax, az, dx, dz, L2, r2, x0, z0, h, nx, nz)
+                _stadium_scan(label, i, zc, max(lo, max(ar, br)), hi, ax, az, dx, dz, L2, r2, x0, z0, h,
+                              nx, nz)
     # 2) container and nearest centre. Any F pixel lies within D/2 of a segment shorter
     #    than 2D, hence within sqrt(D^2 + (D/2)^2) of a centre: paint that far.
     reach = math.sqrt(4.0 * r2 + r2) * (1.0 + 1e-9)
+    reach2 = reach * reach
     for k in range(n):
-        j0, j1, i0, i1 = _pixel_box(px[k] - reach, px[k] + reach, pz[k] - reach, pz[k] + reach,
-                                    x0, z0, h, nx, nz)
+        _, _, i0, i1 = _pixel_box(px[k] - reach, px[k] + reach, pz[k] - reach, pz[k] + reach,
+                                  x0, z0, h, nx, nz)
         for i in range(i0, i1 + 1):
             zc = z0 + (i + 0.5) * h
             if zc < zmin or zc > zmax:
                 continue
+            dz2 = (zc - pz[k]) ** 2
+            if dz2 > reach2:
+                continue
+            w = math.sqrt(reach2 - dz2)  # the row's chord of the reach disk
+            j0, j1, _, _ = _pixel_box(px[k] - w, px[k] + w, zc, zc, x0, z0, h, nx, nz)
             for j in range(j0, j1 + 1):
                 lab = label[i, j]
                 if lab == -1:
@@ -135,7 +209,7 @@ def _raster_kernel(px, pz, pairs, radius, x0, z0, h, nx, nz, xmin, xmax, zmin, z
                 xc = x0 + (j + 0.5) * h
                 if xc < xmin or xc > xmax:
                     continue
-                d2 = (xc - px[k]) ** 2 + (zc - pz[k]) ** 2
+                d2 = (xc - px[k]) ** 2 + dz2
                 if d2 < best[i, j]:
                     best[i, j] = d2
                     label[i, j] = k
