@@ -164,3 +164,24 @@ def test_pipeline_profiles_do_not_depend_on_keeping_the_2d_fields():
     np.testing.assert_allclose(a["nu"], b["nu"], rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(a["vel"], b["vel"], rtol=1e-12, atol=1e-12)
     assert a["nu"].sum() > 0 and not np.allclose(a["vel"][:, 0], a["nu"])
+
+
+def _pairs_by_hand(p):
+    n = len(p)
+    return {(i, j) for i in range(n) for j in range(i + 1, n) if math.hypot(*(p[i] - p[j])) < 2 * D}
+
+
+def test_close_pairs_cell_list_and_tree_give_every_pair_closer_than_2d():
+    from granflow.fields.voronoi import close_pairs
+
+    rng = np.random.default_rng(21)
+    p = np.column_stack([rng.uniform(0, 12 * D, 150), rng.uniform(0, 5 * D, 150)])
+    p[0], p[1], p[2] = [0.0, 0.0], [2 * D, 0.0], [0.0, 2 * D * (1 - 1e-12)]  # 2 D exactly: not a pair
+    got = close_pairs(p, D)
+    assert np.all(got[:, 0] < got[:, 1])
+    assert set(map(tuple, got)) == _pairs_by_hand(p) and len(got) == len(_pairs_by_hand(p))
+    assert (0, 2) in set(map(tuple, got)) and (0, 1) not in set(map(tuple, got))
+    far = np.vstack([p[:20], [[1e6, 1e6]]])  # sparse: the k-d tree path, same pairs
+    assert set(map(tuple, close_pairs(far, D))) == _pairs_by_hand(far)
+    dense = np.repeat(p[3:5], 60, axis=0)  # many coincident centres: the pair list grows
+    assert set(map(tuple, close_pairs(dense, D))) == _pairs_by_hand(dense)

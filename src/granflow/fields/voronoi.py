@@ -54,15 +54,65 @@ class PixelGrid:
 
 
 def close_pairs(points: np.ndarray, diameter: float) -> np.ndarray:
-    """Index pairs (M, 2) of centres closer than 2 D (the footprint's stadiums)."""
+    """Index pairs (M, 2), i < j, of centres closer than 2 D (the footprint's stadiums).
+
+    A compiled cell list (bins of 2 D) where the centres fill a compact region; a k-d tree
+    otherwise (non-finite centres, or more bins than about four per centre). The same
+    criterion either way: hypot(dx, dz) < 2 D."""
     pts = np.asarray(points, float)
     if len(pts) < 2:
         return np.zeros((0, 2), np.int64)
-    pairs = cKDTree(pts).query_pairs(2.0 * diameter, output_type="ndarray")
+    dmax = 2.0 * diameter
+    if np.isfinite(pts).all():
+        span = (pts.max(axis=0) - pts.min(axis=0)) / dmax
+        if (span[0] + 1) * (span[1] + 1) <= 4 * len(pts) + 16:
+            return _close_pairs_kernel(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), dmax)
+    pairs = cKDTree(pts).query_pairs(dmax, output_type="ndarray")
     if len(pairs):
         d = np.hypot(*(pts[pairs[:, 0]] - pts[pairs[:, 1]]).T)
-        pairs = pairs[d < 2.0 * diameter]
+        pairs = pairs[d < dmax]
     return pairs.astype(np.int64)
+
+
+@numba.njit(cache=True)
+def _close_pairs_kernel(px, pz, dmax):
+    """Pairs (i < j) with hypot < dmax by a cell list of bins dmax wide (finite input)."""
+    n = px.shape[0]
+    xmin, zmin = px.min(), pz.min()
+    nbx = int((px.max() - xmin) / dmax) + 1
+    nbz = int((pz.max() - zmin) / dmax) + 1
+    bx = np.empty(n, np.int64)
+    bz = np.empty(n, np.int64)
+    start = np.zeros(nbx * nbz + 1, np.int64)
+    for i in range(n):
+        bx[i] = min(nbx - 1, int((px[i] - xmin) / dmax))
+        bz[i] = min(nbz - 1, int((pz[i] - zmin) / dmax))
+        start[bz[i] * nbx + bx[i] + 1] += 1
+    for b in range(nbx * nbz):
+        start[b + 1] += start[b]
+    fill = start[:-1].copy()
+    order = np.empty(n, np.int64)
+    for i in range(n):
+        b = bz[i] * nbx + bx[i]
+        order[fill[b]] = i
+        fill[b] += 1
+    out = np.empty((16 * n, 2), np.int64)
+    m = 0
+    for i in range(n):
+        for zb in range(max(0, bz[i] - 1), min(nbz, bz[i] + 2)):
+            for xb in range(max(0, bx[i] - 1), min(nbx, bx[i] + 2)):
+                b = zb * nbx + xb
+                for q in range(start[b], start[b + 1]):
+                    j = order[q]
+                    if j > i and math.hypot(px[j] - px[i], pz[j] - pz[i]) < dmax:
+                        if m == out.shape[0]:
+                            grown = np.empty((2 * m, 2), np.int64)
+                            grown[:m] = out
+                            out = grown
+                        out[m, 0] = i
+                        out[m, 1] = j
+                        m += 1
+    return out[:m].copy()
 
 
 @numba.njit(cache=True, inline="always")
