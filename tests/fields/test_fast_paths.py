@@ -131,6 +131,7 @@ def test_cell_average_profiles_are_the_row_sums_of_the_masked_average(size):
         img = np.where(mask, vals[c][np.maximum(label, 0)], 0.0)
         want = masked_average(img, mask, size).sum(axis=1)
         np.testing.assert_allclose(got[c], want, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(cell_average_profiles(label, vals, size), got)  # no scratch given
     # and the images' path agrees with it
     np.testing.assert_allclose(cell_averages(label, vals, size).sum(axis=2), got, rtol=1e-12, atol=1e-12)
 
