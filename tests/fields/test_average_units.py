@@ -73,3 +73,49 @@ def test_exact_cells_of_a_line_of_balls_tile_the_footprint():
     assert abs(areas.sum() / F.area - 1) < 1e-9
     stadium = math.pi * (D / 2) ** 2 + D * 3 * 1.2 * D  # union of the 3 stadiums: one long stadium
     assert abs(F.area / stadium - 1) < 5e-4
+
+
+def test_row_window_covers_every_cell_row_and_no_more_than_its_bound():
+    from granflow.fields import PixelGrid, raster_frame
+    from granflow.fields.synthetic import hex_packing
+    from granflow.fields.voronoi import row_window
+
+    W = 17.5 * D
+    h = D / 10
+    grid = PixelGrid.covering(W, 30 * D, h, z0=7.3)  # the grid does not start at z = 0
+    pts = hex_packing(40, D, W, jitter=0.05 * D, seed=4)
+    pts[:, 1] += 7.3 + 9 * D
+    _, label, _ = raster_frame(pts, D, grid, (0.0, W, 7.3, 7.3 + 30 * D))
+    rows = np.nonzero((label >= 0).any(axis=1))[0]
+    z_lo, z_hi = pts[:, 1].min(), pts[:, 1].max()
+    i0, i1 = row_window(grid, z_lo, z_hi, D)
+    assert i0 <= rows.min() and i1 > rows.max()  # every row that holds a cell
+    bound = 0.5 * math.sqrt(5.0) * D + 2 * h  # the documented reach, and a pixel either side
+    assert z_lo - grid.z[i0] <= bound and grid.z[i1 - 1] - z_hi <= bound
+    assert z_lo - grid.z[i0] >= 0.5 * D and grid.z[i1 - 1] - z_hi >= 0.5 * D
+
+
+def test_a_b_from_forces_by_hand():
+    from granflow.fields.kinematics import a_b_from_forces
+
+    # 2 N on 0.1 kg at g = 9.81: 2 / 0.981 g; the lid's normal (-1) flips the sign
+    np.testing.assert_allclose(a_b_from_forces(np.array([2.0, 0.0]), 0.1, 1.0), [2 / 0.981, 0.0], rtol=1e-12)
+    np.testing.assert_allclose(a_b_from_forces(np.array([2.0]), 0.1, -1.0, g=10.0), [-2.0], rtol=1e-12)
+
+
+def test_a_b_from_cm_of_a_sinusoid_with_the_default_5_ms_smoothing():
+    from granflow.fields.kinematics import a_b_from_cm
+
+    # z_cm = A sin(w t), A = 1 mm, f = 10 Hz: a = -A w^2 sin(w t) (3.95 m/s^2 peak); the 5 ms
+    # top-hat multiplies it by sinc = sin(w tau/2)/(w tau/2) = 0.99589 (a 1 s top-hat would
+    # flatten it); a_b = (a + g)/g n
+    dt, f, A, g = 1e-4, 10.0, 1.0, 9.81
+    t = np.arange(0.0, 1.0, dt)
+    w = 2 * math.pi * f
+    z = A * np.sin(w * t)
+    got = a_b_from_cm(z, dt, 1.0, g=g)
+    x = w * 5e-3 / 2
+    want = (-A * 1e-3 * w * w * np.sin(w * t) * math.sin(x) / x + g) / g
+    mid = slice(1000, 9000)
+    assert np.max(np.abs(got[mid] - want[mid])) < 2e-3
+    np.testing.assert_allclose(a_b_from_cm(z, dt, -1.0, g=g)[mid], -got[mid], rtol=1e-12)
