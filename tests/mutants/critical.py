@@ -80,7 +80,7 @@ MUTANTS = (
            ("tests/fields/test_promises_fields.py::test_calibration_against_hand_numbers",),
            "a consistent scale error in the calibration (cancels when rendering and tracking agree)"),
     Mutant("footprint_pairs", "fields/voronoi.py",
-           "pairs = pairs[d < 2.0 * diameter]", "pairs = pairs[d < 1.5 * diameter]",
+           "    dmax = 2.0 * diameter\n", "    dmax = 1.5 * diameter\n",
            ("tests/fields/test_promises_fields.py::test_raster_labels_are_the_nearest_centre_inside_the_footprint",),
            "the footprint joins pairs closer than 1.5 D instead of 2 D"),
     Mutant("a_b_cm_normal", "fields/kinematics.py",
