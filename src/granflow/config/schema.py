@@ -91,10 +91,13 @@ class Wall(_Section):
 
 
 class GridSettings(_Section):
-    """The continuum grid: nx columns (periodic), nz cells wall to wall."""
+    """The continuum grid: nx columns (periodic, or between two side walls), nz cells wall to wall."""
 
-    nx: int = q(5, "1", "columns in x (periodic)", ge=1, le=4096)
+    nx: int = q(5, "1", "columns in x", ge=1, le=4096)
     nz: int = q(161, "1", "cells in z, wall to wall", ge=9, le=20001)
+    x_boundary: Literal["periodic", "walls"] = q(
+        "periodic", "1", "x periodic, or side walls at x = 0 and x = cell.width with the Jenkins "
+        "tangential and energy conditions and the run's normal condition (bc; needs nx >= 2)")
 
 
 class Solver(_Section):
@@ -107,6 +110,8 @@ class Solver(_Section):
     nu_max: float = q(0.8195, "1", "safety net behind the diverging p_jam: mass fluxes keep nu <= this (< nu_c)",
                       gt=0.1, lt=0.9)
     T_floor: float = q(1e-8, "g*D", "temperature floor (energy added is reported)", gt=0.0, le=1.0)
+    threads: int = q(0, "1", "numba threads of the continuum kernels (0: all cores); results are "
+                     "bit-identical for any count", ge=0, le=1024)
     net_budget_warn: float = q(1e-5, "1", "safety nets that move mass/energy/momentum: warn past this "
                                "fraction of cell-steps", ge=0.0, le=1.0)
     net_budget_fail: float = q(1e-3, "1", "... and stop with an error past this fraction", ge=0.0, le=1.0)
@@ -254,6 +259,8 @@ def cross_field_problems(cfg: RunConfig) -> list[str]:
                    ("solver.nu_max", s.nu_max)):
         if not v < m.nu_c:
             out.append(f"{key} = {_g(v)} must be < material.nu_c = {_g(m.nu_c)}")
+    if cfg.grid.x_boundary == "walls" and cfg.grid.nx < 2:
+        out.append(f"grid.nx = {cfg.grid.nx} with grid.x_boundary = walls: allowed: nx >= 2")
     if not m.nu0 < m.nu_f:
         out.append(f"material.l0 = {_g(m.l0)} gives nu0 = {_g(m.nu0)}, which must be < "
                    f"material.nu_f = {_g(m.nu_f)} (raise material.l0)")

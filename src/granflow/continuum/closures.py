@@ -27,7 +27,10 @@ SQRT_PI = math.sqrt(math.pi)
 P_DX, P_DZ, P_E0, P_T0, P_EX, P_NU0, P_NUF, P_NUC, P_GF = 0, 1, 2, 3, 4, 5, 6, 7, 8
 P_EW, P_MUW, P_CW, P_NUJ, P_KJ, P_NUMAX, P_TFLOOR, P_RHOFLOOR = 9, 10, 11, 12, 13, 14, 15, 16
 P_NUV, P_CFL = 17, 18
-N_PARAMS = 19
+# x boundary: -1 periodic; else side walls at x = 0 and x = width with this normal mode
+# (kernels.WALL_NO_PENETRATION = 0 / WALL_CAVITATION = 1)
+P_XWALL = 19
+N_PARAMS = 20
 
 # fast-math without 'nnan'/'ninf', so NaN checks survive
 FASTMATH = {"contract", "arcp", "reassoc", "nsz", "afn"}

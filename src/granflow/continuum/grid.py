@@ -9,13 +9,21 @@ import numpy as np
 
 @dataclass(frozen=True)
 class StaggeredGrid:
-    """A staggered 2D grid: ``nx`` periodic columns of width ``width``, ``nz`` cells
-    between the bottom wall (z = 0) and the top wall (z = height) [sigma]."""
+    """A staggered 2D grid: ``nx`` columns of width ``width``, ``nz`` cells between the
+    bottom wall (z = 0) and the top wall (z = height) [sigma]. x is periodic, or bounded by
+    side walls at x = 0 and x = width (``x_walls``); then u has nx + 1 faces, faces 0 and
+    nx being the walls."""
 
     nx: int
     nz: int
     width: float
     height: float
+    x_walls: bool = False
+
+    @property
+    def nxu(self) -> int:
+        """Number of stored x-faces of u: nx (periodic), nx + 1 (side walls)."""
+        return self.nx + 1 if self.x_walls else self.nx
 
     @property
     def dx(self) -> float:
@@ -46,8 +54,8 @@ class StaggeredGrid:
 
 @dataclass
 class State:
-    """Fields at one time: rho, T at cells (nx, nz); u on x-faces (nx, nz); w on z-faces
-    (nx, nz+1), the walls included. ``t`` is the solver time [t0]."""
+    """Fields at one time: rho, T at cells (nx, nz); u on x-faces (nx, nz), or (nx+1, nz)
+    between side walls; w on z-faces (nx, nz+1), the walls included. ``t`` is the solver time [t0]."""
 
     rho: np.ndarray
     u: np.ndarray
@@ -74,5 +82,5 @@ class State:
         col = rho_layer * frac + fringe
         col *= mass / (col.sum() * grid.dz)
         rho = np.tile(col, (grid.nx, 1))
-        return cls(rho, np.zeros((grid.nx, grid.nz)), np.zeros((grid.nx, grid.nz + 1)),
+        return cls(rho, np.zeros((grid.nxu, grid.nz)), np.zeros((grid.nx, grid.nz + 1)),
                    np.full((grid.nx, grid.nz), float(T)))

@@ -38,7 +38,7 @@ from numba import njit
 
 from .closures import (
     FASTMATH, P_CFL, P_CW, P_DX, P_DZ, P_EW, P_MUW, P_NUC, P_NUMAX, P_NUV, P_RHOFLOOR, P_TFLOOR,
-    cell_closures,
+    P_XWALL, cell_closures,
 )
 
 PI = math.pi
@@ -85,6 +85,42 @@ def _muscl(rm2, rm1, rp1, rp2, vel, has_m2, has_p2):
 def _vl(a, b):
     """van Leer limited slope of two one-sided differences."""
     return 2.0 * a * b / (a + b) if a * b > 0.0 else 0.0
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _xface_flux(rho, u, f, k, nx, xw):
+    """Arithmetic-mean mass flux through x-face f of row k (the advection weights of the
+    momenta); identically 0 at a side wall (f = 0, nx)."""
+    if xw:
+        if f <= 0 or f >= nx:
+            return 0.0
+        return 0.5 * (rho[f - 1, k] + rho[f, k]) * u[f, k]
+    fm = (f - 1) % nx
+    fc = f % nx
+    return 0.5 * (rho[fm, k] + rho[fc, k]) * u[fc, k]
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _xslope(q, j, k, n, periodic):
+    """van Leer slope along x of q[:, k] at node j of n nodes (periodic, or one-sided at
+    the two ends as the z slopes at the walls)."""
+    if periodic:
+        return _vl(q[j % n, k] - q[(j - 1) % n, k], q[(j + 1) % n, k] - q[j % n, k])
+    if j <= 0:
+        return q[1, k] - q[0, k]
+    if j >= n - 1:
+        return q[n - 1, k] - q[n - 2, k]
+    return _vl(q[j, k] - q[j - 1, k], q[j + 1, k] - q[j, k])
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _zslope(q, i, k, n):
+    """van Leer slope along z of q[i, :] at node k of n nodes (one-sided at the ends)."""
+    if k <= 0:
+        return q[i, 1] - q[i, 0]
+    if k >= n - 1:
+        return q[i, n - 1] - q[i, n - 2]
+    return _vl(q[i, k] - q[i, k - 1], q[i, k + 1] - q[i, k])
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -164,7 +200,14 @@ INFO_T_RHS_CLIP = 21    # cells whose explicit T right-hand side was clipped to 
 INFO_MUSCL_DROP = 22    # cells whose deferred MUSCL correction of T was dropped
 INFO_LIMITER_NU = 23    # densest cell (nu [1]) the positivity limiter acted in (0: none)
 INFO_MUSCL_NU = 24      # densest cell (nu [1]) whose T MUSCL correction was dropped
-INFO_SIZE = 25
+INFO_FORCE_LEFT = 25    # total left side-wall force, sum over rows of S_left dz [m g] (0: periodic)
+INFO_FORCE_RIGHT = 26   # total right side-wall force [m g]
+INFO_FRAC_LEFT = 27     # fraction of rows in contact with the left side wall [1] (0: periodic)
+INFO_FRAC_RIGHT = 28    # fraction of rows in contact with the right side wall [1]
+INFO_SIZE = 29
+
+# rows of the side-wall array ``side`` (4, nz) that imex_step fills
+SIDE_S_LEFT, SIDE_S_RIGHT, SIDE_CON_LEFT, SIDE_CON_RIGHT = 0, 1, 2, 3
 
 # Every safety net of the step: (name, info slot, group). Groups (docs/continuum.md):
 # "vacuum": acts only where rho < rho_floor by construction (no mass to move);
@@ -241,16 +284,20 @@ def velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c):
     dx = par[P_DX]
     dz = par[P_DZ]
     has_x = nx > 1
+    xw = par[P_XWALL] >= 0.0
     for i in range(nx):
-        ip = (i + 1) % nx
+        ip = i + 1 if xw else (i + 1) % nx
         for k in range(nz):
             if has_x:
                 dudx[i, k] = (u[ip, k] - u[i, k]) / dx
             dwdz[i, k] = (w[i, k + 1] - w[i, k]) / dz
 
-    # corner quantities at (i-1/2, k-1/2): shape (nx, nz+1); walls at k = 0, nz
+    # corner quantities at (i-1/2, k-1/2): shape (nx, nz+1); walls at k = 0, nz, and with
+    # side walls at i = 0 (left; the right wall's corners i = nx are not stored): zero there
     for i in range(nx):
         im = (i - 1) % nx
+        if xw and i == 0:
+            continue
         for k in range(1, nz):
             m1 = _harm(mu[im, k - 1], mu[i, k - 1])
             m2 = _harm(mu[im, k], mu[i, k])
@@ -281,6 +328,8 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
     rfl = par[P_RHOFLOOR]
     muw = par[P_MUW]
     has_x = nx > 1
+    xw = par[P_XWALL] >= 0.0
+    nxu = u.shape[0]  # nx, or nx + 1 between side walls
     if has_x:
         # explicit P_xx at cells
         Pxx = np.empty((nx, nz))
@@ -288,9 +337,11 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
             for k in range(nz):
                 Pxx[i, k] = p[i, k] + pj[i, k] - (lam[i, k] + mu[i, k]) * dudx[i, k] \
                     - (lam[i, k] - mu[i, k]) * dwdz[i, k]
-        for i in range(nx):
-            im = (i - 1) % nx
-            ip = (i + 1) % nx
+        for i in range(nxu):
+            if xw and (i == 0 or i == nx):
+                continue  # the side-wall faces: set by x_walls
+            im = (i - 1) % nx  # cell left of face i (face i-1 with side walls: i >= 1)
+            ip = i + 1 if xw else (i + 1) % nx  # next face
             for k in range(nz):
                 rf = 0.5 * (rho[im, k] + rho[i, k])
                 if rf < rfl:
@@ -301,11 +352,16 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 sx_bot = -mu_c[i, k] * dwdx_c[i, k]
                 force = -(Pxx[i, k] - Pxx[im, k]) / dx - (sx_top - sx_bot) / dz + rf * gx
                 # advection, mass-flux-weighted upwind (vacuum carries no momentum):
-                # x explicit with the cell-centred x mass fluxes, z implicit with corner fluxes
+                # x explicit with the cell-centred x mass fluxes (zero through a side wall),
+                # z implicit with corner fluxes; both with a deferred MUSCL correction of the
+                # flux form d(F u)/dx - u dF/dx (van Leer slopes), as w in z: second order
                 uu = u[i, k]
-                fr_ = 0.25 * ((rho[i, k] + rho[ip, k]) * u[ip, k] + (rho[im, k] + rho[i, k]) * uu)
-                fl_ = 0.25 * ((rho[im, k] + rho[i, k]) * uu + (rho[(i - 2) % nx, k] + rho[im, k]) * u[im, k])
-                advx = (min(fr_, 0.0) * (u[ip, k] - uu) + max(fl_, 0.0) * (uu - u[im, k])) / dx
+                fr_ = 0.5 * (_xface_flux(rho, u, ip, k, nx, xw) + _xface_flux(rho, u, i, k, nx, xw))
+                fl_ = 0.5 * (_xface_flux(rho, u, i, k, nx, xw) + _xface_flux(rho, u, i - 1, k, nx, xw))
+                advx = (min(fr_, 0.0) * (u[ip, k] - uu) + max(fl_, 0.0) * (uu - u[i - 1 if xw else im, k])) / dx
+                cax = 0.5 * _xslope(u, i, k, nxu, not xw) if fr_ > 0.0 else -0.5 * _xslope(u, i + 1, k, nxu, not xw)
+                cbx = 0.5 * _xslope(u, i - 1, k, nxu, not xw) if fl_ > 0.0 else -0.5 * _xslope(u, i, k, nxu, not xw)
+                advx += (fr_ * cax - fl_ * cbx) / dx
                 ft_ = 0.0
                 fb_ = 0.0
                 if k + 1 < nz:
@@ -319,10 +375,21 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 mb = mu_c[i, k] if k >= 1 else 0.0
                 at = -min(ft_, 0.0) / dz
                 ab = max(fb_, 0.0) / dz
+                if k + 1 < nz:
+                    cz = 0.5 * _zslope(u, i, k, nz) if ft_ > 0.0 else -0.5 * _zslope(u, i, k + 1, nz)
+                    advx += ft_ * cz / dz
+                if k >= 1:
+                    cz = 0.5 * _zslope(u, i, k - 1, nz) if fb_ > 0.0 else -0.5 * _zslope(u, i, k, nz)
+                    advx -= fb_ * cz / dz
                 a_[k] = -mb / (dz * dz) - ab
                 c_[k] = -mt / (dz * dz) - at
                 b_[k] = rf / dt + (mb + mt) / (dz * dz) + at + ab
                 d_[k] = rf / dt * uu + force - advx
+                # the face's own part of the x-normal viscous stress point-implicit (stable in
+                # the dilute gas, where the explicit x-diffusion limit is not applied)
+                dxx = (lam[i, k] + mu[i, k] + lam[im, k] + mu[im, k]) / (dx * dx) if i < nx else 0.0
+                b_[k] += dxx
+                d_[k] += dxx * uu
                 # wall friction (Jenkins, flat wall): |traction| = mu_w p_w opposing slip
                 if muw > 0.0 and (k == 0 or k == nz - 1):
                     con = con_bot if k == 0 else con_top
@@ -339,6 +406,54 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
     else:
         for k in range(nz):
             u_n[0, k] = 0.0
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def x_walls(rho, u, dt, gx, par, p, pj, lam, mu, dudx, dwdz, side, u_n, info):
+    """Side walls (par[P_XWALL] >= 0; nothing when x is periodic): the normal condition of
+    each wall row k, decided before z_momentum so that the step's contact sets the side
+    friction and energy loss, as the floor's does.
+
+    The wall face's row is the x-momentum balance of the half cell next to the wall with
+    zero wall stress, the mirror of the z wall rows: u' (rho/dt + 2 eta/dx^2) = rho/dt u
+    + rho gx -+ 2 Q/dx, with P_xx = Q + eta (u_wall - u_next)/(+-dx) of the wall cell, eta =
+    lambda + mu: the wall face's own part of the normal viscous stress implicit (as in z),
+    the rest explicit at step n. NoPenetrationWall (mode 0): always
+    clamped to u = 0. CavitationWall (1): kept (released) unless it moves fluid into the
+    wall, then clamped. Writes u_n at faces 0 and nx [sqrt(g sigma)], and ``side`` (4, nz):
+    S_left, S_right = the wall's force on the fluid along its inward normal per unit wall
+    length [m g / sigma] (the residual of the free row times dx/2; 0 when released) and
+    con_left, con_right (1 contact, 0 released).
+    """
+    mode = par[P_XWALL]
+    if mode < 0.0:
+        return
+    nx, nz = rho.shape
+    dx = par[P_DX]
+    rfl = par[P_RHOFLOOR]
+    for k in range(nz):
+        for s in range(2):
+            c = 0 if s == 0 else nx - 1   # wall cell
+            f = 0 if s == 0 else nx       # wall face
+            sgn = -1.0 if s == 0 else 1.0  # outward normal of the wall (x component)
+            eta = lam[c, k] + mu[c, k]
+            fn = 1 if s == 0 else nx - 1  # the next face inside
+            # P_xx without the wall face's own velocity: P_xx = Q - sgn eta u_wall / dx
+            Q = p[c, k] + pj[c, k] + sgn * eta * u[fn, k] / dx - (lam[c, k] - mu[c, k]) * dwdz[c, k]
+            r = rho[c, k]
+            if r <= rfl:
+                r = rfl
+                info[INFO_INERTIA_FLOOR] += 1.0
+            d = r / dt * u[f, k] + r * gx + sgn * 2.0 * Q / dx
+            uf = d / (r / dt + 2.0 * eta / (dx * dx))
+            if mode == WALL_NO_PENETRATION or sgn * uf > 0.0:
+                u_n[f, k] = 0.0
+                side[SIDE_S_LEFT + s, k] = sgn * d * 0.5 * dx
+                side[SIDE_CON_LEFT + s, k] = 1.0
+            else:
+                u_n[f, k] = uf
+                side[SIDE_S_LEFT + s, k] = 0.0
+                side[SIDE_CON_LEFT + s, k] = 0.0
 
 
 # ------------------------------------------------------------------------- 3. w momentum
@@ -407,7 +522,7 @@ def wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
-               a_, b_, c_, d_, x_, info):
+               a_, b_, c_, d_, x_, info, side):
     """z-momentum: w^n [sqrt(g sigma)] -> w_n over dt [t0] under body force gz [g].
 
     Explicit forces (gravity, shear, x-advection, explicit part of P_zz); implicit
@@ -416,18 +531,23 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     Also fills Rh (nx, nz+1): the upwind-biased face densities [m/sigma^2] of the mass
     flux (zero at the walls), and the wall outputs S_*, con_* (see ``wall_projection``).
     Work arrays a_..x_ have size nz+1. Faces with no mass on either side are set to
-    rest. Returns max |w_n - w| / dt over the faces [g].
+    rest. Between side walls (``x_walls`` first) the x-shear and the x mass flux vanish at
+    the walls, and the walls' Jenkins friction mu_w p_w acts on w of the wall columns in
+    the rows in contact (``side``). Returns max |w_n - w| / dt over the faces [g].
     """
     nx, nz = rho.shape
     dx = par[P_DX]
     dz = par[P_DZ]
     rfl = par[P_RHOFLOOR]
+    muw = par[P_MUW]
     has_x = nx > 1
+    xw = par[P_XWALL] >= 0.0
     nf = nz + 1
     amax = 0.0
     for i in range(nx):
         im = (i - 1) % nx
         ip = (i + 1) % nx
+        right_wall = xw and i == nx - 1  # face/corner ip is the right side wall
         # explicit part of P_zz at cells
         Pe = np.empty(nz)
         eta = np.empty(nz)
@@ -457,14 +577,34 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             advx = 0.0
             if has_x:
                 # -d/dx P_xz at face level k: corners (i, k) left and (ip, k) right
-                sr = -mu_c[ip, k] * (dudz_c[ip, k] + dwdx_c[ip, k])
+                # (zero at side-wall corners: mu_c = 0 at i = 0, the right one not stored)
+                sr = 0.0 if right_wall else -mu_c[ip, k] * (dudz_c[ip, k] + dwdx_c[ip, k])
                 sl = -mu_c[i, k] * (dudz_c[i, k] + dwdx_c[i, k])
                 force -= (sr - sl) / dx
-                fr_ = 0.25 * ((rho[ip, k - 1] + rho[i, k - 1]) * u[ip, k - 1]
-                              + (rho[ip, k] + rho[i, k]) * u[ip, k])
-                fl_ = 0.25 * ((rho[im, k - 1] + rho[i, k - 1]) * u[i, k - 1]
-                              + (rho[im, k] + rho[i, k]) * u[i, k])
+                fr_ = 0.0
+                fl_ = 0.0
+                if not right_wall:
+                    fr_ = 0.25 * ((rho[ip, k - 1] + rho[i, k - 1]) * u[ip, k - 1]
+                                  + (rho[ip, k] + rho[i, k]) * u[ip, k])
+                if not (xw and i == 0):
+                    fl_ = 0.25 * ((rho[im, k - 1] + rho[i, k - 1]) * u[i, k - 1]
+                                  + (rho[im, k] + rho[i, k]) * u[i, k])
                 advx = (min(fr_, 0.0) * (w[ip, k] - ww) + max(fl_, 0.0) * (ww - w[im, k])) / dx
+                # deferred MUSCL correction in x (as in z below): second order
+                cax = 0.5 * _xslope(w, i, k, nx, not xw) if fr_ > 0.0 else -0.5 * _xslope(w, i + 1, k, nx, not xw)
+                cbx = 0.5 * _xslope(w, i - 1, k, nx, not xw) if fl_ > 0.0 else -0.5 * _xslope(w, i, k, nx, not xw)
+                advx += (fr_ * cax - fl_ * cbx) / dx
+                # side-wall friction (Jenkins): |traction| = mu_w p_w against the slip w,
+                # in the rows in contact (half of each cell next to the face), capped (stick)
+                if muw > 0.0 and xw and (i == 0 or right_wall):
+                    con = side[SIDE_CON_LEFT] if i == 0 else side[SIDE_CON_RIGHT]
+                    pw = 0.5 * (con[k - 1] * (p[i, k - 1] + pj[i, k - 1]) + con[k] * (p[i, k] + pj[i, k]))
+                    frc = muw * pw / dx
+                    cap = rf * abs(ww) / dt
+                    if frc > cap:
+                        frc = cap
+                        info[INFO_FRICTION_CAP] += 1.0
+                    force -= frc * (1.0 if ww > 0.0 else -1.0)
             # z advection (implicit, mass-flux-weighted upwind): cell-centred mass fluxes
             fa = 0.5 * (rh[k] * ww + rh[k + 1] * w[i, k + 1])     # cell k (above face k)
             fb = 0.5 * (rh[k - 1] * w[i, k - 1] + rh[k] * ww)     # cell k-1 (below)
@@ -530,11 +670,22 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
     rho_max = par[P_NUMAX] * 4.0 / PI
     rho_dilute = 0.01 * 4.0 / PI  # the positivity limiter is expected only below nu = 0.01
     has_x = nx > 1
+    xw = par[P_XWALL] >= 0.0
     for i in range(nx):
         for k in range(1, nz):
             Fz[i, k] = Rh[i, k] * w_n[i, k]
         if has_x:
             im = (i - 1) % nx
+            if xw:
+                # side walls: face 0 is the left wall and stands for the right one too (the
+                # face after cell nx-1 is read as face (nx-1+1) % nx = 0): identically zero
+                if i == 0:
+                    continue
+                for k in range(nz):
+                    Fx[i, k] = _muscl(rho[i - 2, k] if i >= 2 else 0.0, rho[im, k], rho[i, k],
+                                      rho[i + 1, k] if i + 1 < nx else 0.0, u_n[i, k],
+                                      i >= 2, i + 1 < nx) * u_n[i, k]
+                continue
             for k in range(nz):
                 Fx[i, k] = _muscl(rho[(i - 2) % nx, k], rho[im, k], rho[i, k], rho[(i + 1) % nx, k],
                                   u_n[i, k], True, True) * u_n[i, k]
@@ -607,14 +758,16 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
 # ------------------------------------------------------------------------- 5. temperature
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
-                  con_bot, con_top, T_n, a_, b_, c_, d_, x_, info):
+                  con_bot, con_top, T_n, a_, b_, c_, d_, x_, info, side):
     """Granular temperature: T [g sigma] -> T_n over dt [t0].
 
     Implicit: z-conduction (harmonic face conductivities, no flux through the walls),
     collisional cooling gamma_T, expansion cooling, z-advection with the step's limited
     mass fluxes Fz, and the Jenkins wall energy loss C (1-e_w) sqrt(T) p_w while in
     contact (con_* > 0.5). Explicit: viscous heating at n+1, compression heating, x-
-    conduction and x-advection with Fx. Values below T_floor are raised to it.
+    conduction and x-advection with Fx (with a deferred MUSCL correction in x and z).
+    Between side walls: no x-conduction through them, and their Jenkins energy loss in the
+    rows in contact (``side``). Values below T_floor are raised to it.
     On a negative or non-finite T writes status, i, k to info.
     Returns (status, floor activations, energy added by the floor [m g sigma]).
     """
@@ -625,12 +778,16 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     Tfl = par[P_TFLOOR]
     Cw = par[P_CW] * (1.0 - par[P_EW])
     has_x = nx > 1
+    xw = par[P_XWALL] >= 0.0
     floor_count = 0.0
     floor_energy = 0.0
     sT = np.zeros(nz)
     for i in range(nx):
         im = (i - 1) % nx
         ip = (i + 1) % nx
+        ipf = i + 1 if xw else ip  # the x-face right of cell i
+        left_wall = xw and i == 0
+        right_wall = xw and i == nx - 1
         for k in range(1, nz - 1):
             sT[k] = _vl(T[i, k] - T[i, k - 1], T[i, k + 1] - T[i, k])
         sT[0] = _vl(T[i, 1] - T[i, 0], T[i, 1] - T[i, 0])
@@ -639,7 +796,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             rn = rho_n[i, k] if rho_n[i, k] > rfl else rfl
             TT = T[i, k]
             # velocity gradients at n+1
-            exx = (u_n[ip, k] - u_n[i, k]) / dx if has_x else 0.0
+            exx = (u_n[ipf, k] - u_n[i, k]) / dx if has_x else 0.0
             ezz = (w_n[i, k + 1] - w_n[i, k]) / dz
             div = exx + ezz
             # shear rate at the four corners (n+1), free-slip walls give zero
@@ -649,6 +806,8 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 ck = k if q < 2 else k + 1
                 if ck == 0 or ck == nz:
                     continue
+                if (left_wall and q % 2 == 0) or (right_wall and q % 2 == 1):
+                    continue  # side-wall corner: free slip, zero shear
                 s_ = (u_n[ci, ck] - u_n[ci, ck - 1]) / dz
                 if has_x:
                     s_ += (w_n[ci, ck] - w_n[(ci - 1) % nx, ck]) / dx
@@ -675,6 +834,13 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 corr += fzt * (0.5 * sT[k] if fzt > 0.0 else -0.5 * sT[k + 1]) / dz
             if k >= 1:
                 corr -= fzb * (0.5 * sT[k - 1] if fzb > 0.0 else -0.5 * sT[k]) / dz
+            if has_x:  # the same in x (Fx is zero through side walls)
+                fxr = Fx[ip, k]
+                fxl = Fx[i, k]
+                corr += fxr * (0.5 * _xslope(T, i, k, nx, not xw) if fxr > 0.0
+                               else -0.5 * _xslope(T, i + 1, k, nx, not xw)) / dx
+                corr -= fxl * (0.5 * _xslope(T, i - 1, k, nx, not xw) if fxl > 0.0
+                               else -0.5 * _xslope(T, i, k, nx, not xw)) / dx
             if rhs - corr >= 0.0:
                 rhs -= corr
             else:
@@ -688,8 +854,8 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 diag += p[i, k] / TT * div if TT > 0.0 else 0.0
             # explicit x conduction
             if has_x:
-                kr = _harm(kap[i, k], kap[ip, k])
-                kl = _harm(kap[im, k], kap[i, k])
+                kr = 0.0 if right_wall else _harm(kap[i, k], kap[ip, k])
+                kl = 0.0 if left_wall else _harm(kap[im, k], kap[i, k])
                 rhs += (kr * (T[ip, k] - TT) - kl * (TT - T[im, k])) / (dx * dx)
             # implicit z conduction (harmonic face conductivities, no flux through walls)
             kt = _harm(kap[i, k], kap[i, k + 1]) if k + 1 < nz else 0.0
@@ -702,6 +868,10 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 diag += Cw * math.sqrt(TT) * p[i, k] / TT / dz
             if k == nz - 1 and con_top[i] > 0.5 and TT > 0.0:
                 diag += Cw * math.sqrt(TT) * p[i, k] / TT / dz
+            if left_wall and side[SIDE_CON_LEFT, k] > 0.5 and TT > 0.0:
+                diag += Cw * math.sqrt(TT) * p[i, k] / TT / dx
+            if right_wall and side[SIDE_CON_RIGHT, k] > 0.5 and TT > 0.0:
+                diag += Cw * math.sqrt(TT) * p[i, k] / TT / dx
             b_[k] = diag
             d_[k] = rhs
         thomas(a_, b_, c_, d_, x_, nz)
@@ -786,8 +956,9 @@ def step_limit(rho, u, w, c2, lam, mu, kap, par):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def wall_totals(S_bot, S_top, con_bot, con_top, dx, info):
-    """Total wall forces sum(S dx) [m g] and contact fractions [1] into info."""
+def wall_totals(S_bot, S_top, con_bot, con_top, dx, info, side, dz):
+    """Total wall forces sum(S dx) [m g] and contact fractions [1] into info; the side
+    walls' sum(S dz) and fractions of rows from ``side`` (zeros when x is periodic)."""
     nx = S_bot.shape[0]
     sb = 0.0
     st = 0.0
@@ -802,12 +973,26 @@ def wall_totals(S_bot, S_top, con_bot, con_top, dx, info):
     info[INFO_FORCE_TOP] = st * dx
     info[INFO_FRAC_BOT] = cb / nx
     info[INFO_FRAC_TOP] = ct / nx
+    nz = side.shape[1]
+    sl = 0.0
+    sr = 0.0
+    cl = 0.0
+    cr = 0.0
+    for k in range(nz):
+        sl += side[SIDE_S_LEFT, k]
+        sr += side[SIDE_S_RIGHT, k]
+        cl += side[SIDE_CON_LEFT, k]
+        cr += side[SIDE_CON_RIGHT, k]
+    info[INFO_FORCE_LEFT] = sl * dz
+    info[INFO_FORCE_RIGHT] = sr * dz
+    info[INFO_FRAC_LEFT] = cl / nz
+    info[INFO_FRAC_RIGHT] = cr / nz
 
 
 # ------------------------------------------------------------------------- the step
 @njit(cache=True, fastmath=FASTMATH)
 def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-              rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info):
+              rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
     """Advance (rho, u, w, T) by dt [t0] into (rho_n, u_n, w_n, T_n).
 
     gx, gz: body force per unit mass [g]. mode_bot/top: WALL_NO_PENETRATION or
@@ -815,7 +1000,9 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     fluid along its inward normal, per unit wall length [m g / sigma]; con_bot/top = 1 in
     contact, 0 released. info (float64[INFO_SIZE]) receives the slots INFO_* (status and
     failing cell, max |dw/dt|, limiter / floor / cap activations, floor energy, the next
-    stable dt, wall force totals and contact fractions). Returns the status code.
+    stable dt, wall force totals and contact fractions). side (4, nz): per row the side
+    walls' forces and contact (rows SIDE_*; x_boundary "walls", par[P_XWALL] >= 0; left
+    as given, zeros, when x is periodic). Returns the status code.
 
     Phases: closure_fields, velocity_gradients, z_momentum (with wall_projection),
     x_momentum (friction where in contact), mass_update, energy_update, check_velocity, step_limit, wall_totals.
@@ -843,6 +1030,8 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     dudz_c = np.zeros((nx, nf))
     dwdx_c = np.zeros((nx, nf))
     velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c)
+    # side walls (x_boundary "walls"): contact per row, wall faces of u_n
+    x_walls(rho, u, dt, gx, par, p, pj, lam, mu, dudx, dwdz, side, u_n, info)
     # tridiagonal work arrays shared by the implicit solves
     a_ = np.empty(nf)
     b_ = np.empty(nf)
@@ -853,7 +1042,7 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     Rh = np.zeros((nx, nf))
     amax = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                       mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
-                      a_, b_, c_, d_, x_, info)
+                      a_, b_, c_, d_, x_, info, side)
     # 3. u (wall friction only where in contact)
     x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                con_bot, con_top, u_n, a_, b_, c_, d_, x_, info)
@@ -868,7 +1057,7 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     # 5. temperature
     status, floor_count, floor_energy = energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu,
                                                       kap, gamT, Fz, Fx, con_bot, con_top,
-                                                      T_n, a_, b_, c_, d_, x_, info)
+                                                      T_n, a_, b_, c_, d_, x_, info, side)
     if status != OK:
         return status
     status = check_velocity(w_n, info)
@@ -881,7 +1070,7 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     info[INFO_FLOOR_ENERGY] = floor_energy
     # 6. step limit for the next step: on the new velocities, closures at n
     info[INFO_DT_STABLE] = step_limit(rho_n, u_n, w_n, c2, lam, mu, kap, par)
-    wall_totals(S_bot, S_top, con_bot, con_top, par[P_DX], info)
+    wall_totals(S_bot, S_top, con_bot, con_top, par[P_DX], info, side, par[P_DZ])
     info[INFO_CAP] = cap_count
     return OK
 

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Callable
 
+import numba
 import numpy as np
 
 from ..errors import SolverError
@@ -20,7 +21,7 @@ from .kernels import (
     INFO_AMAX, INFO_CAP, INFO_CELL, INFO_COLUMN, INFO_DT_STABLE, INFO_FLOOR_COUNT,
     INFO_FLOOR_ENERGY, INFO_FORCE_BOT, INFO_FORCE_TOP, INFO_FRAC_BOT, INFO_FRAC_TOP,
     INFO_CAP_PASSES, INFO_LIMITER, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_NU_MAX, INFO_SIZE, NETS, OK, DENSE, CAP_NOT_CONVERGED,
-    imex_step, stable_dt,
+    INFO_FORCE_LEFT, INFO_FORCE_RIGHT, INFO_FRAC_LEFT, INFO_FRAC_RIGHT, imex_step, stable_dt,
 )
 from .walls import JenkinsWall, NormalCondition
 
@@ -32,7 +33,7 @@ _CAUSES = {1: "negative density", 2: "negative temperature", 3: "non-finite valu
 def _first_bad_cell(state: State) -> tuple[int, int, str] | None:
     """(column, cell, cause) of the first non-finite or non-positive value of the state."""
     checks = (("non-finite value", ~np.isfinite(state.rho) | ~np.isfinite(state.T)
-               | ~np.isfinite(state.w[:, :-1]) | ~np.isfinite(state.u)),
+               | ~np.isfinite(state.w[:, :-1]) | ~np.isfinite(state.u[:state.rho.shape[0]])),
               ("negative density", state.rho < 0), ("negative temperature", state.T <= 0))
     for cause, mask in checks:
         if mask.any():
@@ -53,6 +54,7 @@ class Numerics:
     rho_floor: float = 1e-10
     T_floor: float = 1e-8
     nu_max: float = 0.8195
+    threads: int = 0  # numba threads of the kernels (0: all cores); results do not depend on it
 
 
 @dataclass
@@ -71,8 +73,9 @@ class Model:
     wall: JenkinsWall = field(default_factory=JenkinsWall)
 
 
-def pack_params(grid: StaggeredGrid, model: Model, num: Numerics) -> np.ndarray:
-    """The flat float64 parameter vector the kernels read (layout in closures.P_*)."""
+def pack_params(grid: StaggeredGrid, model: Model, num: Numerics, side_mode: int = -1) -> np.ndarray:
+    """The flat float64 parameter vector the kernels read (layout in closures.P_*);
+    ``side_mode``: the side walls' normal mode (grid.x_walls), -1 for periodic x."""
     par = np.zeros(C.N_PARAMS)
     par[C.P_DX] = grid.dx
     par[C.P_DZ] = grid.dz
@@ -93,6 +96,7 @@ def pack_params(grid: StaggeredGrid, model: Model, num: Numerics) -> np.ndarray:
     par[C.P_RHOFLOOR] = num.rho_floor
     par[C.P_NUV] = model.nu_vacuum
     par[C.P_CFL] = num.cfl
+    par[C.P_XWALL] = float(side_mode) if grid.x_walls else -1.0
     return par
 
 
@@ -113,10 +117,24 @@ class StepReport:
     force_top: float = 0.0
     frac_bot: float = 1.0  # fraction of columns in contact
     frac_top: float = 1.0
+    force_left: float = 0.0  # side walls (x_boundary "walls"): sum over rows of S dz [m g]
+    force_right: float = 0.0
+    frac_left: float = 0.0  # fraction of rows in contact (0 when x is periodic)
+    frac_right: float = 0.0
+    side: np.ndarray = field(default_factory=lambda: np.zeros((4, 1)))  # per row, kernels.SIDE_*
     nu_max: float = 0.0  # max nu of the new state (cells) [1]
     limiter_nu: float = 0.0  # densest cell the positivity limiter acted in [1] (0: none)
     muscl_nu: float = 0.0  # densest cell whose T MUSCL correction was dropped [1] (0: none)
     nets: np.ndarray = field(default_factory=lambda: np.zeros(len(NETS)))  # activations, NETS order
+
+
+def resolve_threads(threads: int) -> int:
+    """The numba thread count of ``solver.threads``: 0 = all cores numba may use, else
+    ``threads`` (at most numba's maximum). Any count gives bit-identical results."""
+    if threads < 0:
+        raise SolverError(f"solver.threads = {threads}: must be >= 0 (0: all cores)")
+    top = numba.config.NUMBA_NUM_THREADS
+    return top if threads == 0 else min(int(threads), top)
 
 
 NET_NAMES = tuple(n for n, _, _ in NETS)
@@ -128,21 +146,27 @@ class ContinuumSolver:
     """Adaptive first-order IMEX integrator of the 2D kinetic-theory equations.
 
     ``bottom`` and ``top`` are normal-velocity conditions (``NoPenetrationWall`` or
-    ``CavitationWall``). ``advance(state, t_end, body_force, on_step)`` steps until
+    ``CavitationWall``); ``side`` is that of both side walls when ``grid.x_walls`` (default:
+    the bottom's). The kernels run on ``numerics.threads`` numba threads (0: all cores). ``advance(state, t_end, body_force, on_step)`` steps until
     ``t_end`` exactly; ``on_step(state, dt, report)`` is called after every accepted step.
     """
 
     def __init__(self, grid: StaggeredGrid, model: Model, numerics: Numerics,
-                 bottom: NormalCondition, top: NormalCondition):
+                 bottom: NormalCondition, top: NormalCondition, side: NormalCondition | None = None):
         if not numerics.nu_max < model.nu_c:
             raise SolverError(f"solver.nu_max = {numerics.nu_max} must be below nu_c = {model.nu_c}")
+        if grid.x_walls and grid.nx < 2:
+            raise SolverError(f"grid.nx = {grid.nx} with side walls: at least 2 columns needed")
         self.grid, self.model, self.num = grid, model, numerics
         self.bottom, self.top = bottom, top
-        self.par = pack_params(grid, model, numerics)
+        self.side = (side if side is not None else bottom) if grid.x_walls else None
+        self.par = pack_params(grid, model, numerics, self.side.mode if self.side is not None else -1)
+        self.threads = resolve_threads(numerics.threads)
         nx, nz = grid.nx, grid.nz
-        self._buf = State(np.empty((nx, nz)), np.empty((nx, nz)), np.empty((nx, nz + 1)),
+        self._buf = State(np.empty((nx, nz)), np.zeros((grid.nxu, nz)), np.empty((nx, nz + 1)),
                           np.empty((nx, nz)))
-        self.report = StepReport(np.zeros(nx), np.zeros(nx), np.ones(nx), np.ones(nx))
+        self.report = StepReport(np.zeros(nx), np.zeros(nx), np.ones(nx), np.ones(nx),
+                                 side=np.zeros((4, nz)))
         self._info = np.zeros(INFO_SIZE)
         self._dt_stable: float | None = None
         self.dt_last = numerics.dt_max * 0.01
@@ -168,9 +192,11 @@ class ContinuumSolver:
     def try_step(self, state: State, dt: float, gx: float, gz: float) -> int:
         """One step into the internal buffer; returns the kernel's status code."""
         b, r = self._buf, self.report
+        if numba.get_num_threads() != self.threads:
+            numba.set_num_threads(self.threads)
         return imex_step(state.rho, state.u, state.w, state.T, dt, gx, gz, self.par,
                          self.bottom.mode, self.top.mode, b.rho, b.u, b.w, b.T,
-                         r.S_bot, r.S_top, r.contact_bot, r.contact_top, self._info)
+                         r.S_bot, r.S_top, r.contact_bot, r.contact_top, self._info, r.side)
 
     def step(self, state: State, body_force: BodyForce, dt_cap: float = math.inf) -> float:
         """Advance ``state`` in place by one accepted step (retrying smaller); returns dt."""
@@ -212,6 +238,8 @@ class ContinuumSolver:
         r.floor_count, r.floor_energy = info[INFO_FLOOR_COUNT], info[INFO_FLOOR_ENERGY]
         r.force_bot, r.force_top = info[INFO_FORCE_BOT], info[INFO_FORCE_TOP]
         r.frac_bot, r.frac_top = info[INFO_FRAC_BOT], info[INFO_FRAC_TOP]
+        r.force_left, r.force_right = info[INFO_FORCE_LEFT], info[INFO_FORCE_RIGHT]
+        r.frac_left, r.frac_right = info[INFO_FRAC_LEFT], info[INFO_FRAC_RIGHT]
         r.nu_max = info[INFO_NU_MAX]
         r.limiter_nu = info[INFO_LIMITER_NU]
         r.muscl_nu = info[INFO_MUSCL_NU]

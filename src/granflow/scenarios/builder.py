@@ -14,8 +14,10 @@ from ..continuum.walls import JenkinsWall, NormalCondition, normal_condition
 
 
 def grid_of(cfg: RunConfig) -> StaggeredGrid:
-    """The staggered grid: ``grid.nx`` x ``grid.nz`` cells over the cell [D = sigma]."""
-    return StaggeredGrid(cfg.grid.nx, cfg.grid.nz, cfg.cell.width, cfg.cell.height)
+    """The staggered grid: ``grid.nx`` x ``grid.nz`` cells over the cell [D = sigma], x
+    periodic or between side walls (``grid.x_boundary``)."""
+    return StaggeredGrid(cfg.grid.nx, cfg.grid.nz, cfg.cell.width, cfg.cell.height,
+                         x_walls=cfg.grid.x_boundary == "walls")
 
 
 def model_of(cfg: RunConfig) -> Model:
@@ -31,7 +33,7 @@ def numerics_of(cfg: RunConfig) -> Numerics:
     s = cfg.solver
     t0 = cfg.cell.t0
     return Numerics(cfl=s.cfl, accel_c=s.accel_c, dt_min=s.dt_min / t0, dt_max=s.dt_max / t0,
-                    T_floor=s.T_floor, nu_max=s.nu_max)
+                    T_floor=s.T_floor, nu_max=s.nu_max, threads=s.threads)
 
 
 def walls_of(cfg: RunConfig) -> tuple[NormalCondition, NormalCondition]:
@@ -41,6 +43,8 @@ def walls_of(cfg: RunConfig) -> tuple[NormalCondition, NormalCondition]:
 
 
 def build_solver(cfg: RunConfig) -> ContinuumSolver:
-    """The continuum solver of a resolved config (validates, e.g. nu_max < nu_c)."""
+    """The continuum solver of a resolved config (validates, e.g. nu_max < nu_c); the side
+    walls (``grid.x_boundary = "walls"``) take the run's ``bc`` as the floor and lid do."""
     bottom, top = walls_of(cfg)
-    return ContinuumSolver(grid_of(cfg), model_of(cfg), numerics_of(cfg), bottom, top)
+    return ContinuumSolver(grid_of(cfg), model_of(cfg), numerics_of(cfg), bottom, top,
+                           side=normal_condition(cfg.bc))

@@ -91,7 +91,8 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
     z_mm = solver.grid.z_cells * D
     ser = {k: v[:n] for k, v in rec.series.items()}
     gd = {"g": cfg.cell.g, "diameter_mm": D}  # fixes the SI value of the reduced units
-    for k in ("force_bottom", "force_top", "contact_bottom", "contact_top", "g_eff"):
+    for k in ("force_bottom", "force_top", "contact_bottom", "contact_top", "g_eff",
+              "force_left", "force_right", "contact_left", "contact_right"):
         ser[k] = centre_intervals(ser[k])
     sign = setup.normal_sign
     a_b = ser["force_top"] if setup.reference_wall == "top" else ser["force_bottom"]
@@ -121,6 +122,15 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
         "floor_energy": _var(("time",), ser["floor_energy"], "m*g*D",
                              "cumulative energy added by the temperature floor"),
     }
+    if solver.grid.x_walls:  # side walls (grid.x_boundary = "walls"): as the floor and lid
+        data["force_left"] = _var(("time",), ser["force_left"], "g",
+                                  "left side-wall force on the grains along +x per unit mass", **gd)
+        data["force_right"] = _var(("time",), ser["force_right"], "g",
+                                   "right side-wall force on the grains along -x per unit mass", **gd)
+        data["contact_left"] = _var(("time",), ser["contact_left"], "1",
+                                    "fraction of left side-wall rows in contact")
+        data["contact_right"] = _var(("time",), ser["contact_right"], "1",
+                                     "fraction of right side-wall rows in contact")
     flux_line_z = None
     if setup.flux_face is not None:
         M = ser["mass_above"]

@@ -82,7 +82,8 @@ class BaseObserver:
 
 
 _SERIES = ("force_bottom", "force_top", "contact_bottom", "contact_top", "g_eff", "mass", "z_cm",
-           "mass_above", "floor_energy", "nu_max", "limiter_nu_max", "muscl_nu_max")
+           "mass_above", "floor_energy", "nu_max", "limiter_nu_max", "muscl_nu_max",
+           "force_left", "force_right", "contact_left", "contact_right")
 
 
 class Recorder(BaseObserver):
@@ -98,6 +99,7 @@ class Recorder(BaseObserver):
         self.series = {k: np.zeros(n_frames) for k in _SERIES}
         self.n = 0
         self._acc = np.zeros(6)  # impulse bottom, top, contact b, contact t, time, g_eff
+        self._side = np.zeros(4)  # side walls: impulse left, right, contact left, right
         self._floor = 0.0
         # safety-net activations per frame (solver.NET_NAMES order) and their interval maxima
         self.nets = np.zeros((n_frames, len(NET_NAMES)))
@@ -113,6 +115,11 @@ class Recorder(BaseObserver):
         a[3] += r.frac_top * dt
         a[4] += dt
         a[5] += self.setup.body_force(state.t)[1] * dt  # the step used g_eff(t_new)
+        sd = self._side
+        sd[0] += r.force_left * dt
+        sd[1] += r.force_right * dt
+        sd[2] += r.frac_left * dt
+        sd[3] += r.frac_right * dt
         self._floor += r.floor_energy
         self._nets += r.nets
         m = self._numax
@@ -146,6 +153,11 @@ class Recorder(BaseObserver):
             ser["contact_bottom"][j] = a[2] / a[4]
             ser["contact_top"][j] = a[3] / a[4]
             ser["g_eff"][j] = a[5] / a[4]
+            sd = self._side
+            ser["force_left"][j] = sd[0] / a[4] / M
+            ser["force_right"][j] = sd[1] / a[4] / M
+            ser["contact_left"][j] = sd[2] / a[4]
+            ser["contact_right"][j] = sd[3] / a[4]
         else:  # first frame: instantaneous values of the last step
             r = s.report
             ser["force_bottom"][j] = r.S_bot.sum() * g.dx / M
@@ -153,6 +165,10 @@ class Recorder(BaseObserver):
             ser["contact_bottom"][j] = r.contact_bot.mean()
             ser["contact_top"][j] = r.contact_top.mean()
             ser["g_eff"][j] = self.setup.body_force(state.t)[1]
+            ser["force_left"][j] = r.side[0].sum() * g.dz / M if g.x_walls else 0.0
+            ser["force_right"][j] = r.side[1].sum() * g.dz / M if g.x_walls else 0.0
+            ser["contact_left"][j] = r.side[2].mean() if g.x_walls else 0.0
+            ser["contact_right"][j] = r.side[3].mean() if g.x_walls else 0.0
         ser["floor_energy"][j] = self._floor
         self.nets[j] = self._nets
         ser["nu_max"][j] = self._numax[0] if a[4] > 0 else math.pi / 4.0 * float(state.rho.max())
@@ -162,6 +178,7 @@ class Recorder(BaseObserver):
         if self.setup.flux_face is not None:
             ser["mass_above"][j] = state.rho[:, self.setup.flux_face:].sum() * g.cell_area
         a[:] = 0.0
+        self._side[:] = 0.0
         self._nets[:] = 0.0
         self._numax[:] = 0.0
         self.n += 1
@@ -171,7 +188,8 @@ class Recorder(BaseObserver):
         """The recorder's state as named arrays (for a checkpoint)."""
         d = {"rec_nu": self.nu, "rec_w": self.w, "rec_T": self.T, "rec_acc": self._acc,
              "rec_floor": np.array([self._floor]), "rec_n": np.array([self.n]),
-             "rec_nets": self.nets, "rec_nets_acc": self._nets, "rec_numax": self._numax}
+             "rec_nets": self.nets, "rec_nets_acc": self._nets, "rec_numax": self._numax,
+             "rec_side": self._side}
         d.update({f"ser_{k}": v for k, v in self.series.items()})
         return d
 
@@ -184,8 +202,11 @@ class Recorder(BaseObserver):
         self._floor = float(d["rec_floor"][0])
         self.nets[:], self._nets[:], self._numax[:] = d["rec_nets"], d["rec_nets_acc"], d["rec_numax"]
         self.n = int(d["rec_n"][0])
+        if "rec_side" in d:  # side walls (checkpoints before them have none)
+            self._side[:] = d["rec_side"]
         for k in self.series:
-            self.series[k][:] = d[f"ser_{k}"]
+            if f"ser_{k}" in d:
+                self.series[k][:] = d[f"ser_{k}"]
 
 
 def save_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Recorder,
