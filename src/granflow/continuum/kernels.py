@@ -385,11 +385,6 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 c_[k] = -mt / (dz * dz) - at
                 b_[k] = rf / dt + (mb + mt) / (dz * dz) + at + ab
                 d_[k] = rf / dt * uu + force - advx
-                # the face's own part of the x-normal viscous stress point-implicit (stable in
-                # the dilute gas, where the explicit x-diffusion limit is not applied)
-                dxx = (lam[i, k] + mu[i, k] + lam[im, k] + mu[im, k]) / (dx * dx) if i < nx else 0.0
-                b_[k] += dxx
-                d_[k] += dxx * uu
                 # wall friction (Jenkins, flat wall): |traction| = mu_w p_w opposing slip
                 if muw > 0.0 and (k == 0 or k == nz - 1):
                     con = con_bot if k == 0 else con_top
