@@ -110,8 +110,8 @@ class Solver(_Section):
     nu_max: float = q(0.8195, "1", "safety net behind the diverging p_jam: mass fluxes keep nu <= this (< nu_c)",
                       gt=0.1, lt=0.9)
     T_floor: float = q(1e-8, "g*D", "temperature floor (energy added is reported)", gt=0.0, le=1.0)
-    threads: int = q(0, "1", "numba threads of the continuum kernels (0: all cores); results are "
-                     "bit-identical for any count", ge=0, le=1024)
+    threads: int = q(1, "1", "numba threads of the continuum kernels (0: all cores; 1: the serial "
+                     "kernel); results are bit-identical for any count", ge=0, le=1024)
     net_budget_warn: float = q(1e-5, "1", "safety nets that move mass/energy/momentum: warn past this "
                                "fraction of cell-steps", ge=0.0, le=1.0)
     net_budget_fail: float = q(1e-3, "1", "... and stop with an error past this fraction", ge=0.0, le=1.0)

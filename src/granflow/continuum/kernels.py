@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .closures import (
     FASTMATH, P_CFL, P_CW, P_DX, P_DZ, P_EW, P_MUW, P_NUC, P_NUMAX, P_NUV, P_RHOFLOOR, P_TFLOOR,
@@ -141,7 +141,7 @@ def _scale_faces(Fz, Fx, sc, by_donor, has_x):
     """Scale every interior face flux by the factor of its donor (upwind) cell, or of its
     receiver: a shared face keeps one flux, so mass stays exactly conserved."""
     nx, nz = sc.shape
-    for i in range(nx):
+    for i in prange(nx):  # each column writes only its own faces
         im = (i - 1) % nx
         for k in range(1, nz):
             f = Fz[i, k]
@@ -250,25 +250,37 @@ def closure_fields(rho, T, par, cl, info):
     nx, nz = rho.shape
     rfl = par[P_RHOFLOOR]
     rho_c = par[P_NUC] * 4.0 / PI
-    buf = np.empty(8)
-    empty = 0.0
-    for i in range(nx):
+    # columns in parallel (prange); per-column counts and the first dense cell, summed and
+    # searched serially afterwards (results do not depend on the thread count)
+    emp = np.zeros(nx)
+    bad = np.full(nx, -1, dtype=np.int64)
+    for i in prange(nx):
+        buf = np.empty(8)
+        e = 0.0
         for k in range(nz):
             if rho[i, k] < rfl:  # empty cell: no pressure, no transport
                 for q in range(7):
                     cl[i, k, q] = 0.0
                 cl[i, k, 7] = 1.0
-                empty += 1.0
+                e += 1.0
                 continue
             if not rho[i, k] < rho_c:
-                info[INFO_STATUS] = DENSE
-                info[INFO_COLUMN] = i
-                info[INFO_CELL] = k
-                info[INFO_NU_MAX] = 0.25 * PI * rho[i, k]
-                return DENSE, empty
+                bad[i] = k
+                break
             cell_closures(rho[i, k], T[i, k], par, buf)
             for q in range(8):
                 cl[i, k, q] = buf[q]
+        emp[i] = e
+    empty = 0.0
+    for i in range(nx):
+        if bad[i] >= 0:
+            kb = bad[i]
+            info[INFO_STATUS] = DENSE
+            info[INFO_COLUMN] = i
+            info[INFO_CELL] = kb
+            info[INFO_NU_MAX] = 0.25 * PI * rho[i, kb]
+            return DENSE, empty
+        empty += emp[i]
     return OK, empty
 
 
@@ -285,7 +297,7 @@ def velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c):
     dz = par[P_DZ]
     has_x = nx > 1
     xw = par[P_XWALL] >= 0.0
-    for i in range(nx):
+    for i in prange(nx):
         ip = i + 1 if xw else (i + 1) % nx
         for k in range(nz):
             if has_x:
@@ -294,7 +306,7 @@ def velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c):
 
     # corner quantities at (i-1/2, k-1/2): shape (nx, nz+1); walls at k = 0, nz, and with
     # side walls at i = 0 (left; the right wall's corners i = nx are not stored): zero there
-    for i in range(nx):
+    for i in prange(nx):
         im = (i - 1) % nx
         if xw and i == 0:
             continue
@@ -333,20 +345,27 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
     if has_x:
         # explicit P_xx at cells
         Pxx = np.empty((nx, nz))
-        for i in range(nx):
+        for i in prange(nx):
             for k in range(nz):
                 Pxx[i, k] = p[i, k] + pj[i, k] - (lam[i, k] + mu[i, k]) * dudx[i, k] \
                     - (lam[i, k] - mu[i, k]) * dwdz[i, k]
-        for i in range(nxu):
+        # faces in parallel, each with its own work arrays and counters (summed serially)
+        cnt = np.zeros((nxu, 2))
+        for i in prange(nxu):
             if xw and (i == 0 or i == nx):
                 continue  # the side-wall faces: set by x_walls
+            ta = np.empty(nz)
+            tb = np.empty(nz)
+            tc = np.empty(nz)
+            td = np.empty(nz)
+            tx = np.empty(nz)
             im = (i - 1) % nx  # cell left of face i (face i-1 with side walls: i >= 1)
             ip = i + 1 if xw else (i + 1) % nx  # next face
             for k in range(nz):
                 rf = 0.5 * (rho[im, k] + rho[i, k])
                 if rf < rfl:
                     rf = rfl
-                    info[INFO_INERTIA_FLOOR] += 1.0
+                    cnt[i, 0] += 1.0
                 # explicit shear part at corners (dw/dx), top corner k+1, bottom corner k
                 sx_top = -mu_c[i, k + 1] * dwdx_c[i, k + 1]
                 sx_bot = -mu_c[i, k] * dwdx_c[i, k]
@@ -381,10 +400,10 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 if k >= 1:
                     cz = 0.5 * _zslope(u, i, k - 1, nz) if fb_ > 0.0 else -0.5 * _zslope(u, i, k, nz)
                     advx -= fb_ * cz / dz
-                a_[k] = -mb / (dz * dz) - ab
-                c_[k] = -mt / (dz * dz) - at
-                b_[k] = rf / dt + (mb + mt) / (dz * dz) + at + ab
-                d_[k] = rf / dt * uu + force - advx
+                ta[k] = -mb / (dz * dz) - ab
+                tc[k] = -mt / (dz * dz) - at
+                tb[k] = rf / dt + (mb + mt) / (dz * dz) + at + ab
+                td[k] = rf / dt * uu + force - advx
                 # wall friction (Jenkins, flat wall): |traction| = mu_w p_w opposing slip
                 if muw > 0.0 and (k == 0 or k == nz - 1):
                     con = con_bot if k == 0 else con_top
@@ -393,11 +412,14 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                     cap = rf * abs(uu) / dt
                     if fr > cap:
                         fr = cap
-                        info[INFO_FRICTION_CAP] += 1.0
-                    d_[k] -= fr * (1.0 if uu > 0.0 else -1.0)
-            thomas(a_, b_, c_, d_, x_, nz)
+                        cnt[i, 1] += 1.0
+                    td[k] -= fr * (1.0 if uu > 0.0 else -1.0)
+            thomas(ta, tb, tc, td, tx, nz)
             for k in range(nz):
-                u_n[i, k] = x_[k]
+                u_n[i, k] = tx[k]
+        for i in range(nxu):
+            info[INFO_INERTIA_FLOOR] += cnt[i, 0]
+            info[INFO_FRICTION_CAP] += cnt[i, 1]
     else:
         for k in range(nz):
             u_n[0, k] = 0.0
@@ -426,7 +448,8 @@ def x_walls(rho, u, dt, gx, par, p, pj, lam, mu, dudx, dwdz, side, u_n, info):
     nx, nz = rho.shape
     dx = par[P_DX]
     rfl = par[P_RHOFLOOR]
-    for k in range(nz):
+    cnt = np.zeros(nz)
+    for k in prange(nz):
         for s in range(2):
             c = 0 if s == 0 else nx - 1   # wall cell
             f = 0 if s == 0 else nx       # wall face
@@ -438,7 +461,7 @@ def x_walls(rho, u, dt, gx, par, p, pj, lam, mu, dudx, dwdz, side, u_n, info):
             r = rho[c, k]
             if r <= rfl:
                 r = rfl
-                info[INFO_INERTIA_FLOOR] += 1.0
+                cnt[k] += 1.0
             d = r / dt * u[f, k] + r * gx + sgn * 2.0 * Q / dx
             uf = d / (r / dt + 2.0 * eta / (dx * dx))
             if mode == WALL_NO_PENETRATION or sgn * uf > 0.0:
@@ -449,6 +472,8 @@ def x_walls(rho, u, dt, gx, par, p, pj, lam, mu, dudx, dwdz, side, u_n, info):
                 u_n[f, k] = uf
                 side[SIDE_S_LEFT + s, k] = 0.0
                 side[SIDE_CON_LEFT + s, k] = 0.0
+    for k in range(nz):
+        info[INFO_INERTIA_FLOOR] += cnt[k]
 
 
 # ------------------------------------------------------------------------- 3. w momentum
@@ -538,8 +563,16 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     has_x = nx > 1
     xw = par[P_XWALL] >= 0.0
     nf = nz + 1
-    amax = 0.0
-    for i in range(nx):
+    # columns in parallel, each with its own work arrays; counters and max |dw/dt| per
+    # column, combined serially afterwards
+    cnt = np.zeros((nx, 3))  # inertia floor, rest faces, friction cap
+    amx = np.zeros(nx)
+    for i in prange(nx):
+        ta = np.empty(nf)
+        tb = np.empty(nf)
+        tc = np.empty(nf)
+        td = np.empty(nf)
+        tx = np.empty(nf)
         im = (i - 1) % nx
         ip = (i + 1) % nx
         right_wall = xw and i == nx - 1  # face/corner ip is the right side wall
@@ -566,7 +599,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             rf = 0.5 * (rho[i, k - 1] + rho[i, k])  # face inertia (arithmetic)
             if rf < rfl:
                 rf = rfl
-                info[INFO_INERTIA_FLOOR] += 1.0
+                cnt[i, 0] += 1.0
             ww = w[i, k]
             force = rf * gz
             advx = 0.0
@@ -598,7 +631,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
                     cap = rf * abs(ww) / dt
                     if frc > cap:
                         frc = cap
-                        info[INFO_FRICTION_CAP] += 1.0
+                        cnt[i, 2] += 1.0
                     force -= frc * (1.0 if ww > 0.0 else -1.0)
             # z advection (implicit, mass-flux-weighted upwind): cell-centred mass fluxes
             fa = 0.5 * (rh[k] * ww + rh[k + 1] * w[i, k + 1])     # cell k (above face k)
@@ -613,37 +646,44 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             kd = dt * c2[i, k] * rh[k] + eta[k]          # Pi_k coefficient on w'_k
             lu = dt * c2[i, k - 1] * rh[k] + eta[k - 1]  # Pi_{k-1} on w'_k
             ld = dt * c2[i, k - 1] * rh[k - 1] + eta[k - 1]  # Pi_{k-1} on w'_{k-1}
-            a_[k] = -ld / (dz * dz) - ab
-            c_[k] = -ku / (dz * dz) - at
-            b_[k] = rf / dt + (kd + lu) / (dz * dz) + at + ab
-            d_[k] = rf / dt * ww + force - advx - (Pe[k] - Pe[k - 1]) / dz
+            ta[k] = -ld / (dz * dz) - ab
+            tc[k] = -ku / (dz * dz) - at
+            tb[k] = rf / dt + (kd + lu) / (dz * dz) + at + ab
+            td[k] = rf / dt * ww + force - advx - (Pe[k] - Pe[k - 1]) / dz
         # wall rows, free (zero wall stress)
         r0 = rho[i, 0] if rho[i, 0] > rfl else rfl
         if rho[i, 0] <= rfl:
-            info[INFO_INERTIA_FLOOR] += 1.0
-        b_[0] = r0 / dt + 2.0 * eta[0] / (dz * dz)
-        c_[0] = -2.0 * (dt * c2[i, 0] * rh[1] + eta[0]) / (dz * dz)
-        a_[0] = 0.0
-        d_[0] = r0 / dt * w[i, 0] + r0 * gz - 2.0 * Pe[0] / dz
+            cnt[i, 0] += 1.0
+        tb[0] = r0 / dt + 2.0 * eta[0] / (dz * dz)
+        tc[0] = -2.0 * (dt * c2[i, 0] * rh[1] + eta[0]) / (dz * dz)
+        ta[0] = 0.0
+        td[0] = r0 / dt * w[i, 0] + r0 * gz - 2.0 * Pe[0] / dz
         rN = rho[i, nz - 1] if rho[i, nz - 1] > rfl else rfl
         if rho[i, nz - 1] <= rfl:
-            info[INFO_INERTIA_FLOOR] += 1.0
-        b_[nz] = rN / dt + 2.0 * eta[nz - 1] / (dz * dz)
-        a_[nz] = -2.0 * (dt * c2[i, nz - 1] * rh[nz - 1] + eta[nz - 1]) / (dz * dz)
-        c_[nz] = 0.0
-        d_[nz] = rN / dt * w[i, nz] + rN * gz + 2.0 * Pe[nz - 1] / dz
-        wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
+            cnt[i, 0] += 1.0
+        tb[nz] = rN / dt + 2.0 * eta[nz - 1] / (dz * dz)
+        ta[nz] = -2.0 * (dt * c2[i, nz - 1] * rh[nz - 1] + eta[nz - 1]) / (dz * dz)
+        tc[nz] = 0.0
+        td[nz] = rN / dt * w[i, nz] + rN * gz + 2.0 * Pe[nz - 1] / dz
+        wall_projection(ta, tb, tc, td, tx, nz, dz, mode_bot, mode_top, i,
                         S_bot, S_top, con_bot, con_top)
         for k in range(nf):
             # empty faces (no mass on either side) carry no momentum: vacuum is at rest
             if k >= 1 and k < nz and rho[i, k - 1] + rho[i, k] < 2.0 * rfl:
-                if x_[k] != 0.0:
-                    info[INFO_REST] += 1.0
-                x_[k] = 0.0
-            w_n[i, k] = x_[k]
-            acc = abs(x_[k] - w[i, k]) / dt
-            if acc > amax:
-                amax = acc
+                if tx[k] != 0.0:
+                    cnt[i, 1] += 1.0
+                tx[k] = 0.0
+            w_n[i, k] = tx[k]
+            acc = abs(tx[k] - w[i, k]) / dt
+            if acc > amx[i]:
+                amx[i] = acc
+    amax = 0.0
+    for i in range(nx):
+        info[INFO_INERTIA_FLOOR] += cnt[i, 0]
+        info[INFO_REST] += cnt[i, 1]
+        info[INFO_FRICTION_CAP] += cnt[i, 2]
+        if amx[i] > amax:
+            amax = amx[i]
     return amax
 
 
@@ -666,7 +706,7 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
     rho_dilute = 0.01 * 4.0 / PI  # the positivity limiter is expected only below nu = 0.01
     has_x = nx > 1
     xw = par[P_XWALL] >= 0.0
-    for i in range(nx):
+    for i in prange(nx):
         for k in range(1, nz):
             Fz[i, k] = Rh[i, k] * w_n[i, k]
         if has_x:
@@ -687,17 +727,24 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
     # positivity: scale each cell's outgoing fluxes so it keeps >= 0 (donor-based)
     lim_count = 0.0
     cap_count = 0.0
-    for i in range(nx):
+    # per-column counters (columns in parallel), combined serially below
+    cnt = np.zeros((nx, 4))  # limiter, limiter_dense, limiter nu max / cap active, neg. density
+    for i in prange(nx):
         for k in range(nz):
             inn, out = _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x)
             if out > rho[i, k]:
                 # (1 - 1e-12): round-off in the update cannot make rho_n negative
                 sc[i, k] = rho[i, k] / out * (1.0 - 1e-12)
-                lim_count += 1.0
+                cnt[i, 0] += 1.0
                 if rho[i, k] >= rho_dilute:
-                    info[INFO_LIMITER_DENSE] += 1.0
-                if 0.25 * PI * rho[i, k] > info[INFO_LIMITER_NU]:
-                    info[INFO_LIMITER_NU] = 0.25 * PI * rho[i, k]
+                    cnt[i, 1] += 1.0
+                if 0.25 * PI * rho[i, k] > cnt[i, 2]:
+                    cnt[i, 2] = 0.25 * PI * rho[i, k]
+    for i in range(nx):
+        lim_count += cnt[i, 0]
+        info[INFO_LIMITER_DENSE] += cnt[i, 1]
+        if cnt[i, 2] > info[INFO_LIMITER_NU]:
+            info[INFO_LIMITER_NU] = cnt[i, 2]
     _scale_faces(Fz, Fx, sc, True, has_x)
     # dense cap: scale each cell's incoming fluxes so nu <= nu_max (receiver-based),
     # repeated to a fixed point: capping a receiver leaves the mass in its donors, which
@@ -708,14 +755,17 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
     max_passes = 4 * (nx + nz) + 8
     while True:
         active = 0.0
-        for i in range(nx):
+        for i in prange(nx):
+            cnt[i, 3] = 0.0
             for k in range(nz):
                 inn, out = _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x)
                 sc[i, k] = 1.0
                 room = rho_max - rho[i, k] + out
                 if inn > room * (1.0 + 1e-13) and inn > 0.0:
                     sc[i, k] = max(room, 0.0) / inn
-                    active += 1.0
+                    cnt[i, 3] += 1.0
+        for i in range(nx):
+            active += cnt[i, 3]
         passes += 1
         if active == 0.0:
             break
@@ -728,24 +778,34 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
             return CAP_NOT_CONVERGED, lim_count, cap_count
         _scale_faces(Fz, Fx, sc, False, has_x)
     info[INFO_CAP_PASSES] = passes
-    rmax = 0.0
-    for i in range(nx):
+    bad = np.full(nx, -1, dtype=np.int64)  # first bad cell of each column
+    for i in prange(nx):
         ip = (i + 1) % nx
+        cnt[i, 0] = 0.0  # largest new rho of the column
+        cnt[i, 3] = 0.0  # round-off negative densities
         for k in range(nz):
             r = rho[i, k] - dt * (Fz[i, k + 1] - Fz[i, k]) / dz
             if has_x:
                 r -= dt * (Fx[ip, k] - Fx[i, k]) / dx
             if r < 0.0:
                 if r < -1e-12 * (rho[i, k] + 1e-300) - 1e-300:
-                    info[INFO_STATUS] = BAD_DENSITY
-                    info[INFO_COLUMN] = i
-                    info[INFO_CELL] = k
-                    return BAD_DENSITY, lim_count, cap_count
+                    bad[i] = k
+                    break
                 r = 0.0
-                info[INFO_NEG_DENSITY] += 1.0
-            if r > rmax:
-                rmax = r
+                cnt[i, 3] += 1.0
+            if r > cnt[i, 0]:
+                cnt[i, 0] = r
             rho_n[i, k] = r
+    rmax = 0.0
+    for i in range(nx):
+        if bad[i] >= 0:
+            info[INFO_STATUS] = BAD_DENSITY
+            info[INFO_COLUMN] = i
+            info[INFO_CELL] = bad[i]
+            return BAD_DENSITY, lim_count, cap_count
+        info[INFO_NEG_DENSITY] += cnt[i, 3]
+        if cnt[i, 0] > rmax:
+            rmax = cnt[i, 0]
     info[INFO_NU_MAX] = 0.25 * PI * rmax
     return OK, lim_count, cap_count
 
@@ -776,8 +836,18 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     xw = par[P_XWALL] >= 0.0
     floor_count = 0.0
     floor_energy = 0.0
-    sT = np.zeros(nz)
-    for i in range(nx):
+    # columns in parallel with their own work arrays; per-column counters, the floor's
+    # energy and the first failing cell, combined serially afterwards
+    cnt = np.zeros((nx, 5))  # T rhs clip, MUSCL drop, MUSCL nu max, floor count, floor energy
+    bad = np.full(nx, -1, dtype=np.int64)
+    why = np.zeros(nx, dtype=np.int64)
+    for i in prange(nx):
+        sT = np.zeros(nz)
+        ta = np.empty(nz)
+        tb = np.empty(nz)
+        tc = np.empty(nz)
+        td = np.empty(nz)
+        tx = np.empty(nz)
         im = (i - 1) % nx
         ip = (i + 1) % nx
         ipf = i + 1 if xw else ip  # the x-face right of cell i
@@ -797,8 +867,8 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             # shear rate at the four corners (n+1), free-slip walls give zero
             sh = 0.0
             for q in range(4):
-                ci = i if q % 2 == 0 else ip
-                ck = k if q < 2 else k + 1
+                ci = i + 0 if q % 2 == 0 else ip + 0
+                ck = k + 0 if q < 2 else k + 1
                 if ck == 0 or ck == nz:
                     continue
                 if (left_wall and q % 2 == 0) or (right_wall and q % 2 == 1):
@@ -817,7 +887,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 rhs -= (min(fxr, 0.0) * (T[ip, k] - TT) + max(fxl, 0.0) * (TT - T[im, k])) / dx
                 if rhs < 0.0:
                     rhs = 0.0
-                    info[INFO_T_RHS_CLIP] += 1.0
+                    cnt[i, 0] += 1.0
             fzt = Fz[i, k + 1]
             fzb = Fz[i, k]
             at = -min(fzt, 0.0) / dz
@@ -839,9 +909,9 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             if rhs - corr >= 0.0:
                 rhs -= corr
             else:
-                info[INFO_MUSCL_DROP] += 1.0
-                if 0.25 * PI * rho_n[i, k] > info[INFO_MUSCL_NU]:
-                    info[INFO_MUSCL_NU] = 0.25 * PI * rho_n[i, k]
+                cnt[i, 1] += 1.0
+                if 0.25 * PI * rho_n[i, k] > cnt[i, 2]:
+                    cnt[i, 2] = 0.25 * PI * rho_n[i, k]
             diag = rn / dt + gamT[i, k]
             if div < 0.0:
                 rhs += -p[i, k] * div
@@ -855,8 +925,8 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             # implicit z conduction (harmonic face conductivities, no flux through walls)
             kt = _harm(kap[i, k], kap[i, k + 1]) if k + 1 < nz else 0.0
             kb = _harm(kap[i, k - 1], kap[i, k]) if k >= 1 else 0.0
-            a_[k] = -kb / (dz * dz) - ab
-            c_[k] = -kt / (dz * dz) - at
+            ta[k] = -kb / (dz * dz) - ab
+            tc[k] = -kt / (dz * dz) - at
             diag += (kb + kt) / (dz * dz) + at + ab
             # Jenkins wall energy loss C(1-e_w) sqrt(T) p_w, only while in contact
             if k == 0 and con_bot[i] > 0.5 and TT > 0.0:
@@ -867,26 +937,36 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 diag += Cw * math.sqrt(TT) * p[i, k] / TT / dx
             if right_wall and side[SIDE_CON_RIGHT, k] > 0.5 and TT > 0.0:
                 diag += Cw * math.sqrt(TT) * p[i, k] / TT / dx
-            b_[k] = diag
-            d_[k] = rhs
-        thomas(a_, b_, c_, d_, x_, nz)
+            tb[k] = diag
+            td[k] = rhs
+        thomas(ta, tb, tc, td, tx, nz)
         for k in range(nz):
-            t = x_[k]
+            t = tx[k]
             if not (t == t) or abs(t) > 1e300:
-                info[INFO_STATUS] = NOT_FINITE
-                info[INFO_COLUMN] = i
-                info[INFO_CELL] = k
-                return NOT_FINITE, floor_count, floor_energy
+                bad[i] = k
+                why[i] = NOT_FINITE
+                break
             if t < Tfl:
                 if t < -1e-9:
-                    info[INFO_STATUS] = BAD_TEMPERATURE
-                    info[INFO_COLUMN] = i
-                    info[INFO_CELL] = k
-                    return BAD_TEMPERATURE, floor_count, floor_energy
-                floor_count += 1.0
-                floor_energy += (Tfl - t) * rho_n[i, k] * dx * dz
+                    bad[i] = k
+                    why[i] = BAD_TEMPERATURE
+                    break
+                cnt[i, 3] += 1.0
+                cnt[i, 4] += (Tfl - t) * rho_n[i, k] * dx * dz
                 t = Tfl
             T_n[i, k] = t
+    for i in range(nx):
+        if bad[i] >= 0:
+            info[INFO_STATUS] = why[i]
+            info[INFO_COLUMN] = i
+            info[INFO_CELL] = bad[i]
+            return why[i], floor_count, floor_energy
+        info[INFO_T_RHS_CLIP] += cnt[i, 0]
+        info[INFO_MUSCL_DROP] += cnt[i, 1]
+        if cnt[i, 2] > info[INFO_MUSCL_NU]:
+            info[INFO_MUSCL_NU] = cnt[i, 2]
+        floor_count += cnt[i, 3]
+        floor_energy += cnt[i, 4]
     return OK, floor_count, floor_energy
 
 
@@ -923,30 +1003,35 @@ def step_limit(rho, u, w, c2, lam, mu, kap, par):
     nf = nz + 1
     cfl = par[P_CFL]
     rho_v = par[P_NUV] * 4.0 / PI
-    dtn = 1e300
-    for i in range(nx):
+    dcol = np.full(nx, 1e300)  # per-column limits (columns in parallel), min taken serially
+    for i in prange(nx):
+        dl = 1e300
         for k in range(nf):
             v = abs(w[i, k])
             rfa = rho[i, k - 1] if k >= 1 else 0.0
             rfb = rho[i, k] if k < nz else 0.0
             if v > 0.0 and (rfa >= rho_v or rfb >= rho_v):
                 d = cfl * dz / v
-                if d < dtn:
-                    dtn = d
-    if has_x:
-        for i in range(nx):
+                if d < dl:
+                    dl = d
+        if has_x:
             for k in range(nz):
                 v = abs(u[i, k]) + math.sqrt(max(c2[i, k], 0.0))
                 if v > 0.0:
                     d = cfl * dx / v
-                    if d < dtn:
-                        dtn = d
+                    if d < dl:
+                        dl = d
                 dif = max(lam[i, k] + 2.0 * mu[i, k], kap[i, k])
                 r = rho[i, k]
                 if dif > 0.0 and r > rho_v:
                     d = 0.4 * r * dx * dx / dif
-                    if d < dtn:
-                        dtn = d
+                    if d < dl:
+                        dl = d
+        dcol[i] = dl
+    dtn = 1e300
+    for i in range(nx):
+        if dcol[i] < dtn:
+            dtn = dcol[i]
     return dtn
 
 
@@ -985,9 +1070,9 @@ def wall_totals(S_bot, S_top, con_bot, con_top, dx, info, side, dz):
 
 
 # ------------------------------------------------------------------------- the step
-@njit(cache=True, fastmath=FASTMATH)
-def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-              rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
     """Advance (rho, u, w, T) by dt [t0] into (rho_n, u_n, w_n, T_n).
 
     gx, gz: body force per unit mass [g]. mode_bot/top: WALL_NO_PENETRATION or
@@ -1068,6 +1153,24 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     wall_totals(S_bot, S_top, con_bot, con_top, par[P_DX], info, side, par[P_DZ])
     info[INFO_CAP] = cap_count
     return OK
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+              rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+    """One step on one thread (the phases' prange loops run as plain loops): ``_step``."""
+    return _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+
+
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+    """The same step with the phases' column (row) loops on numba's threads
+    (``numba.set_num_threads``). No floating-point reduction crosses columns: per-column
+    partial results are combined serially, so any thread count gives the same bits."""
+    return _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
 
 
 @njit(cache=True, fastmath=FASTMATH)

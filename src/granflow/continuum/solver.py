@@ -21,7 +21,8 @@ from .kernels import (
     INFO_AMAX, INFO_CAP, INFO_CELL, INFO_COLUMN, INFO_DT_STABLE, INFO_FLOOR_COUNT,
     INFO_FLOOR_ENERGY, INFO_FORCE_BOT, INFO_FORCE_TOP, INFO_FRAC_BOT, INFO_FRAC_TOP,
     INFO_CAP_PASSES, INFO_LIMITER, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_NU_MAX, INFO_SIZE, NETS, OK, DENSE, CAP_NOT_CONVERGED,
-    INFO_FORCE_LEFT, INFO_FORCE_RIGHT, INFO_FRAC_LEFT, INFO_FRAC_RIGHT, imex_step, stable_dt,
+    INFO_FORCE_LEFT, INFO_FORCE_RIGHT, INFO_FRAC_LEFT, INFO_FRAC_RIGHT, imex_step,
+    imex_step_parallel, stable_dt,
 )
 from .walls import JenkinsWall, NormalCondition
 
@@ -54,7 +55,7 @@ class Numerics:
     rho_floor: float = 1e-10
     T_floor: float = 1e-8
     nu_max: float = 0.8195
-    threads: int = 0  # numba threads of the kernels (0: all cores); results do not depend on it
+    threads: int = 1  # numba threads of the kernels (0: all cores); results do not depend on it
 
 
 @dataclass
@@ -192,9 +193,12 @@ class ContinuumSolver:
     def try_step(self, state: State, dt: float, gx: float, gz: float) -> int:
         """One step into the internal buffer; returns the kernel's status code."""
         b, r = self._buf, self.report
-        if numba.get_num_threads() != self.threads:
-            numba.set_num_threads(self.threads)
-        return imex_step(state.rho, state.u, state.w, state.T, dt, gx, gz, self.par,
+        step = imex_step
+        if self.threads > 1:
+            step = imex_step_parallel
+            if numba.get_num_threads() != self.threads:
+                numba.set_num_threads(self.threads)
+        return step(state.rho, state.u, state.w, state.T, dt, gx, gz, self.par,
                          self.bottom.mode, self.top.mode, b.rho, b.u, b.w, b.T,
                          r.S_bot, r.S_top, r.contact_bot, r.contact_top, self._info, r.side)
 

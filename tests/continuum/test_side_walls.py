@@ -1,0 +1,155 @@
+"""Side walls (grid.x_boundary = "walls"), the x-direction in 2D, and the thread count.
+
+- symmetry: gravity along -x between two side walls is the z-column run transposed, under
+  both normal conditions (mass exact, nu and the wall force to a stated tolerance: the z
+  direction is implicit in the pressure, x explicit, so the two differ by the time
+  discretisation only, and agree exactly in the discrete hydrostatic state);
+- mass conservation between side walls and identically zero wall mass fluxes;
+- an x-uniform layer between "old" side walls stays x-uniform (the walls carry its
+  pressure and nothing else);
+- the kernels give bit-identical results on 1 and 2 numba threads.
+"""
+import numba
+import numpy as np
+import pytest
+
+from granflow.continuum import kernels as K
+from granflow.continuum.grid import StaggeredGrid, State
+from granflow.continuum.solver import ContinuumSolver, Model, Numerics
+from granflow.continuum.walls import JenkinsWall, normal_condition
+
+N = 40        # cells along gravity
+H = 10.0      # sigma, wall to wall along gravity
+MASS = 3.0    # per unit width [m/sigma]: about 5 layers at nu = 0.6
+
+
+def _solver(nx, nz, width, height, bc, x_walls, e_w=1.0, dt_max=0.011, threads=0):
+    cond = normal_condition(bc)
+    model = Model(wall=JenkinsWall(e_w=e_w))
+    return ContinuumSolver(StaggeredGrid(nx, nz, width, height, x_walls=x_walls), model,
+                           Numerics(dt_max=dt_max, threads=threads), cond, cond, side=cond)
+
+
+def _pair(bc):
+    """(z-column solver, its state; x-row solver between side walls, the transposed state)."""
+    sz = _solver(1, N, 1.0, H, bc, False)
+    stz = State.uniform_layer(sz.grid, MASS, nu_layer=0.6, T=0.5)
+    # the transposed cell: N columns along x between side walls, 2 identical rows in z
+    sx = _solver(N, 2, H, 2.0, bc, True)
+    rho = np.repeat(stz.rho[0][:, None], 2, axis=1)
+    stx = State(rho.copy(), np.zeros((N + 1, 2)), np.zeros((N, 3)), np.full((N, 2), 0.5))
+    return sz, stz, sx, stx
+
+
+@pytest.mark.parametrize("bc", ["old", "new"])
+def test_gravity_along_x_between_side_walls_is_the_z_column_transposed(bc):
+    # e_w = 1: no wall energy loss, so the floor and lid of the x-row (which the z column
+    # does not have as side walls) exchange nothing; mu_w = 0 (free slip)
+    sz, stz, sx, stx = _pair(bc)
+    mz0, mx0 = stz.rho.sum(), stx.rho.sum()
+    # settle (both reach rest on the wall), then pull away from it (gravity reversed)
+    sz.advance(stz, 15.0, lambda t: (0.0, -1.0))
+    sx.advance(stx, 15.0, lambda t: (-1.0, 0.0))
+    nu_z = np.pi / 4 * stz.rho[0]
+    nu_x = np.pi / 4 * stx.rho[:, 0]
+    assert np.array_equal(stx.rho[:, 0], stx.rho[:, 1])  # the z direction stays inert
+    assert abs(stz.rho.sum() / mz0 - 1) <= 1e-12 and abs(stx.rho.sum() / mx0 - 1) <= 1e-12
+    # settled: the same discrete hydrostatic balance (measured max |d nu| ~ 1e-4)
+    assert np.abs(nu_z - nu_x).max() <= 2e-3, np.abs(nu_z - nu_x).max()
+    # the wall carries the weight: bottom force per unit length = left force per unit length
+    Fz = sz.report.S_bot[0]
+    Fx = sx.report.side[K.SIDE_S_LEFT].mean()
+    assert Fz == pytest.approx(MASS, rel=2e-2) and Fx == pytest.approx(Fz, rel=1e-2)
+    assert sx.report.frac_left == 1.0 and sx.report.frac_right == (1.0 if bc == "old" else 0.0)
+    assert sz.report.contact_bot[0] == 1.0 and sz.report.contact_top[0] == (1.0 if bc == "old" else 0.0)
+    # pulled away from the wall for 0.3 t0
+    sz.advance(stz, 15.3, lambda t: (0.0, 0.5))
+    sx.advance(stx, 15.3, lambda t: (0.5, 0.0))
+    Fz = sz.report.S_bot[0]
+    Fx = sx.report.side[K.SIDE_S_LEFT].mean()
+    if bc == "new":  # released: no force, the layer leaves the wall in both
+        assert sz.report.contact_bot[0] == 0.0 and sx.report.frac_left == 0.0
+        assert Fz == 0.0 and Fx == 0.0
+        assert stz.w[0, 0] > 0.0 and (stx.u[0] > 0.0).all()
+    else:  # held: the wall pulls (tension), the same pull in both
+        assert Fz < 0.0 and Fx == pytest.approx(Fz, rel=0.05), (Fz, Fx)
+    nu_z = np.pi / 4 * stz.rho[0]
+    nu_x = np.pi / 4 * stx.rho[:, 0]
+    assert np.abs(nu_z - nu_x).max() <= 2e-2, np.abs(nu_z - nu_x).max()
+
+
+def _random_wide_state(seed, nx=12, nz=30):
+    rng = np.random.default_rng(seed)
+    g = StaggeredGrid(nx, nz, 12.0, 15.0, x_walls=True)
+    st = State.uniform_layer(g, 4.0, nu_layer=0.55, T=0.6)
+    st.rho *= 1 + 0.3 * rng.uniform(size=st.rho.shape)
+    st.u[1:-1] = rng.normal(0, 0.4, (nx - 1, nz))
+    st.w[:, 1:-1] = rng.normal(0, 0.4, (nx, nz - 1))
+    st.T *= 1 + 0.5 * rng.uniform(size=st.T.shape)
+    return g, st
+
+
+@pytest.mark.parametrize("bc", ["old", "new"])
+def test_side_walls_conserve_mass_and_carry_no_mass_flux(bc):
+    g, st = _random_wide_state(5)
+    s = _solver(g.nx, g.nz, g.width, g.height, bc, True, e_w=0.5)
+    m0 = s.mass(st)
+    released = 0.0
+    for _ in range(200):
+        s.step(st, lambda t: (0.7, -1.0))
+        released = max(released, 1.0 - s.report.frac_right)
+    assert abs(s.mass(st) / m0 - 1.0) <= 1e-12
+    assert st.rho.min() >= 0.0 and st.T.min() > 0.0
+    assert np.abs(st.rho - st.rho.mean(axis=0)).max() > 1e-3  # x structure is present
+    if bc == "old":
+        assert s.report.frac_left == s.report.frac_right == 1.0
+        assert np.all(st.u[0] == 0.0) and np.all(st.u[-1] == 0.0)
+    else:  # gravity along +x pulls the layer off the left wall somewhere, at some step
+        assert released > 0.0 or s.report.frac_left < 1.0
+    # the mass flux through both walls is identically zero even with the wall faces moving
+    rho, u_n = st.rho.copy(), np.full(st.u.shape, 0.3)
+    u_n[0] = -0.5   # a released left wall face moving away (mass may not follow)
+    u_n[-1] = 0.7
+    w_n = np.zeros_like(st.w)
+    Fz, Fx = np.zeros((g.nx, g.nz + 1)), np.zeros((g.nx, g.nz))
+    rho_n, info = np.empty_like(rho), np.zeros(K.INFO_SIZE)
+    Rh = np.zeros((g.nx, g.nz + 1))
+    status, _, _ = K.mass_update(rho, u_n, w_n, 0.01, s.par, Rh, Fz, Fx, np.ones_like(rho), rho_n, info)
+    assert status == K.OK
+    assert np.all(Fx[0] == 0.0)  # face 0: left wall, read as the right wall too
+    assert np.all(Fx[1:] != 0.0)
+    assert abs(rho_n.sum() / rho.sum() - 1.0) <= 1e-13
+    # the wall column changes only by its one interior face
+    assert np.allclose(rho_n[0] - rho[0], -0.01 * Fx[1] / g.dx, rtol=0, atol=1e-14)
+    assert np.allclose(rho_n[-1] - rho[-1], 0.01 * Fx[-1] / g.dx, rtol=0, atol=1e-14)
+
+
+def test_x_uniform_layer_between_old_side_walls_stays_uniform():
+    s = _solver(6, 40, 6.0, 20.0, "old", True)
+    st = State.uniform_layer(s.grid, 5.0)
+    s.advance(st, 6.0, lambda t: (0.0, -1.0 - 2.0 * np.sin(t)))
+    for a in (st.rho, st.T, st.w):
+        assert np.abs(a - a[:1]).max() <= 1e-12 * max(np.abs(a).max(), 1e-300)
+    assert np.abs(st.u).max() == 0.0
+    # the walls carry the pressure of each row: force = sum over rows of p_w dz
+    assert s.report.frac_left == s.report.frac_right == 1.0
+    assert s.report.force_left == pytest.approx(s.report.force_right, rel=1e-12)
+    assert s.report.force_left > 0.0
+
+
+def test_threads_give_bit_identical_results():
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("numba has one thread only here")
+    out = []
+    for threads in (1, 2):
+        g, st = _random_wide_state(11, nx=16, nz=24)
+        s = _solver(g.nx, g.nz, g.width, g.height, "new", True, e_w=0.5, threads=threads)
+        for _ in range(60):
+            s.step(st, lambda t: (0.3, -1.0))
+        assert numba.get_num_threads() == threads
+        out.append((st, s.report.side.copy(), s.report.S_bot.copy(), s.steps))
+    (a, sa, ba, na), (b, sb, bb, nb) = out
+    assert na == nb
+    for f in ("rho", "u", "w", "T"):
+        assert np.array_equal(getattr(a, f), getattr(b, f)), f
+    assert np.array_equal(sa, sb) and np.array_equal(ba, bb)
