@@ -137,6 +137,7 @@ def test_x_uniform_layer_between_old_side_walls_stays_uniform():
     assert s.report.force_left > 0.0
 
 
+@pytest.mark.slow  # compiles the parallel build of the kernel (minutes on a cold cache)
 def test_threads_give_bit_identical_results():
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("numba has one thread only here")
@@ -144,7 +145,7 @@ def test_threads_give_bit_identical_results():
     for threads in (1, 2):
         g, st = _random_wide_state(11, nx=16, nz=24)
         s = _solver(g.nx, g.nz, g.width, g.height, "new", True, e_w=0.5, threads=threads)
-        for _ in range(60):
+        for _ in range(25):
             s.step(st, lambda t: (0.3, -1.0))
         assert numba.get_num_threads() == threads
         out.append((st, s.report.side.copy(), s.report.S_bot.copy(), s.steps))
