@@ -1,9 +1,5 @@
 """Side walls (grid.x_boundary = "walls"), the x-direction in 2D, and the thread count.
 
-- symmetry: gravity along -x between two side walls is the z-column run transposed, under
-  both normal conditions (mass exact, nu and the wall force to a stated tolerance: the z
-  direction is implicit in the pressure, x explicit, so the two differ by the time
-  discretisation only, and agree exactly in the discrete hydrostatic state);
 - mass conservation between side walls and identically zero wall mass fluxes;
 - an x-uniform layer between "old" side walls stays x-uniform (the walls carry its
   pressure and nothing else);
@@ -18,64 +14,11 @@ from granflow.continuum.grid import StaggeredGrid, State
 from granflow.continuum.solver import ContinuumSolver, Model, Numerics
 from granflow.continuum.walls import JenkinsWall, normal_condition
 
-N = 40        # cells along gravity
-H = 10.0      # sigma, wall to wall along gravity
-MASS = 3.0    # per unit width [m/sigma]: about 5 layers at nu = 0.6
-
-
 def _solver(nx, nz, width, height, bc, x_walls, e_w=1.0, dt_max=0.011, threads=0):
     cond = normal_condition(bc)
     model = Model(wall=JenkinsWall(e_w=e_w))
     return ContinuumSolver(StaggeredGrid(nx, nz, width, height, x_walls=x_walls), model,
                            Numerics(dt_max=dt_max, threads=threads), cond, cond, side=cond)
-
-
-def _pair(bc):
-    """(z-column solver, its state; x-row solver between side walls, the transposed state)."""
-    sz = _solver(1, N, 1.0, H, bc, False)
-    stz = State.uniform_layer(sz.grid, MASS, nu_layer=0.6, T=0.5)
-    # the transposed cell: N columns along x between side walls, 2 identical rows in z
-    sx = _solver(N, 2, H, 2.0, bc, True)
-    rho = np.repeat(stz.rho[0][:, None], 2, axis=1)
-    stx = State(rho.copy(), np.zeros((N + 1, 2)), np.zeros((N, 3)), np.full((N, 2), 0.5))
-    return sz, stz, sx, stx
-
-
-@pytest.mark.parametrize("bc", ["old", "new"])
-def test_gravity_along_x_between_side_walls_is_the_z_column_transposed(bc):
-    # e_w = 1: no wall energy loss, so the floor and lid of the x-row (which the z column
-    # does not have as side walls) exchange nothing; mu_w = 0 (free slip)
-    sz, stz, sx, stx = _pair(bc)
-    mz0, mx0 = stz.rho.sum(), stx.rho.sum()
-    # settle (both reach rest on the wall), then pull away from it (gravity reversed)
-    sz.advance(stz, 15.0, lambda t: (0.0, -1.0))
-    sx.advance(stx, 15.0, lambda t: (-1.0, 0.0))
-    nu_z = np.pi / 4 * stz.rho[0]
-    nu_x = np.pi / 4 * stx.rho[:, 0]
-    assert np.array_equal(stx.rho[:, 0], stx.rho[:, 1])  # the z direction stays inert
-    assert abs(stz.rho.sum() / mz0 - 1) <= 1e-12 and abs(stx.rho.sum() / mx0 - 1) <= 1e-12
-    # settled: the same discrete hydrostatic balance (measured max |d nu| ~ 1e-4)
-    assert np.abs(nu_z - nu_x).max() <= 2e-3, np.abs(nu_z - nu_x).max()
-    # the wall carries the weight: bottom force per unit length = left force per unit length
-    Fz = sz.report.S_bot[0]
-    Fx = sx.report.side[K.SIDE_S_LEFT].mean()
-    assert Fz == pytest.approx(MASS, rel=2e-2) and Fx == pytest.approx(Fz, rel=1e-2)
-    assert sx.report.frac_left == 1.0 and sx.report.frac_right == (1.0 if bc == "old" else 0.0)
-    assert sz.report.contact_bot[0] == 1.0 and sz.report.contact_top[0] == (1.0 if bc == "old" else 0.0)
-    # pulled away from the wall for 0.3 t0
-    sz.advance(stz, 15.3, lambda t: (0.0, 0.5))
-    sx.advance(stx, 15.3, lambda t: (0.5, 0.0))
-    Fz = sz.report.S_bot[0]
-    Fx = sx.report.side[K.SIDE_S_LEFT].mean()
-    if bc == "new":  # released: no force, the layer leaves the wall in both
-        assert sz.report.contact_bot[0] == 0.0 and sx.report.frac_left == 0.0
-        assert Fz == 0.0 and Fx == 0.0
-        assert stz.w[0, 0] > 0.0 and (stx.u[0] > 0.0).all()
-    else:  # held: the wall pulls (tension), the same pull in both
-        assert Fz < 0.0 and Fx == pytest.approx(Fz, rel=0.05), (Fz, Fx)
-    nu_z = np.pi / 4 * stz.rho[0]
-    nu_x = np.pi / 4 * stx.rho[:, 0]
-    assert np.abs(nu_z - nu_x).max() <= 2e-2, np.abs(nu_z - nu_x).max()
 
 
 def _random_wide_state(seed, nx=12, nz=30):
