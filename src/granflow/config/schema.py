@@ -91,10 +91,13 @@ class Wall(_Section):
 
 
 class GridSettings(_Section):
-    """The continuum grid: nx columns (periodic), nz cells wall to wall."""
+    """The continuum grid: nx columns (periodic, or between two side walls), nz cells wall to wall."""
 
-    nx: int = q(5, "1", "columns in x (periodic)", ge=1, le=4096)
+    nx: int = q(5, "1", "columns in x", ge=1, le=4096)
     nz: int = q(161, "1", "cells in z, wall to wall", ge=9, le=20001)
+    x_boundary: Literal["periodic", "walls"] = q(
+        "periodic", "1", "x periodic, or side walls at x = 0 and x = cell.width with the Jenkins "
+        "tangential and energy conditions and the run's normal condition (bc; needs nx >= 2)")
 
 
 class Solver(_Section):
@@ -110,6 +113,8 @@ class Solver(_Section):
     time_scheme: Literal["euler", "extrap2"] = Field(
         "euler", description="time integration: IMEX Euler (order 1) or its Richardson "
         "extrapolation (order 2, docs/continuum.md)", json_schema_extra={"unit": "choice"})
+    threads: int = q(1, "1", "numba threads of the continuum kernels (0: all cores; 1: the serial "
+                     "kernel); results are bit-identical for any count", ge=0, le=1024)
     net_budget_warn: float = q(1e-5, "1", "safety nets that move mass/energy/momentum: warn past this "
                                "fraction of cell-steps", ge=0.0, le=1.0)
     net_budget_fail: float = q(1e-3, "1", "... and stop with an error past this fraction", ge=0.0, le=1.0)
@@ -270,6 +275,11 @@ def cross_field_problems(cfg: RunConfig) -> list[str]:
         if not warn <= fail:
             out.append(f"solver.{key}_budget_warn = {_g(warn)} must be <= solver.{key}_budget_fail = "
                        f"{_g(fail)} (allowed: 0 to {_g(fail)})")
+    if s.time_scheme == "extrap2" and s.threads != 1:
+        out.append(f"solver.threads = {s.threads} with solver.time_scheme = extrap2: allowed: 1 "
+                   "(the second-order step has a serial kernel only)")
+    if cfg.grid.x_boundary == "walls" and cfg.grid.nx < 2:
+        out.append(f"grid.nx = {cfg.grid.nx} with grid.x_boundary = walls: allowed: nx >= 2")
     if not m.nu0 < m.nu_f:
         out.append(f"material.l0 = {_g(m.l0)} gives nu0 = {_g(m.nu0)}, which must be < "
                    f"material.nu_f = {_g(m.nu_f)} (raise material.l0)")

@@ -34,11 +34,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .closures import (
     FASTMATH, P_CFL, P_CW, P_DX, P_DZ, P_EW, P_MUW, P_NUC, P_NUMAX, P_NUV, P_RHOFLOOR, P_TFLOOR,
-    cell_closures,
+    P_XWALL, cell_closures,
 )
 
 PI = math.pi
@@ -88,6 +88,42 @@ def _vl(a, b):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
+def _xface_flux(rho, u, f, k, nx, xw):
+    """Arithmetic-mean mass flux through x-face f of row k (the advection weights of the
+    momenta); identically 0 at a side wall (f = 0, nx)."""
+    if xw:
+        if f <= 0 or f >= nx:
+            return 0.0
+        return 0.5 * (rho[f - 1, k] + rho[f, k]) * u[f, k]
+    fm = (f - 1) % nx
+    fc = f % nx
+    return 0.5 * (rho[fm, k] + rho[fc, k]) * u[fc, k]
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _xslope(q, j, k, n, periodic):
+    """van Leer slope along x of q[:, k] at node j of n nodes (periodic, or one-sided at
+    the two ends as the z slopes at the walls)."""
+    if periodic:
+        return _vl(q[j % n, k] - q[(j - 1) % n, k], q[(j + 1) % n, k] - q[j % n, k])
+    if j <= 0:
+        return q[1, k] - q[0, k]
+    if j >= n - 1:
+        return q[n - 1, k] - q[n - 2, k]
+    return _vl(q[j, k] - q[j - 1, k], q[j + 1, k] - q[j, k])
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _zslope(q, i, k, n):
+    """van Leer slope along z of q[i, :] at node k of n nodes (one-sided at the ends)."""
+    if k <= 0:
+        return q[i, 1] - q[i, 0]
+    if k >= n - 1:
+        return q[i, n - 1] - q[i, n - 2]
+    return _vl(q[i, k] - q[i, k - 1], q[i, k + 1] - q[i, k])
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x):
     """Mass per unit area a cell receives and gives in a step through its faces."""
     nx = Fx.shape[0]
@@ -105,7 +141,7 @@ def _scale_faces(Fz, Fx, sc, by_donor, has_x):
     """Scale every interior face flux by the factor of its donor (upwind) cell, or of its
     receiver: a shared face keeps one flux, so mass stays exactly conserved."""
     nx, nz = sc.shape
-    for i in range(nx):
+    for i in prange(nx):  # each column writes only its own faces
         im = (i - 1) % nx
         for k in range(1, nz):
             f = Fz[i, k]
@@ -165,7 +201,14 @@ INFO_MUSCL_DROP = 22    # cells whose deferred MUSCL correction of T was dropped
 INFO_LIMITER_NU = 23    # densest cell (nu [1]) the positivity limiter acted in (0: none)
 INFO_MUSCL_NU = 24      # densest cell (nu [1]) whose T MUSCL correction was dropped
 INFO_ORDER_FALLBACK = 25  # extrap2 steps that kept the first-order (two half-step) result
-INFO_SIZE = 26
+INFO_FORCE_LEFT = 26    # total left side-wall force, sum over rows of S_left dz [m g] (0: periodic)
+INFO_FORCE_RIGHT = 27   # total right side-wall force [m g]
+INFO_FRAC_LEFT = 28     # fraction of rows in contact with the left side wall [1] (0: periodic)
+INFO_FRAC_RIGHT = 29    # fraction of rows in contact with the right side wall [1]
+INFO_SIZE = 30
+
+# rows of the side-wall array ``side`` (4, nz) that imex_step fills
+SIDE_S_LEFT, SIDE_S_RIGHT, SIDE_CON_LEFT, SIDE_CON_RIGHT = 0, 1, 2, 3
 
 # Every safety net of the step: (name, info slot, group). Groups (docs/continuum.md):
 # "vacuum": acts only where rho < rho_floor by construction (no mass to move);
@@ -212,25 +255,37 @@ def closure_fields(rho, T, par, cl, info):
     nx, nz = rho.shape
     rfl = par[P_RHOFLOOR]
     rho_c = par[P_NUC] * 4.0 / PI
-    buf = np.empty(8)
-    empty = 0.0
-    for i in range(nx):
+    # columns in parallel (prange); per-column counts and the first dense cell, summed and
+    # searched serially afterwards (results do not depend on the thread count)
+    emp = np.zeros(nx)
+    bad = np.full(nx, -1, dtype=np.int64)
+    for i in prange(nx):
+        buf = np.empty(8)
+        e = 0.0
         for k in range(nz):
             if rho[i, k] < rfl:  # empty cell: no pressure, no transport
                 for q in range(7):
                     cl[i, k, q] = 0.0
                 cl[i, k, 7] = 1.0
-                empty += 1.0
+                e += 1.0
                 continue
             if not rho[i, k] < rho_c:
-                info[INFO_STATUS] = DENSE
-                info[INFO_COLUMN] = i
-                info[INFO_CELL] = k
-                info[INFO_NU_MAX] = 0.25 * PI * rho[i, k]
-                return DENSE, empty
+                bad[i] = k
+                break
             cell_closures(rho[i, k], T[i, k], par, buf)
             for q in range(8):
                 cl[i, k, q] = buf[q]
+        emp[i] = e
+    empty = 0.0
+    for i in range(nx):
+        if bad[i] >= 0:
+            kb = bad[i]
+            info[INFO_STATUS] = DENSE
+            info[INFO_COLUMN] = i
+            info[INFO_CELL] = kb
+            info[INFO_NU_MAX] = 0.25 * PI * rho[i, kb]
+            return DENSE, empty
+        empty += emp[i]
     return OK, empty
 
 
@@ -246,16 +301,20 @@ def velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c):
     dx = par[P_DX]
     dz = par[P_DZ]
     has_x = nx > 1
-    for i in range(nx):
-        ip = (i + 1) % nx
+    xw = par[P_XWALL] >= 0.0
+    for i in prange(nx):
+        ip = i + 1 if xw else (i + 1) % nx
         for k in range(nz):
             if has_x:
                 dudx[i, k] = (u[ip, k] - u[i, k]) / dx
             dwdz[i, k] = (w[i, k + 1] - w[i, k]) / dz
 
-    # corner quantities at (i-1/2, k-1/2): shape (nx, nz+1); walls at k = 0, nz
-    for i in range(nx):
+    # corner quantities at (i-1/2, k-1/2): shape (nx, nz+1); walls at k = 0, nz, and with
+    # side walls at i = 0 (left; the right wall's corners i = nx are not stored): zero there
+    for i in prange(nx):
         im = (i - 1) % nx
+        if xw and i == 0:
+            continue
         for k in range(1, nz):
             m1 = _harm(mu[im, k - 1], mu[i, k - 1])
             m2 = _harm(mu[im, k], mu[i, k])
@@ -286,31 +345,47 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
     rfl = par[P_RHOFLOOR]
     muw = par[P_MUW]
     has_x = nx > 1
+    xw = par[P_XWALL] >= 0.0
+    nxu = u.shape[0]  # nx, or nx + 1 between side walls
     if has_x:
         # explicit P_xx at cells
         Pxx = np.empty((nx, nz))
-        for i in range(nx):
+        for i in prange(nx):
             for k in range(nz):
                 Pxx[i, k] = p[i, k] + pj[i, k] - (lam[i, k] + mu[i, k]) * dudx[i, k] \
                     - (lam[i, k] - mu[i, k]) * dwdz[i, k]
-        for i in range(nx):
-            im = (i - 1) % nx
-            ip = (i + 1) % nx
+        # faces in parallel, each with its own work arrays and counters (summed serially)
+        cnt = np.zeros((nxu, 2))
+        for i in prange(nxu):
+            if xw and (i == 0 or i == nx):
+                continue  # the side-wall faces: set by x_walls
+            ta = np.empty(nz)
+            tb = np.empty(nz)
+            tc = np.empty(nz)
+            td = np.empty(nz)
+            tx = np.empty(nz)
+            im = (i - 1) % nx  # cell left of face i (face i-1 with side walls: i >= 1)
+            ip = i + 1 if xw else (i + 1) % nx  # next face
             for k in range(nz):
                 rf = 0.5 * (rho[im, k] + rho[i, k])
                 if rf < rfl:
                     rf = rfl
-                    info[INFO_INERTIA_FLOOR] += 1.0
+                    cnt[i, 0] += 1.0
                 # explicit shear part at corners (dw/dx), top corner k+1, bottom corner k
                 sx_top = -mu_c[i, k + 1] * dwdx_c[i, k + 1]
                 sx_bot = -mu_c[i, k] * dwdx_c[i, k]
                 force = -(Pxx[i, k] - Pxx[im, k]) / dx - (sx_top - sx_bot) / dz + rf * gx
                 # advection, mass-flux-weighted upwind (vacuum carries no momentum):
-                # x explicit with the cell-centred x mass fluxes, z implicit with corner fluxes
+                # x explicit with the cell-centred x mass fluxes (zero through a side wall),
+                # z implicit with corner fluxes; both with a deferred MUSCL correction of the
+                # flux form d(F u)/dx - u dF/dx (van Leer slopes), as w in z: second order
                 uu = u[i, k]
-                fr_ = 0.25 * ((rho[i, k] + rho[ip, k]) * u[ip, k] + (rho[im, k] + rho[i, k]) * uu)
-                fl_ = 0.25 * ((rho[im, k] + rho[i, k]) * uu + (rho[(i - 2) % nx, k] + rho[im, k]) * u[im, k])
-                advx = (min(fr_, 0.0) * (u[ip, k] - uu) + max(fl_, 0.0) * (uu - u[im, k])) / dx
+                fr_ = 0.5 * (_xface_flux(rho, u, ip, k, nx, xw) + _xface_flux(rho, u, i, k, nx, xw))
+                fl_ = 0.5 * (_xface_flux(rho, u, i, k, nx, xw) + _xface_flux(rho, u, i - 1, k, nx, xw))
+                advx = (min(fr_, 0.0) * (u[ip, k] - uu) + max(fl_, 0.0) * (uu - u[i - 1 if xw else im, k])) / dx
+                cax = 0.5 * _xslope(u, i, k, nxu, not xw) if fr_ > 0.0 else -0.5 * _xslope(u, i + 1, k, nxu, not xw)
+                cbx = 0.5 * _xslope(u, i - 1, k, nxu, not xw) if fl_ > 0.0 else -0.5 * _xslope(u, i, k, nxu, not xw)
+                advx += (fr_ * cax - fl_ * cbx) / dx
                 ft_ = 0.0
                 fb_ = 0.0
                 if k + 1 < nz:
@@ -324,10 +399,16 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 mb = mu_c[i, k] if k >= 1 else 0.0
                 at = -min(ft_, 0.0) / dz
                 ab = max(fb_, 0.0) / dz
-                a_[k] = -mb / (dz * dz) - ab
-                c_[k] = -mt / (dz * dz) - at
-                b_[k] = rf / dt + (mb + mt) / (dz * dz) + at + ab
-                d_[k] = rf / dt * uu + force - advx
+                if k + 1 < nz:
+                    cz = 0.5 * _zslope(u, i, k, nz) if ft_ > 0.0 else -0.5 * _zslope(u, i, k + 1, nz)
+                    advx += ft_ * cz / dz
+                if k >= 1:
+                    cz = 0.5 * _zslope(u, i, k - 1, nz) if fb_ > 0.0 else -0.5 * _zslope(u, i, k, nz)
+                    advx -= fb_ * cz / dz
+                ta[k] = -mb / (dz * dz) - ab
+                tc[k] = -mt / (dz * dz) - at
+                tb[k] = rf / dt + (mb + mt) / (dz * dz) + at + ab
+                td[k] = rf / dt * uu + force - advx
                 # wall friction (Jenkins, flat wall): |traction| = mu_w p_w opposing slip
                 if muw > 0.0 and (k == 0 or k == nz - 1):
                     con = con_bot if k == 0 else con_top
@@ -336,14 +417,68 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                     cap = rf * abs(uu) / dt
                     if fr > cap:
                         fr = cap
-                        info[INFO_FRICTION_CAP] += 1.0
-                    d_[k] -= fr * (1.0 if uu > 0.0 else -1.0)
-            thomas(a_, b_, c_, d_, x_, nz)
+                        cnt[i, 1] += 1.0
+                    td[k] -= fr * (1.0 if uu > 0.0 else -1.0)
+            thomas(ta, tb, tc, td, tx, nz)
             for k in range(nz):
-                u_n[i, k] = x_[k]
+                u_n[i, k] = tx[k]
+        for i in range(nxu):
+            info[INFO_INERTIA_FLOOR] += cnt[i, 0]
+            info[INFO_FRICTION_CAP] += cnt[i, 1]
     else:
         for k in range(nz):
             u_n[0, k] = 0.0
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def x_walls(rho, u, dt, gx, par, p, pj, lam, mu, dudx, dwdz, side, u_n, info):
+    """Side walls (par[P_XWALL] >= 0; nothing when x is periodic): the normal condition of
+    each wall row k, decided before z_momentum so that the step's contact sets the side
+    friction and energy loss, as the floor's does.
+
+    The wall face's row is the x-momentum balance of the half cell next to the wall with
+    zero wall stress, the mirror of the z wall rows: u' (rho/dt + 2 eta/dx^2) = rho/dt u
+    + rho gx -+ 2 Q/dx, with P_xx = Q + eta (u_wall - u_next)/(+-dx) of the wall cell, eta =
+    lambda + mu: the wall face's own part of the normal viscous stress implicit (as in z),
+    the rest explicit at step n. NoPenetrationWall (mode 0): always
+    clamped to u = 0. CavitationWall (1): kept (released) unless it moves fluid into the
+    wall, then clamped. Writes u_n at faces 0 and nx [sqrt(g sigma)], and ``side`` (4, nz):
+    S_left, S_right = the wall's force on the fluid along its inward normal per unit wall
+    length [m g / sigma] (the residual of the free row times dx/2; 0 when released) and
+    con_left, con_right (1 contact, 0 released).
+    """
+    mode = par[P_XWALL]
+    if mode < 0.0:
+        return
+    nx, nz = rho.shape
+    dx = par[P_DX]
+    rfl = par[P_RHOFLOOR]
+    cnt = np.zeros(nz)
+    for k in prange(nz):
+        for s in range(2):
+            c = 0 if s == 0 else nx - 1   # wall cell
+            f = 0 if s == 0 else nx       # wall face
+            sgn = -1.0 if s == 0 else 1.0  # outward normal of the wall (x component)
+            eta = lam[c, k] + mu[c, k]
+            fn = 1 if s == 0 else nx - 1  # the next face inside
+            # P_xx without the wall face's own velocity: P_xx = Q - sgn eta u_wall / dx
+            Q = p[c, k] + pj[c, k] + sgn * eta * u[fn, k] / dx - (lam[c, k] - mu[c, k]) * dwdz[c, k]
+            r = rho[c, k]
+            if r <= rfl:
+                r = rfl
+                cnt[k] += 1.0
+            d = r / dt * u[f, k] + r * gx + sgn * 2.0 * Q / dx
+            uf = d / (r / dt + 2.0 * eta / (dx * dx))
+            if mode == WALL_NO_PENETRATION or sgn * uf > 0.0:
+                u_n[f, k] = 0.0
+                side[SIDE_S_LEFT + s, k] = sgn * d * 0.5 * dx
+                side[SIDE_CON_LEFT + s, k] = 1.0
+            else:
+                u_n[f, k] = uf
+                side[SIDE_S_LEFT + s, k] = 0.0
+                side[SIDE_CON_LEFT + s, k] = 0.0
+    for k in range(nz):
+        info[INFO_INERTIA_FLOOR] += cnt[k]
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -360,8 +495,9 @@ def rest_empty_x_faces(rho, u_n, par, info):
     if nx == 1:
         return
     rfl = par[P_RHOFLOOR]
-    for i in range(nx):
-        im = (i - 1) % nx
+    walls = par[P_XWALL] >= 0.0  # side walls: faces 0 and nx belong to ``x_walls``
+    for i in range(1 if walls else 0, nx):
+        im = i - 1 if walls else (i - 1) % nx
         for k in range(nz):
             if rho[im, k] + rho[i, k] < 2.0 * rfl:
                 if u_n[i, k] != 0.0:
@@ -435,7 +571,7 @@ def wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
-               a_, b_, c_, d_, x_, info):
+               a_, b_, c_, d_, x_, info, side):
     """z-momentum: w^n [sqrt(g sigma)] -> w_n over dt [t0] under body force gz [g].
 
     Explicit forces (gravity, shear, x-advection, explicit part of P_zz); implicit
@@ -444,18 +580,31 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     Also fills Rh (nx, nz+1): the upwind-biased face densities [m/sigma^2] of the mass
     flux (zero at the walls), and the wall outputs S_*, con_* (see ``wall_projection``).
     Work arrays a_..x_ have size nz+1. Faces with no mass on either side are set to
-    rest. Returns max |w_n - w| / dt over the faces [g].
+    rest. Between side walls (``x_walls`` first) the x-shear and the x mass flux vanish at
+    the walls, and the walls' Jenkins friction mu_w p_w acts on w of the wall columns in
+    the rows in contact (``side``). Returns max |w_n - w| / dt over the faces [g].
     """
     nx, nz = rho.shape
     dx = par[P_DX]
     dz = par[P_DZ]
     rfl = par[P_RHOFLOOR]
+    muw = par[P_MUW]
     has_x = nx > 1
+    xw = par[P_XWALL] >= 0.0
     nf = nz + 1
-    amax = 0.0
-    for i in range(nx):
+    # columns in parallel, each with its own work arrays; counters and max |dw/dt| per
+    # column, combined serially afterwards
+    cnt = np.zeros((nx, 3))  # inertia floor, rest faces, friction cap
+    amx = np.zeros(nx)
+    for i in prange(nx):
+        ta = np.empty(nf)
+        tb = np.empty(nf)
+        tc = np.empty(nf)
+        td = np.empty(nf)
+        tx = np.empty(nf)
         im = (i - 1) % nx
         ip = (i + 1) % nx
+        right_wall = xw and i == nx - 1  # face/corner ip is the right side wall
         # explicit part of P_zz at cells
         Pe = np.empty(nz)
         eta = np.empty(nz)
@@ -479,20 +628,40 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             rf = 0.5 * (rho[i, k - 1] + rho[i, k])  # face inertia (arithmetic)
             if rf < rfl:
                 rf = rfl
-                info[INFO_INERTIA_FLOOR] += 1.0
+                cnt[i, 0] += 1.0
             ww = w[i, k]
             force = rf * gz
             advx = 0.0
             if has_x:
                 # -d/dx P_xz at face level k: corners (i, k) left and (ip, k) right
-                sr = -mu_c[ip, k] * (dudz_c[ip, k] + dwdx_c[ip, k])
+                # (zero at side-wall corners: mu_c = 0 at i = 0, the right one not stored)
+                sr = 0.0 if right_wall else -mu_c[ip, k] * (dudz_c[ip, k] + dwdx_c[ip, k])
                 sl = -mu_c[i, k] * (dudz_c[i, k] + dwdx_c[i, k])
                 force -= (sr - sl) / dx
-                fr_ = 0.25 * ((rho[ip, k - 1] + rho[i, k - 1]) * u[ip, k - 1]
-                              + (rho[ip, k] + rho[i, k]) * u[ip, k])
-                fl_ = 0.25 * ((rho[im, k - 1] + rho[i, k - 1]) * u[i, k - 1]
-                              + (rho[im, k] + rho[i, k]) * u[i, k])
+                fr_ = 0.0
+                fl_ = 0.0
+                if not right_wall:
+                    fr_ = 0.25 * ((rho[ip, k - 1] + rho[i, k - 1]) * u[ip, k - 1]
+                                  + (rho[ip, k] + rho[i, k]) * u[ip, k])
+                if not (xw and i == 0):
+                    fl_ = 0.25 * ((rho[im, k - 1] + rho[i, k - 1]) * u[i, k - 1]
+                                  + (rho[im, k] + rho[i, k]) * u[i, k])
                 advx = (min(fr_, 0.0) * (w[ip, k] - ww) + max(fl_, 0.0) * (ww - w[im, k])) / dx
+                # deferred MUSCL correction in x (as in z below): second order
+                cax = 0.5 * _xslope(w, i, k, nx, not xw) if fr_ > 0.0 else -0.5 * _xslope(w, i + 1, k, nx, not xw)
+                cbx = 0.5 * _xslope(w, i - 1, k, nx, not xw) if fl_ > 0.0 else -0.5 * _xslope(w, i, k, nx, not xw)
+                advx += (fr_ * cax - fl_ * cbx) / dx
+                # side-wall friction (Jenkins): |traction| = mu_w p_w against the slip w,
+                # in the rows in contact (half of each cell next to the face), capped (stick)
+                if muw > 0.0 and xw and (i == 0 or right_wall):
+                    con = side[SIDE_CON_LEFT] if i == 0 else side[SIDE_CON_RIGHT]
+                    pw = 0.5 * (con[k - 1] * (p[i, k - 1] + pj[i, k - 1]) + con[k] * (p[i, k] + pj[i, k]))
+                    frc = muw * pw / dx
+                    cap = rf * abs(ww) / dt
+                    if frc > cap:
+                        frc = cap
+                        cnt[i, 2] += 1.0
+                    force -= frc * (1.0 if ww > 0.0 else -1.0)
             # z advection (implicit, mass-flux-weighted upwind): cell-centred mass fluxes
             fa = 0.5 * (rh[k] * ww + rh[k + 1] * w[i, k + 1])     # cell k (above face k)
             fb = 0.5 * (rh[k - 1] * w[i, k - 1] + rh[k] * ww)     # cell k-1 (below)
@@ -506,37 +675,44 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             kd = dt * c2[i, k] * rh[k] + eta[k]          # Pi_k coefficient on w'_k
             lu = dt * c2[i, k - 1] * rh[k] + eta[k - 1]  # Pi_{k-1} on w'_k
             ld = dt * c2[i, k - 1] * rh[k - 1] + eta[k - 1]  # Pi_{k-1} on w'_{k-1}
-            a_[k] = -ld / (dz * dz) - ab
-            c_[k] = -ku / (dz * dz) - at
-            b_[k] = rf / dt + (kd + lu) / (dz * dz) + at + ab
-            d_[k] = rf / dt * ww + force - advx - (Pe[k] - Pe[k - 1]) / dz
+            ta[k] = -ld / (dz * dz) - ab
+            tc[k] = -ku / (dz * dz) - at
+            tb[k] = rf / dt + (kd + lu) / (dz * dz) + at + ab
+            td[k] = rf / dt * ww + force - advx - (Pe[k] - Pe[k - 1]) / dz
         # wall rows, free (zero wall stress)
         r0 = rho[i, 0] if rho[i, 0] > rfl else rfl
         if rho[i, 0] <= rfl:
-            info[INFO_INERTIA_FLOOR] += 1.0
-        b_[0] = r0 / dt + 2.0 * eta[0] / (dz * dz)
-        c_[0] = -2.0 * (dt * c2[i, 0] * rh[1] + eta[0]) / (dz * dz)
-        a_[0] = 0.0
-        d_[0] = r0 / dt * w[i, 0] + r0 * gz - 2.0 * Pe[0] / dz
+            cnt[i, 0] += 1.0
+        tb[0] = r0 / dt + 2.0 * eta[0] / (dz * dz)
+        tc[0] = -2.0 * (dt * c2[i, 0] * rh[1] + eta[0]) / (dz * dz)
+        ta[0] = 0.0
+        td[0] = r0 / dt * w[i, 0] + r0 * gz - 2.0 * Pe[0] / dz
         rN = rho[i, nz - 1] if rho[i, nz - 1] > rfl else rfl
         if rho[i, nz - 1] <= rfl:
-            info[INFO_INERTIA_FLOOR] += 1.0
-        b_[nz] = rN / dt + 2.0 * eta[nz - 1] / (dz * dz)
-        a_[nz] = -2.0 * (dt * c2[i, nz - 1] * rh[nz - 1] + eta[nz - 1]) / (dz * dz)
-        c_[nz] = 0.0
-        d_[nz] = rN / dt * w[i, nz] + rN * gz + 2.0 * Pe[nz - 1] / dz
-        wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
+            cnt[i, 0] += 1.0
+        tb[nz] = rN / dt + 2.0 * eta[nz - 1] / (dz * dz)
+        ta[nz] = -2.0 * (dt * c2[i, nz - 1] * rh[nz - 1] + eta[nz - 1]) / (dz * dz)
+        tc[nz] = 0.0
+        td[nz] = rN / dt * w[i, nz] + rN * gz + 2.0 * Pe[nz - 1] / dz
+        wall_projection(ta, tb, tc, td, tx, nz, dz, mode_bot, mode_top, i,
                         S_bot, S_top, con_bot, con_top)
         for k in range(nf):
             # empty faces (no mass on either side) carry no momentum: vacuum is at rest
             if k >= 1 and k < nz and rho[i, k - 1] + rho[i, k] < 2.0 * rfl:
-                if x_[k] != 0.0:
-                    info[INFO_REST] += 1.0
-                x_[k] = 0.0
-            w_n[i, k] = x_[k]
-            acc = abs(x_[k] - w[i, k]) / dt
-            if acc > amax:
-                amax = acc
+                if tx[k] != 0.0:
+                    cnt[i, 1] += 1.0
+                tx[k] = 0.0
+            w_n[i, k] = tx[k]
+            acc = abs(tx[k] - w[i, k]) / dt
+            if acc > amx[i]:
+                amx[i] = acc
+    amax = 0.0
+    for i in range(nx):
+        info[INFO_INERTIA_FLOOR] += cnt[i, 0]
+        info[INFO_REST] += cnt[i, 1]
+        info[INFO_FRICTION_CAP] += cnt[i, 2]
+        if amx[i] > amax:
+            amax = amx[i]
     return amax
 
 
@@ -558,28 +734,46 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
     rho_max = par[P_NUMAX] * 4.0 / PI
     rho_dilute = 0.01 * 4.0 / PI  # the positivity limiter is expected only below nu = 0.01
     has_x = nx > 1
-    for i in range(nx):
+    xw = par[P_XWALL] >= 0.0
+    for i in prange(nx):
         for k in range(1, nz):
             Fz[i, k] = Rh[i, k] * w_n[i, k]
         if has_x:
             im = (i - 1) % nx
+            if xw:
+                # side walls: face 0 is the left wall and stands for the right one too (the
+                # face after cell nx-1 is read as face (nx-1+1) % nx = 0): identically zero
+                if i == 0:
+                    continue
+                for k in range(nz):
+                    Fx[i, k] = _muscl(rho[i - 2, k] if i >= 2 else 0.0, rho[im, k], rho[i, k],
+                                      rho[i + 1, k] if i + 1 < nx else 0.0, u_n[i, k],
+                                      i >= 2, i + 1 < nx) * u_n[i, k]
+                continue
             for k in range(nz):
                 Fx[i, k] = _muscl(rho[(i - 2) % nx, k], rho[im, k], rho[i, k], rho[(i + 1) % nx, k],
                                   u_n[i, k], True, True) * u_n[i, k]
     # positivity: scale each cell's outgoing fluxes so it keeps >= 0 (donor-based)
     lim_count = 0.0
     cap_count = 0.0
-    for i in range(nx):
+    # per-column counters (columns in parallel), combined serially below
+    cnt = np.zeros((nx, 4))  # limiter, limiter_dense, limiter nu max / cap active, neg. density
+    for i in prange(nx):
         for k in range(nz):
             inn, out = _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x)
             if out > rho[i, k]:
                 # (1 - 1e-12): round-off in the update cannot make rho_n negative
                 sc[i, k] = rho[i, k] / out * (1.0 - 1e-12)
-                lim_count += 1.0
+                cnt[i, 0] += 1.0
                 if rho[i, k] >= rho_dilute:
-                    info[INFO_LIMITER_DENSE] += 1.0
-                if 0.25 * PI * rho[i, k] > info[INFO_LIMITER_NU]:
-                    info[INFO_LIMITER_NU] = 0.25 * PI * rho[i, k]
+                    cnt[i, 1] += 1.0
+                if 0.25 * PI * rho[i, k] > cnt[i, 2]:
+                    cnt[i, 2] = 0.25 * PI * rho[i, k]
+    for i in range(nx):
+        lim_count += cnt[i, 0]
+        info[INFO_LIMITER_DENSE] += cnt[i, 1]
+        if cnt[i, 2] > info[INFO_LIMITER_NU]:
+            info[INFO_LIMITER_NU] = cnt[i, 2]
     _scale_faces(Fz, Fx, sc, True, has_x)
     # dense cap: scale each cell's incoming fluxes so nu <= nu_max (receiver-based),
     # repeated to a fixed point: capping a receiver leaves the mass in its donors, which
@@ -590,14 +784,17 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
     max_passes = 4 * (nx + nz) + 8
     while True:
         active = 0.0
-        for i in range(nx):
+        for i in prange(nx):
+            cnt[i, 3] = 0.0
             for k in range(nz):
                 inn, out = _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x)
                 sc[i, k] = 1.0
                 room = rho_max - rho[i, k] + out
                 if inn > room * (1.0 + 1e-13) and inn > 0.0:
                     sc[i, k] = max(room, 0.0) / inn
-                    active += 1.0
+                    cnt[i, 3] += 1.0
+        for i in range(nx):
+            active += cnt[i, 3]
         passes += 1
         if active == 0.0:
             break
@@ -610,24 +807,34 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
             return CAP_NOT_CONVERGED, lim_count, cap_count
         _scale_faces(Fz, Fx, sc, False, has_x)
     info[INFO_CAP_PASSES] = passes
-    rmax = 0.0
-    for i in range(nx):
+    bad = np.full(nx, -1, dtype=np.int64)  # first bad cell of each column
+    for i in prange(nx):
         ip = (i + 1) % nx
+        cnt[i, 0] = 0.0  # largest new rho of the column
+        cnt[i, 3] = 0.0  # round-off negative densities
         for k in range(nz):
             r = rho[i, k] - dt * (Fz[i, k + 1] - Fz[i, k]) / dz
             if has_x:
                 r -= dt * (Fx[ip, k] - Fx[i, k]) / dx
             if r < 0.0:
                 if r < -1e-12 * (rho[i, k] + 1e-300) - 1e-300:
-                    info[INFO_STATUS] = BAD_DENSITY
-                    info[INFO_COLUMN] = i
-                    info[INFO_CELL] = k
-                    return BAD_DENSITY, lim_count, cap_count
+                    bad[i] = k
+                    break
                 r = 0.0
-                info[INFO_NEG_DENSITY] += 1.0
-            if r > rmax:
-                rmax = r
+                cnt[i, 3] += 1.0
+            if r > cnt[i, 0]:
+                cnt[i, 0] = r
             rho_n[i, k] = r
+    rmax = 0.0
+    for i in range(nx):
+        if bad[i] >= 0:
+            info[INFO_STATUS] = BAD_DENSITY
+            info[INFO_COLUMN] = i
+            info[INFO_CELL] = bad[i]
+            return BAD_DENSITY, lim_count, cap_count
+        info[INFO_NEG_DENSITY] += cnt[i, 3]
+        if cnt[i, 0] > rmax:
+            rmax = cnt[i, 0]
     info[INFO_NU_MAX] = 0.25 * PI * rmax
     return OK, lim_count, cap_count
 
@@ -635,14 +842,16 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
 # ------------------------------------------------------------------------- 5. temperature
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
-                  con_bot, con_top, T_n, a_, b_, c_, d_, x_, info):
+                  con_bot, con_top, T_n, a_, b_, c_, d_, x_, info, side):
     """Granular temperature: T [g sigma] -> T_n over dt [t0].
 
     Implicit: z-conduction (harmonic face conductivities, no flux through the walls),
     collisional cooling gamma_T, expansion cooling, z-advection with the step's limited
     mass fluxes Fz, and the Jenkins wall energy loss C (1-e_w) sqrt(T) p_w while in
     contact (con_* > 0.5). Explicit: viscous heating at n+1, compression heating, x-
-    conduction and x-advection with Fx. Values below T_floor are raised to it.
+    conduction and x-advection with Fx (with a deferred MUSCL correction in x and z).
+    Between side walls: no x-conduction through them, and their Jenkins energy loss in the
+    rows in contact (``side``). Values below T_floor are raised to it.
     On a negative or non-finite T writes status, i, k to info.
     Returns (status, floor activations, energy added by the floor [m g sigma]).
     """
@@ -653,12 +862,26 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     Tfl = par[P_TFLOOR]
     Cw = par[P_CW] * (1.0 - par[P_EW])
     has_x = nx > 1
+    xw = par[P_XWALL] >= 0.0
     floor_count = 0.0
     floor_energy = 0.0
-    sT = np.zeros(nz)
-    for i in range(nx):
+    # columns in parallel with their own work arrays; per-column counters, the floor's
+    # energy and the first failing cell, combined serially afterwards
+    cnt = np.zeros((nx, 5))  # T rhs clip, MUSCL drop, MUSCL nu max, floor count, floor energy
+    bad = np.full(nx, -1, dtype=np.int64)
+    why = np.zeros(nx, dtype=np.int64)
+    for i in prange(nx):
+        sT = np.zeros(nz)
+        ta = np.empty(nz)
+        tb = np.empty(nz)
+        tc = np.empty(nz)
+        td = np.empty(nz)
+        tx = np.empty(nz)
         im = (i - 1) % nx
         ip = (i + 1) % nx
+        ipf = i + 1 if xw else ip  # the x-face right of cell i
+        left_wall = xw and i == 0
+        right_wall = xw and i == nx - 1
         for k in range(1, nz - 1):
             sT[k] = _vl(T[i, k] - T[i, k - 1], T[i, k + 1] - T[i, k])
         sT[0] = _vl(T[i, 1] - T[i, 0], T[i, 1] - T[i, 0])
@@ -667,16 +890,18 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             rn = rho_n[i, k] if rho_n[i, k] > rfl else rfl
             TT = T[i, k]
             # velocity gradients at n+1
-            exx = (u_n[ip, k] - u_n[i, k]) / dx if has_x else 0.0
+            exx = (u_n[ipf, k] - u_n[i, k]) / dx if has_x else 0.0
             ezz = (w_n[i, k + 1] - w_n[i, k]) / dz
             div = exx + ezz
             # shear rate at the four corners (n+1), free-slip walls give zero
             sh = 0.0
             for q in range(4):
-                ci = i if q % 2 == 0 else ip
-                ck = k if q < 2 else k + 1
+                ci = i + 0 if q % 2 == 0 else ip + 0
+                ck = k + 0 if q < 2 else k + 1
                 if ck == 0 or ck == nz:
                     continue
+                if (left_wall and q % 2 == 0) or (right_wall and q % 2 == 1):
+                    continue  # side-wall corner: free slip, zero shear
                 s_ = (u_n[ci, ck] - u_n[ci, ck - 1]) / dz
                 if has_x:
                     s_ += (w_n[ci, ck] - w_n[(ci - 1) % nx, ck]) / dx
@@ -691,7 +916,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 rhs -= (min(fxr, 0.0) * (T[ip, k] - TT) + max(fxl, 0.0) * (TT - T[im, k])) / dx
                 if rhs < 0.0:
                     rhs = 0.0
-                    info[INFO_T_RHS_CLIP] += 1.0
+                    cnt[i, 0] += 1.0
             fzt = Fz[i, k + 1]
             fzb = Fz[i, k]
             at = -min(fzt, 0.0) / dz
@@ -703,12 +928,19 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 corr += fzt * (0.5 * sT[k] if fzt > 0.0 else -0.5 * sT[k + 1]) / dz
             if k >= 1:
                 corr -= fzb * (0.5 * sT[k - 1] if fzb > 0.0 else -0.5 * sT[k]) / dz
+            if has_x:  # the same in x (Fx is zero through side walls)
+                fxr = Fx[ip, k]
+                fxl = Fx[i, k]
+                corr += fxr * (0.5 * _xslope(T, i, k, nx, not xw) if fxr > 0.0
+                               else -0.5 * _xslope(T, i + 1, k, nx, not xw)) / dx
+                corr -= fxl * (0.5 * _xslope(T, i - 1, k, nx, not xw) if fxl > 0.0
+                               else -0.5 * _xslope(T, i, k, nx, not xw)) / dx
             if rhs - corr >= 0.0:
                 rhs -= corr
             else:
-                info[INFO_MUSCL_DROP] += 1.0
-                if 0.25 * PI * rho_n[i, k] > info[INFO_MUSCL_NU]:
-                    info[INFO_MUSCL_NU] = 0.25 * PI * rho_n[i, k]
+                cnt[i, 1] += 1.0
+                if 0.25 * PI * rho_n[i, k] > cnt[i, 2]:
+                    cnt[i, 2] = 0.25 * PI * rho_n[i, k]
             diag = rn / dt + gamT[i, k]
             if div < 0.0:
                 rhs += -p[i, k] * div
@@ -716,40 +948,54 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 diag += p[i, k] / TT * div if TT > 0.0 else 0.0
             # explicit x conduction
             if has_x:
-                kr = _harm(kap[i, k], kap[ip, k])
-                kl = _harm(kap[im, k], kap[i, k])
+                kr = 0.0 if right_wall else _harm(kap[i, k], kap[ip, k])
+                kl = 0.0 if left_wall else _harm(kap[im, k], kap[i, k])
                 rhs += (kr * (T[ip, k] - TT) - kl * (TT - T[im, k])) / (dx * dx)
             # implicit z conduction (harmonic face conductivities, no flux through walls)
             kt = _harm(kap[i, k], kap[i, k + 1]) if k + 1 < nz else 0.0
             kb = _harm(kap[i, k - 1], kap[i, k]) if k >= 1 else 0.0
-            a_[k] = -kb / (dz * dz) - ab
-            c_[k] = -kt / (dz * dz) - at
+            ta[k] = -kb / (dz * dz) - ab
+            tc[k] = -kt / (dz * dz) - at
             diag += (kb + kt) / (dz * dz) + at + ab
             # Jenkins wall energy loss C(1-e_w) sqrt(T) p_w, only while in contact
             if k == 0 and con_bot[i] > 0.5 and TT > 0.0:
                 diag += Cw * math.sqrt(TT) * p[i, k] / TT / dz
             if k == nz - 1 and con_top[i] > 0.5 and TT > 0.0:
                 diag += Cw * math.sqrt(TT) * p[i, k] / TT / dz
-            b_[k] = diag
-            d_[k] = rhs
-        thomas(a_, b_, c_, d_, x_, nz)
+            if left_wall and side[SIDE_CON_LEFT, k] > 0.5 and TT > 0.0:
+                diag += Cw * math.sqrt(TT) * p[i, k] / TT / dx
+            if right_wall and side[SIDE_CON_RIGHT, k] > 0.5 and TT > 0.0:
+                diag += Cw * math.sqrt(TT) * p[i, k] / TT / dx
+            tb[k] = diag
+            td[k] = rhs
+        thomas(ta, tb, tc, td, tx, nz)
         for k in range(nz):
-            t = x_[k]
+            t = tx[k]
             if not (t == t) or abs(t) > 1e300:
-                info[INFO_STATUS] = NOT_FINITE
-                info[INFO_COLUMN] = i
-                info[INFO_CELL] = k
-                return NOT_FINITE, floor_count, floor_energy
+                bad[i] = k
+                why[i] = NOT_FINITE
+                break
             if t < Tfl:
                 if t < -1e-9:
-                    info[INFO_STATUS] = BAD_TEMPERATURE
-                    info[INFO_COLUMN] = i
-                    info[INFO_CELL] = k
-                    return BAD_TEMPERATURE, floor_count, floor_energy
-                floor_count += 1.0
-                floor_energy += (Tfl - t) * rho_n[i, k] * dx * dz
+                    bad[i] = k
+                    why[i] = BAD_TEMPERATURE
+                    break
+                cnt[i, 3] += 1.0
+                cnt[i, 4] += (Tfl - t) * rho_n[i, k] * dx * dz
                 t = Tfl
             T_n[i, k] = t
+    for i in range(nx):
+        if bad[i] >= 0:
+            info[INFO_STATUS] = why[i]
+            info[INFO_COLUMN] = i
+            info[INFO_CELL] = bad[i]
+            return why[i], floor_count, floor_energy
+        info[INFO_T_RHS_CLIP] += cnt[i, 0]
+        info[INFO_MUSCL_DROP] += cnt[i, 1]
+        if cnt[i, 2] > info[INFO_MUSCL_NU]:
+            info[INFO_MUSCL_NU] = cnt[i, 2]
+        floor_count += cnt[i, 3]
+        floor_energy += cnt[i, 4]
     return OK, floor_count, floor_energy
 
 
@@ -786,36 +1032,42 @@ def step_limit(rho, u, w, c2, lam, mu, kap, par):
     nf = nz + 1
     cfl = par[P_CFL]
     rho_v = par[P_NUV] * 4.0 / PI
-    dtn = 1e300
-    for i in range(nx):
+    dcol = np.full(nx, 1e300)  # per-column limits (columns in parallel), min taken serially
+    for i in prange(nx):
+        dl = 1e300
         for k in range(nf):
             v = abs(w[i, k])
             rfa = rho[i, k - 1] if k >= 1 else 0.0
             rfb = rho[i, k] if k < nz else 0.0
             if v > 0.0 and (rfa >= rho_v or rfb >= rho_v):
                 d = cfl * dz / v
-                if d < dtn:
-                    dtn = d
-    if has_x:
-        for i in range(nx):
+                if d < dl:
+                    dl = d
+        if has_x:
             for k in range(nz):
                 v = abs(u[i, k]) + math.sqrt(max(c2[i, k], 0.0))
                 if v > 0.0:
                     d = cfl * dx / v
-                    if d < dtn:
-                        dtn = d
+                    if d < dl:
+                        dl = d
                 dif = max(lam[i, k] + 2.0 * mu[i, k], kap[i, k])
                 r = rho[i, k]
                 if dif > 0.0 and r > rho_v:
                     d = 0.4 * r * dx * dx / dif
-                    if d < dtn:
-                        dtn = d
+                    if d < dl:
+                        dl = d
+        dcol[i] = dl
+    dtn = 1e300
+    for i in range(nx):
+        if dcol[i] < dtn:
+            dtn = dcol[i]
     return dtn
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def wall_totals(S_bot, S_top, con_bot, con_top, dx, info):
-    """Total wall forces sum(S dx) [m g] and contact fractions [1] into info."""
+def wall_totals(S_bot, S_top, con_bot, con_top, dx, info, side, dz):
+    """Total wall forces sum(S dx) [m g] and contact fractions [1] into info; the side
+    walls' sum(S dz) and fractions of rows from ``side`` (zeros when x is periodic)."""
     nx = S_bot.shape[0]
     sb = 0.0
     st = 0.0
@@ -830,12 +1082,26 @@ def wall_totals(S_bot, S_top, con_bot, con_top, dx, info):
     info[INFO_FORCE_TOP] = st * dx
     info[INFO_FRAC_BOT] = cb / nx
     info[INFO_FRAC_TOP] = ct / nx
+    nz = side.shape[1]
+    sl = 0.0
+    sr = 0.0
+    cl = 0.0
+    cr = 0.0
+    for k in range(nz):
+        sl += side[SIDE_S_LEFT, k]
+        sr += side[SIDE_S_RIGHT, k]
+        cl += side[SIDE_CON_LEFT, k]
+        cr += side[SIDE_CON_RIGHT, k]
+    info[INFO_FORCE_LEFT] = sl * dz
+    info[INFO_FORCE_RIGHT] = sr * dz
+    info[INFO_FRAC_LEFT] = cl / nz
+    info[INFO_FRAC_RIGHT] = cr / nz
 
 
 # ------------------------------------------------------------------------- the step
-@njit(cache=True, fastmath=FASTMATH)
-def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-              rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info):
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
     """Advance (rho, u, w, T) by dt [t0] into (rho_n, u_n, w_n, T_n).
 
     gx, gz: body force per unit mass [g]. mode_bot/top: WALL_NO_PENETRATION or
@@ -843,7 +1109,9 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     fluid along its inward normal, per unit wall length [m g / sigma]; con_bot/top = 1 in
     contact, 0 released. info (float64[INFO_SIZE]) receives the slots INFO_* (status and
     failing cell, max |dw/dt|, limiter / floor / cap activations, floor energy, the next
-    stable dt, wall force totals and contact fractions). Returns the status code.
+    stable dt, wall force totals and contact fractions). side (4, nz): per row the side
+    walls' forces and contact (rows SIDE_*; x_boundary "walls", par[P_XWALL] >= 0; left
+    as given, zeros, when x is periodic). Returns the status code.
 
     Phases: closure_fields, velocity_gradients, z_momentum (with wall_projection),
     x_momentum (friction where in contact), mass_update, energy_update, check_velocity, step_limit, wall_totals.
@@ -871,6 +1139,8 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     dudz_c = np.zeros((nx, nf))
     dwdx_c = np.zeros((nx, nf))
     velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c)
+    # side walls (x_boundary "walls"): contact per row, wall faces of u_n
+    x_walls(rho, u, dt, gx, par, p, pj, lam, mu, dudx, dwdz, side, u_n, info)
     # tridiagonal work arrays shared by the implicit solves
     a_ = np.empty(nf)
     b_ = np.empty(nf)
@@ -881,7 +1151,7 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     Rh = np.zeros((nx, nf))
     amax = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                       mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
-                      a_, b_, c_, d_, x_, info)
+                      a_, b_, c_, d_, x_, info, side)
     # 3. u (wall friction only where in contact)
     x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                con_bot, con_top, u_n, a_, b_, c_, d_, x_, info)
@@ -897,7 +1167,7 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     # 5. temperature
     status, floor_count, floor_energy = energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu,
                                                       kap, gamT, Fz, Fx, con_bot, con_top,
-                                                      T_n, a_, b_, c_, d_, x_, info)
+                                                      T_n, a_, b_, c_, d_, x_, info, side)
     if status != OK:
         return status
     status = check_velocity(w_n, info)
@@ -910,9 +1180,27 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     info[INFO_FLOOR_ENERGY] = floor_energy
     # 6. step limit for the next step: on the new velocities, closures at n
     info[INFO_DT_STABLE] = step_limit(rho_n, u_n, w_n, c2, lam, mu, kap, par)
-    wall_totals(S_bot, S_top, con_bot, con_top, par[P_DX], info)
+    wall_totals(S_bot, S_top, con_bot, con_top, par[P_DX], info, side, par[P_DZ])
     info[INFO_CAP] = cap_count
     return OK
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+              rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+    """One step on one thread (the phases' prange loops run as plain loops): ``_step``."""
+    return _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+
+
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+    """The same step with the phases' column (row) loops on numba's threads
+    (``numba.set_num_threads``). No floating-point reduction crosses columns: per-column
+    partial results are combined serially, so any thread count gives the same bits."""
+    return _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -939,7 +1227,7 @@ _MAX_SLOTS = (INFO_AMAX, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_CAP_PASSES)
 
 @njit(cache=True, fastmath=FASTMATH)
 def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
-                rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info):
+                rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
     """Second-order step: Richardson extrapolation of the IMEX Euler step ``imex_step``
     (the linearly implicit Euler extrapolation of Deuflhard's LIMEX, order 2 with one
     level): y^{n+1} = 2 Phi_{dt/2}(Phi_{dt/2}(y^n)) - Phi_dt(y^n).
@@ -974,19 +1262,21 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
     ct_h = np.empty(nx)
     info_c = np.zeros(INFO_SIZE)
     info_h = np.zeros(INFO_SIZE)
+    side_c = side.copy()
+    side_h = side.copy()
     status = imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                       rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c)
+                       rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c)
     if status != OK:
         info[:] = info_c
         return status
     h = 0.5 * dt
     status = imex_step(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
-                       rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h)
+                       rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h)
     if status != OK:
         info[:] = info_h
         return status
     status = imex_step(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
-                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info)
+                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
     if status != OK:
         return status
     for q in _SUM_SLOTS:
@@ -999,6 +1289,10 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
     for i in range(nx):
         if cb_c[i] != cb_h[i] or cb_c[i] != con_bot[i] or ct_c[i] != ct_h[i] or ct_c[i] != con_top[i]:
             ok = False
+    for k in range(side.shape[1]):  # side walls: no switch of a wall row either
+        for r in (SIDE_CON_LEFT, SIDE_CON_RIGHT):
+            if side_c[r, k] != side_h[r, k] or side_c[r, k] != side[r, k]:
+                ok = False
     rho_max = par[P_NUMAX] * 4.0 / PI
     Tfl = par[P_TFLOOR]
     if ok:
@@ -1017,6 +1311,9 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
         for i in range(nx):
             S_bot[i] = 0.5 * (S_bot[i] + Sb_h[i])
             S_top[i] = 0.5 * (S_top[i] + St_h[i])
+        for k in range(side.shape[1]):
+            for r in (SIDE_S_LEFT, SIDE_S_RIGHT):
+                side[r, k] = 0.5 * (side[r, k] + side_h[r, k])
     else:
         info[INFO_ORDER_FALLBACK] = 0.0
         rmax = 0.0
@@ -1027,11 +1324,16 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
                 if r > rmax:
                     rmax = r
                 T_n[i, k] = 2.0 * T_n[i, k] - T_c[i, k]
-                u_n[i, k] = 2.0 * u_n[i, k] - u_c[i, k]
             for k in range(nz + 1):
                 w_n[i, k] = 2.0 * w_n[i, k] - w_c[i, k]
             S_bot[i] = (S_bot[i] + Sb_h[i]) - Sb_c[i]
             S_top[i] = (S_top[i] + St_h[i]) - St_c[i]
+        for j in range(u_n.shape[0]):  # nx faces (periodic) or nx + 1 (side walls)
+            for k in range(nz):
+                u_n[j, k] = 2.0 * u_n[j, k] - u_c[j, k]
+        for k in range(side.shape[1]):
+            for r in (SIDE_S_LEFT, SIDE_S_RIGHT):
+                side[r, k] = (side[r, k] + side_h[r, k]) - side_c[r, k]
         info[INFO_NU_MAX] = 0.25 * PI * rmax
-    wall_totals(S_bot, S_top, con_bot, con_top, par[P_DX], info)
+    wall_totals(S_bot, S_top, con_bot, con_top, par[P_DX], info, side, par[P_DZ])
     return OK
