@@ -153,7 +153,7 @@ def test_sweep_file_errors_name_the_sweep_file(tmp_path):
 
 def test_more_exact_errors_and_what_the_spec_keeps(tmp_path, monkeypatch):
     g = {"vibration.gamma": [2.0]}
-    assert _err({"grid": g}) == "sweep needs 'base' (a preset: freefall, vibrated, or a config path)"
+    assert _err({"grid": g}) == "sweep needs 'base' (a preset: freefall, vibrated, waves, leidenfrost, or a config path)"
     assert _err({"base": 3, "grid": g}) == \
         "invalid value base = 3: a preset (freefall, vibrated) or a config path"
     assert _err({"base": "gone.toml", "grid": g}) == \
