@@ -155,9 +155,9 @@ def test_more_exact_errors_and_what_the_spec_keeps(tmp_path, monkeypatch):
     g = {"vibration.gamma": [2.0]}
     assert _err({"grid": g}) == "sweep needs 'base' (a preset: freefall, vibrated, waves, leidenfrost, or a config path)"
     assert _err({"base": 3, "grid": g}) == \
-        "invalid value base = 3: a preset (freefall, vibrated) or a config path"
+        "invalid value base = 3: a preset (freefall, vibrated, waves, leidenfrost) or a config path"
     assert _err({"base": "gone.toml", "grid": g}) == \
-        "invalid value base = 'gone.toml': not a preset (freefall, vibrated) and no config file 'gone.toml'"
+        "invalid value base = 'gone.toml': not a preset (freefall, vibrated, waves, leidenfrost) and no config file 'gone.toml'"
     assert _err({"base": "vibrated", "grid": {}}) == \
         "sweep needs a non-empty [grid] table: one list of values per dotted key"
     for k in ("base", "repeats"):
