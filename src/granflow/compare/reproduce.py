@@ -22,7 +22,6 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 
 from ..atomic import json_safe, write_json, write_netcdf
 from ..config import RunConfig, load_config
@@ -106,9 +105,18 @@ def _open_matching(path: Path, want: str):
     return ds
 
 
-def _say(msg: str, enabled: bool) -> None:
+def say(msg: str, enabled: bool) -> None:
+    """A progress line on stderr (nothing when ``enabled`` is false)."""
     if enabled:
         print(msg, file=sys.stderr, flush=True)
+
+
+def create_output_folder(out: Path) -> None:
+    """Create the output folder (and parents); a one-line GranflowError if that fails."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise GranflowError(f"cannot create output folder '{out}': {exc.strerror}") from None
 
 
 class Stages:
@@ -156,7 +164,7 @@ def run_dem(plan: Plan, scenario: str, stages: Stages):
     cfg = plan.dem_config(scenario)
     out = plan.out / "dem" / scenario
     t = time.perf_counter()
-    _say(f"DEM {scenario}: {plan.repeats} repeat(s) in '{out}'", plan.progress)
+    say(f"DEM {scenario}: {plan.repeats} repeat(s) in '{out}'", plan.progress)
     s = run_repeats(cfg, plan.repeats, out, plan.workers, progress=plan.progress)
     stages.add(f"DEM {scenario}", time.perf_counter() - t, "ran" if s.ran else "reused",
                f"{len(s.ran)} run, {len(s.skipped)} reused")
@@ -339,10 +347,7 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
     from ..particles.calibrate import DEFAULT_OVERLAY, check_overlay
 
     plan = Plan.make(out, repeats, quick, workers, progress, extra)
-    try:
-        plan.out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise GranflowError(f"cannot create output folder '{plan.out}': {exc.strerror}") from None
+    create_output_folder(plan.out)
     t_all = time.perf_counter()
     started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
     stages = Stages()
@@ -353,7 +358,7 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
             plan.continuum_config(scen, bc)
     cal = check_overlay(overlay if overlay is not None else DEFAULT_OVERLAY, plan.dem_config("vibrated"))
     if not cal.available:
-        _say(f"calibrated rows unavailable: {cal.message}", progress)
+        say(f"calibrated rows unavailable: {cal.message}", progress)
     else:
         for scen in SCENARIOS:
             for bc in ("new", "old"):
@@ -363,12 +368,12 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
     cfgs: dict = {}
     for scen in SCENARIOS:
         for bc in ("new", "old"):
-            _say(f"continuum {scen} bc={bc}", progress)
+            say(f"continuum {scen} bc={bc}", progress)
             runs[scen][bc], cfgs[f"continuum {scen} {bc}"] = run_continuum(plan, scen, bc, stages)
     if cal.available:
         for scen in SCENARIOS:
             for bc in ("new", "old"):
-                _say(f"continuum {scen} bc={bc} calibrated", progress)
+                say(f"continuum {scen} bc={bc} calibrated", progress)
                 runs[scen][f"{bc} calibrated"], cfgs[f"continuum {scen} {bc} calibrated"] = run_continuum(
                     plan, scen, bc, stages, cal.overrides)
     dem_paths: dict = {}
@@ -447,5 +452,5 @@ def reproduce(out, repeats: int | None = None, quick: bool = False, workers: int
     summary["metadata"]["wall_seconds"] = round(time.perf_counter() - t_all, 3)
     clean = _clean(summary)
     p = write_json(plan.out / "summary.json", clean, sort_keys=False)
-    _say(f"wrote '{p}' and '{report}' in {summary['metadata']['wall_seconds']:.1f} s", progress)
+    say(f"wrote '{p}' and '{report}' in {summary['metadata']['wall_seconds']:.1f} s", progress)
     return clean

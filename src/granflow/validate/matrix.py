@@ -259,21 +259,18 @@ def validate(out, quick: bool = False, repeats: int | None = None, workers: int 
     import xarray as xr
 
     from ..atomic import json_safe, write_json, write_netcdf
-    from ..compare.reproduce import _say
+    from ..compare.reproduce import create_output_folder, say
     from ..compare.verdict import Thresholds
     from ..sweep.run import run_sweep
 
     plan = Plan.make(out, quick, repeats, workers, overlay, progress, gammas, n_balls)
     ov = check_calibration(plan)
-    try:
-        plan.out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise GranflowError(f"cannot create output folder '{plan.out}': {exc.strerror}") from None
+    create_output_folder(plan.out)
     t0 = time.perf_counter()
     started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
     dspec, cspec = dem_spec(plan), continuum_spec(plan, ov.overrides)
     stages = []
-    echo = (lambda s: _say(s, progress))
+    echo = (lambda s: say(s, progress))
     t = time.perf_counter()
     _, _, cc = run_sweep(cspec, plan.out / "continuum", workers=plan.workers, progress=progress, echo=echo)
     stages.append({"stage": "continuum sweep", "seconds": round(time.perf_counter() - t, 2), **cc})
@@ -319,6 +316,6 @@ def validate(out, quick: bool = False, repeats: int | None = None, workers: int 
     summary = json_safe(summary)
     rep = write_report(plan.out / "report.html", summary, figs)
     write_json(plan.out / "summary.json", summary, sort_keys=False)
-    _say(f"wrote '{nc}', '{rep}' and '{plan.out / 'summary.json'}' in {summary['metadata']['wall_seconds']:.1f} s",
+    say(f"wrote '{nc}', '{rep}' and '{plan.out / 'summary.json'}' in {summary['metadata']['wall_seconds']:.1f} s",
          progress)
     return summary
