@@ -113,6 +113,10 @@ class Solver(_Section):
     time_scheme: Literal["euler", "extrap2"] = Field(
         "euler", description="time integration: IMEX Euler (order 1) or its Richardson "
         "extrapolation (order 2, docs/continuum.md)", json_schema_extra={"unit": "choice"})
+    x_uniform_fast_path: bool = Field(
+        True, description="step a state that is the same in every column (x periodic, u = 0, no "
+        "x force, mu_w = 0) on one column and copy it: the same result to round-off, nx times "
+        "cheaper (docs/continuum.md)", json_schema_extra={"unit": "choice"})
     threads: int = q(1, "1", "numba threads of the continuum kernels (0: all cores; 1: the serial "
                      "kernel); results are bit-identical for any count", ge=0, le=1024)
     net_budget_warn: float = q(1e-5, "1", "safety nets that move mass/energy/momentum: warn past this "

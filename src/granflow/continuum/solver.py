@@ -22,6 +22,8 @@ from .kernels import (
     INFO_FLOOR_ENERGY, INFO_FORCE_BOT, INFO_FORCE_TOP, INFO_FRAC_BOT, INFO_FRAC_TOP,
     INFO_CAP_PASSES, INFO_LIMITER, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_NU_MAX, INFO_SIZE, NETS, OK, DENSE, CAP_NOT_CONVERGED,
     INFO_FORCE_LEFT, INFO_FORCE_RIGHT, INFO_FRAC_LEFT, INFO_FRAC_RIGHT, extrap_step, imex_step,
+    INFO_EMPTY, INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
+    INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP,
     imex_step_parallel, stable_dt,
 )
 from .walls import JenkinsWall, NormalCondition
@@ -57,6 +59,7 @@ class Numerics:
     nu_max: float = 0.8195
     threads: int = 1  # numba threads of the kernels (0: all cores); results do not depend on it
     time_scheme: str = "euler"  # "euler" (IMEX Euler, order 1) | "extrap2" (order 2)
+    x_uniform_fast_path: bool = True  # step x-uniform states on one column (same result)
 
 
 TIME_SCHEMES = ("euler", "extrap2")
@@ -142,6 +145,12 @@ def resolve_threads(threads: int) -> int:
     return top if threads == 0 else min(int(threads), top)
 
 
+# info slots that count cells or faces (scaled by nx when a step is taken on one column);
+# the others are extrema, flags, totals over the width or per-step values
+_COUNT_SLOTS = np.array([INFO_LIMITER, INFO_FLOOR_COUNT, INFO_CAP, INFO_EMPTY,
+                         INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
+                         INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP])
+
 NET_NAMES = tuple(n for n, _, _ in NETS)
 NET_GROUPS = tuple(g for _, _, g in NETS)  # "vacuum", "fringe", "net", "model" (kernels.NETS)
 _NET_SLOTS = np.array([s for _, s, _ in NETS])
@@ -179,6 +188,15 @@ class ContinuumSolver:
         self.report = StepReport(np.zeros(nx), np.zeros(nx), np.ones(nx), np.ones(nx),
                                  side=np.zeros((4, nz)))
         self._info = np.zeros(INFO_SIZE)
+        # the one-column grid of width W for x-uniform steps (x_uniform)
+        self._col_par = self.par.copy()
+        self._col_par[C.P_DX] = grid.dx * nx
+        self._col_buf = State(np.empty((1, nz)), np.zeros((1, nz)), np.empty((1, nz + 1)),
+                              np.empty((1, nz)))
+        self._col_report = StepReport(np.zeros(1), np.zeros(1), np.ones(1), np.ones(1),
+                                      side=np.zeros((4, nz)))
+        self._col_info = np.zeros(INFO_SIZE)
+        self.uniform_steps = 0  # steps taken on one column (x_uniform)
         self._dt_stable: float | None = None
         self.dt_last = numerics.dt_max * 0.01
         self.amax = 0.0
@@ -206,27 +224,64 @@ class ContinuumSolver:
         dt = min(dt, num.dt_max, self.dt_last * num.growth)
         return max(dt, num.dt_min)
 
+    def x_uniform(self, state: State, gx: float, g_half: tuple[float, float] | None) -> bool:
+        """True when this step may be taken on one column: x periodic, no x body force, no
+        wall friction, u = 0, and every column of (rho, w, T) equal to the first, bit for bit. Such a state stays
+        x-uniform (each column does the same arithmetic), so the step of the 1-column grid of
+        width W, broadcast to the nx columns, is the step of the nx columns (to round-off:
+        the x terms it skips are exact zeros). ``solver.x_uniform_fast_path`` switches it."""
+        if not self.num.x_uniform_fast_path or self.grid.x_walls or self.grid.nx < 2:
+            return False
+        if gx != 0.0 or (g_half is not None and g_half[0] != 0.0) or self.model.wall.mu_w != 0.0:
+            return False
+        if state.u.any():  # one column has no x-motion (u = 0)
+            return False
+        for a in (state.rho, state.u, state.w, state.T):
+            if (a[1:] != a[:1]).any():
+                return False
+        return True
+
     def try_step(self, state: State, dt: float, gx: float, gz: float,
                  g_half: tuple[float, float] | None = None) -> int:
         """One step into the internal buffer; returns the kernel's status code.
 
         (gx, gz): body force at the end of the step; g_half: at its middle (the second-order
-        scheme's first half step; default: the same as at the end)."""
+        scheme's first half step; default: the same as at the end). An x-uniform state
+        (``x_uniform``) is stepped on one column and broadcast."""
         b, r = self._buf, self.report
+        if self.x_uniform(state, gx, g_half):
+            self.uniform_steps += 1
+            c, cr = self._col_buf, self._col_report
+            status = self._kernel_step(state.rho[:1], state.u[:1], state.w[:1], state.T[:1], dt,
+                                       gx, gz, g_half, self._col_par, c, cr, self._col_info)
+            info = self._info
+            info[:] = self._col_info
+            if status == OK:
+                for dst, src in ((b.rho, c.rho), (b.u, c.u), (b.w, c.w), (b.T, c.T)):
+                    dst[:] = src
+                for dst, src in ((r.S_bot, cr.S_bot), (r.S_top, cr.S_top),
+                                 (r.contact_bot, cr.contact_bot), (r.contact_top, cr.contact_top)):
+                    dst[:] = src[0]
+                info[_COUNT_SLOTS] *= self.grid.nx  # cell / face counts: each column has them
+            return status
+        return self._kernel_step(state.rho, state.u, state.w, state.T, dt, gx, gz, g_half,
+                                 self.par, b, r, self._info)
+
+    def _kernel_step(self, rho, u, w, T, dt, gx, gz, g_half, par, b: State, r: StepReport,
+                     info) -> int:
         if self.num.time_scheme == "extrap2":
             gxh, gzh = (gx, gz) if g_half is None else g_half
-            return extrap_step(state.rho, state.u, state.w, state.T, dt, gx, gz, gxh, gzh,
-                               self.par, self.bottom.mode, self.top.mode, b.rho, b.u, b.w, b.T,
-                               r.S_bot, r.S_top, r.contact_bot, r.contact_top, self._info,
-                               r.side)
+            return extrap_step(rho, u, w, T, dt, gx, gz, gxh, gzh,
+                               par, self.bottom.mode, self.top.mode, b.rho, b.u, b.w, b.T,
+                               r.S_bot, r.S_top, r.contact_bot, r.contact_top, info, r.side)
         step = imex_step
         if self.threads > 1:
             step = imex_step_parallel
             if numba.get_num_threads() != self.threads:
                 numba.set_num_threads(self.threads)
-        return step(state.rho, state.u, state.w, state.T, dt, gx, gz, self.par,
-                    self.bottom.mode, self.top.mode, b.rho, b.u, b.w, b.T,
-                    r.S_bot, r.S_top, r.contact_bot, r.contact_top, self._info, r.side)
+        return step(rho, u, w, T, dt, gx, gz, par, self.bottom.mode, self.top.mode,
+                    b.rho, b.u, b.w, b.T, r.S_bot, r.S_top, r.contact_bot, r.contact_top, info,
+                    r.side)
 
     def step(self, state: State, body_force: BodyForce, dt_cap: float = math.inf) -> float:
         """Advance ``state`` in place by one accepted step (retrying smaller); returns dt."""
