@@ -94,7 +94,7 @@ class GridSettings(_Section):
     """The continuum grid: nx columns (periodic, or between two side walls), nz cells wall to wall."""
 
     nx: int = q(5, "1", "columns in x", ge=1, le=4096)
-    nz: int = q(161, "1", "cells in z, wall to wall", ge=9, le=20001)
+    nz: int = q(321, "1", "cells in z, wall to wall", ge=9, le=20001)
     x_boundary: Literal["periodic", "walls"] = q(
         "periodic", "1", "x periodic, or side walls at x = 0 and x = cell.width with the Jenkins "
         "tangential and energy conditions and the run's normal condition (bc; needs nx >= 2)")
@@ -106,13 +106,21 @@ class Solver(_Section):
     cfl: float = q(0.4, "1", "acoustic/advective Courant number", gt=0.0, le=1.0)
     accel_c: float = q(0.25, "1", "c in dt <= c sqrt(dz/|a|max)", gt=0.0, le=2.0)
     dt_min: float = q(1e-9, "s", "smallest time step before the run stops", gt=0.0, le=1.0)
-    dt_max: float = q(2e-4, "s", "largest time step", gt=0.0, le=1.0)
+    dt_max: float = q(4e-4, "s", "largest time step", gt=0.0, le=1.0)
     nu_max: float = q(0.8195, "1", "safety net behind the diverging p_jam: mass fluxes keep nu <= this (< nu_c)",
                       gt=0.1, lt=0.9)
     T_floor: float = q(1e-8, "g*D", "temperature floor (energy added is reported)", gt=0.0, le=1.0)
     time_scheme: Literal["euler", "extrap2"] = Field(
-        "euler", description="time integration: IMEX Euler (order 1) or its Richardson "
+        "extrap2", description="time integration: IMEX Euler (order 1) or its Richardson "
         "extrapolation (order 2, docs/continuum.md)", json_schema_extra={"unit": "choice"})
+    density_limiter: Literal["superbee", "van_leer", "mc"] = Field(
+        "superbee", description="slope limiter of the face density in the mass flux (MUSCL): "
+        "superbee keeps the layer's fronts sharpest (docs/continuum.md)",
+        json_schema_extra={"unit": "choice"})
+    wall_face_density: Literal["upwind", "mean"] = Field(
+        "upwind", description="face density of the mass flux out of a wall cell: the donor's own "
+        "value (upwind) or the mean of the two cells (docs/continuum.md)",
+        json_schema_extra={"unit": "choice"})
     x_uniform_fast_path: bool = Field(
         True, description="step a state that is the same in every column (x periodic, u = 0, no "
         "x force, mu_w = 0) on one column and copy it: the same result to round-off, nx times "

@@ -30,7 +30,9 @@ P_NUV, P_CFL = 17, 18
 # x boundary: -1 periodic; else side walls at x = 0 and x = width with this normal mode
 # (kernels.WALL_NO_PENETRATION = 0 / WALL_CAVITATION = 1)
 P_XWALL = 19
-N_PARAMS = 20
+# density face limiter (kernels.LIM_*), donor value at wall-adjacent faces (1) or mean (0)
+P_RLIM, P_WALLUP = 20, 21
+N_PARAMS = 22
 
 # fast-math without 'nnan'/'ninf', so NaN checks survive
 FASTMATH = {"contract", "arcp", "reassoc", "nsz", "afn"}

@@ -38,10 +38,13 @@ from numba import njit, prange
 
 from .closures import (
     FASTMATH, P_CFL, P_CW, P_DX, P_DZ, P_EW, P_MUW, P_NUC, P_NUMAX, P_NUV, P_RHOFLOOR, P_TFLOOR,
-    P_XWALL, cell_closures,
+    P_XWALL, P_RLIM, P_WALLUP, cell_closures,
 )
 
 PI = math.pi
+# density face limiters (par[P_RLIM], solver.density_limiter)
+LIM_VAN_LEER, LIM_MC, LIM_SUPERBEE = 0, 1, 2
+LIMITERS = {"van_leer": LIM_VAN_LEER, "mc": LIM_MC, "superbee": LIM_SUPERBEE}
 
 # wall modes
 WALL_NO_PENETRATION = 0
@@ -65,20 +68,43 @@ def _harm(a, b):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def _muscl(rm2, rm1, rp1, rp2, vel, has_m2, has_p2):
-    """Face value between cells m1 and p1 by van Leer-limited upwind reconstruction
-    (second order on smooth fields, monotone at fronts: no odd-even stripes)."""
-    # next to a wall the upwind cell has one neighbour only: its one-sided slope is used
-    # (the face value is then the mean of the two cells, still between them)
+def _limited_slope(a, b, kind):
+    """Limited slope of two one-sided differences a, b: kind 0 van Leer (harmonic), 1 MC
+    (monotonized central), 2 superbee (the least diffusive TVD limiter); 0 at an extremum."""
+    if a * b <= 0.0:
+        return 0.0
+    if kind == LIM_VAN_LEER:
+        return 2.0 * a * b / (a + b)
+    aa = abs(a)
+    bb = abs(b)
+    sg = 1.0 if a > 0.0 else -1.0
+    if kind == LIM_MC:
+        return sg * min(2.0 * aa, 2.0 * bb, 0.5 * (aa + bb))
+    return sg * max(min(2.0 * aa, bb), min(aa, 2.0 * bb))
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _muscl(rm2, rm1, rp1, rp2, vel, has_m2, has_p2, kind, wall_upwind):
+    """Face value between cells m1 and p1 by limited upwind reconstruction (second order on
+    smooth fields, monotone at fronts: no odd-even stripes); ``kind``: the limiter
+    (``_limited_slope``, par[P_RLIM]).
+
+    Next to a wall the upwind cell has one neighbour only: with ``wall_upwind``
+    (par[P_WALLUP], solver.wall_face_density = "upwind") the face takes the donor cell's own
+    value (first order at that one face: a cell next to a wall cannot give more than it
+    holds through a face density above its own); otherwise its one-sided slope is used
+    (the face value is then the mean of the two cells)."""
     if vel >= 0.0:
+        if not has_m2 and wall_upwind:
+            return rm1
         b = rp1 - rm1
         a = rm1 - rm2 if has_m2 else b
-        s_ = 2.0 * a * b / (a + b) if a * b > 0.0 else 0.0
-        return rm1 + 0.5 * s_
+        return rm1 + 0.5 * _limited_slope(a, b, kind)
+    if not has_p2 and wall_upwind:
+        return rp1
     a = rp1 - rm1
     b = rp2 - rp1 if has_p2 else a
-    s_ = 2.0 * a * b / (a + b) if a * b > 0.0 else 0.0
-    return rp1 - 0.5 * s_
+    return rp1 - 0.5 * _limited_slope(a, b, kind)
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -592,6 +618,8 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     has_x = nx > 1
     xw = par[P_XWALL] >= 0.0
     nf = nz + 1
+    rlim = int(par[P_RLIM])  # density face limiter (solver.density_limiter)
+    wallup = par[P_WALLUP] > 0.0  # donor value at wall-adjacent faces (solver.wall_face_density)
     # columns in parallel, each with its own work arrays; counters and max |dw/dt| per
     # column, combined serially afterwards
     cnt = np.zeros((nx, 3))  # inertia floor, rest faces, friction cap
@@ -616,7 +644,8 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
         rh[nz] = 0.0
         for k in range(1, nz):
             rh[k] = _muscl(rho[i, k - 2] if k >= 2 else 0.0, rho[i, k - 1], rho[i, k],
-                           rho[i, k + 1] if k + 1 < nz else 0.0, w[i, k], k >= 2, k + 1 < nz)
+                           rho[i, k + 1] if k + 1 < nz else 0.0, w[i, k], k >= 2, k + 1 < nz,
+                           rlim, wallup)
         # limited slopes of w (deferred second-order correction of the upwind advection)
         sw = np.zeros(nf)
         for k in range(1, nz):
@@ -735,6 +764,8 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
     rho_dilute = 0.01 * 4.0 / PI  # the positivity limiter is expected only below nu = 0.01
     has_x = nx > 1
     xw = par[P_XWALL] >= 0.0
+    rlim = int(par[P_RLIM])
+    wallup = par[P_WALLUP] > 0.0
     for i in prange(nx):
         for k in range(1, nz):
             Fz[i, k] = Rh[i, k] * w_n[i, k]
@@ -748,11 +779,11 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
                 for k in range(nz):
                     Fx[i, k] = _muscl(rho[i - 2, k] if i >= 2 else 0.0, rho[im, k], rho[i, k],
                                       rho[i + 1, k] if i + 1 < nx else 0.0, u_n[i, k],
-                                      i >= 2, i + 1 < nx) * u_n[i, k]
+                                      i >= 2, i + 1 < nx, rlim, wallup) * u_n[i, k]
                 continue
             for k in range(nz):
                 Fx[i, k] = _muscl(rho[(i - 2) % nx, k], rho[im, k], rho[i, k], rho[(i + 1) % nx, k],
-                                  u_n[i, k], True, True) * u_n[i, k]
+                                  u_n[i, k], True, True, rlim, wallup) * u_n[i, k]
     # positivity: scale each cell's outgoing fluxes so it keeps >= 0 (donor-based)
     lim_count = 0.0
     cap_count = 0.0

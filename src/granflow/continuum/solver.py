@@ -23,7 +23,7 @@ from .kernels import (
     INFO_CAP_PASSES, INFO_LIMITER, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_NU_MAX, INFO_SIZE, NETS, OK, DENSE, CAP_NOT_CONVERGED,
     INFO_FORCE_LEFT, INFO_FORCE_RIGHT, INFO_FRAC_LEFT, INFO_FRAC_RIGHT, extrap_step, imex_step,
     INFO_EMPTY, INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
-    INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP,
+    INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, LIMITERS,
     imex_step_parallel, stable_dt,
 )
 from .walls import JenkinsWall, NormalCondition
@@ -58,7 +58,9 @@ class Numerics:
     T_floor: float = 1e-8
     nu_max: float = 0.8195
     threads: int = 1  # numba threads of the kernels (0: all cores); results do not depend on it
-    time_scheme: str = "euler"  # "euler" (IMEX Euler, order 1) | "extrap2" (order 2)
+    time_scheme: str = "euler"  # "euler" (IMEX Euler, order 1) | "extrap2" (order 2); config default extrap2
+    density_limiter: str = "superbee"  # face density of the mass flux: kernels.LIMITERS
+    wall_face_density: str = "upwind"  # at a wall-adjacent face: "upwind" (donor) | "mean"
     x_uniform_fast_path: bool = True  # step x-uniform states on one column (same result)
 
 
@@ -105,6 +107,8 @@ def pack_params(grid: StaggeredGrid, model: Model, num: Numerics, side_mode: int
     par[C.P_NUV] = model.nu_vacuum
     par[C.P_CFL] = num.cfl
     par[C.P_XWALL] = float(side_mode) if grid.x_walls else -1.0
+    par[C.P_RLIM] = float(LIMITERS[num.density_limiter])
+    par[C.P_WALLUP] = 1.0 if num.wall_face_density == "upwind" else 0.0
     return par
 
 
@@ -170,6 +174,12 @@ class ContinuumSolver:
         if numerics.time_scheme not in TIME_SCHEMES:
             raise SolverError(f"solver.time_scheme = {numerics.time_scheme!r} must be one of "
                               f"{', '.join(TIME_SCHEMES)}")
+        if numerics.density_limiter not in LIMITERS:
+            raise SolverError(f"solver.density_limiter = {numerics.density_limiter!r} must be one of "
+                              f"{', '.join(LIMITERS)}")
+        if numerics.wall_face_density not in ("upwind", "mean"):
+            raise SolverError(f"solver.wall_face_density = {numerics.wall_face_density!r} must be "
+                              "upwind or mean")
         if numerics.time_scheme == "extrap2" and numerics.threads != 1:
             raise SolverError(f"solver.threads = {numerics.threads} with solver.time_scheme = extrap2: "
                               "allowed: 1 (the second-order step has a serial kernel only)")
