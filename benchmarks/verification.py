@@ -1,21 +1,29 @@
 """Verification table of the vibrated continuum: take-off and landing phase against grid and
 time step, with a Richardson estimate of the numerical error at the defaults.
 
-For each case (wall, N, Gamma) it runs the default grid nz = 161 and dt_max d (--dt, default:
-the config's solver.dt_max) with the time scheme --scheme (default: the config's
-solver.time_scheme), the grids
-nz = 81, 321 (dt_max fixed) and the steps dt_max = 2d, d/2 (nz fixed). Every run
-goes on until periodic (vibration.periodic_tolerance); the phase reported is the last cycle's,
-or the mean of the last two for a period-2 state.
+For each case (wall, N, Gamma) it runs the default grid nz = n0 (the config's grid.nz) at the
+default time step, the grids nz = n0/2 and 2 n0 (odd cell counts: 161, 321, 641 around the
+default 321) at the default step, and the time steps x2 and x1/2 at nz = n0. A time step
+"x s" scales all three step limits together: solver.cfl, solver.accel_c and solver.dt_max
+(at nz = 321 the stability limits, not dt_max, set the step, so scaling dt_max alone would
+change nothing). The scheme is the config's solver.time_scheme unless --scheme.
+Every run goes on until periodic (vibration.periodic_tolerance).
 
-Richardson estimate: with the finest value f1 (nz = 321 or dt = d/2), the next f2 and the
+Period-2 (or longer) states: the phases of each cycle of the period are reported (a/b), not
+averaged. The error estimate is then made per cycle of the period, the cycles of each run
+sorted by landing phase (so "early" is compared with "early" across the grids and steps,
+whatever the parity of the cycle numbers); the larger of the two errors is reported. If the
+runs of a case do not all have the same period, the estimate uses the last cycle of each and
+the case is flagged ("periods differ").
+
+Richardson estimate: with the finest value f1 (nz = 2 n0 or step x1/2), the next f2 and the
 formal order p (2 in space; in time 1 for euler, 2 for extrap2), f_inf = f1 + (f1 - f2)/(2^p - 1); the error of the
-default is |f_default - f_inf|, given per direction and as their sum.
+default is |f_default - f_inf|, given per direction and as their sum. Also printed: the
+default against the nz = 2 n0 value (the Done-when line of issue 11 at n0 = 321: 641).
 
     .venv/bin/python benchmarks/verification.py                        # the whole table (long)
     .venv/bin/python benchmarks/verification.py --n 85 --gamma 3 --bc new old   # a subset
     .venv/bin/python benchmarks/verification.py --markdown             # rows for docs/continuum.md
-    .venv/bin/python benchmarks/verification.py --scheme extrap2 --dt 4e-4 --markdown  # the table there
 """
 
 from __future__ import annotations
@@ -31,24 +39,30 @@ from granflow.config import load_config
 from granflow.errors import GranflowError
 from granflow.scenarios.runner import run
 
-GRIDS = (81, 161, 321)
-DEFAULT_NZ = 161
-SCHEME = load_config("vibrated").solver.time_scheme
-DEFAULT_DT = load_config("vibrated").solver.dt_max
-DTS = (2 * DEFAULT_DT, DEFAULT_DT, DEFAULT_DT / 2)
+_BASE = load_config("vibrated")
+DEFAULT_NZ = _BASE.grid.nz
+GRIDS = ((DEFAULT_NZ + 1) // 2, DEFAULT_NZ, 2 * DEFAULT_NZ - 1)
+SCHEME = _BASE.solver.time_scheme
+STEPS = (2.0, 1.0, 0.5)  # factors on cfl, accel_c, dt_max
 TIME_ORDER = {"euler": 1, "extrap2": 2}
 
 
-def phases(bc: str, n: int, gamma: float, nz: int, dt: float) -> tuple[float, float, int, int, float]:
-    """(take-off, landing, cycles used, period, solver seconds) of one run."""
+def phases(bc: str, n: int, gamma: float, nz: int, fac: float) -> dict:
+    """Take-off and landing of each cycle of the final period, cycles used, period, CPU s."""
+    s = _BASE.solver
     cfg = load_config("vibrated", [f"bc={bc}", f"cell.n_balls={n}", f"vibration.gamma={gamma}",
-                                   f"grid.nz={nz}", f"solver.dt_max={dt}",
+                                   f"grid.nz={nz}", f"solver.dt_max={s.dt_max * fac}",
+                                   f"solver.cfl={s.cfl * fac}", f"solver.accel_c={s.accel_c * fac}",
                                    f"solver.time_scheme={SCHEME}"])
+    c0 = time.process_time()
     ds, cost = run(cfg)
     per = max(int(ds.attrs.get("period_cycles", 1)), 1)
-    to = float(np.nanmean(ds.takeoff_phase.values[-per:]))
-    la = float(np.nanmean(ds.landing_phase.values[-per:]))
-    return to, la, int(ds.attrs.get("cycles_used", 0)), per, cost["solver_wall_seconds"]
+    to = ds.takeoff_phase.values[-per:].astype(float)
+    la = ds.landing_phase.values[-per:].astype(float)
+    order = np.argsort(la)  # cycles of the period sorted by landing (see module doc)
+    cyc = int(ds.attrs.get("cycles_used", 0))
+    return {"to": to[order], "la": la[order], "cycles": cyc, "period": per,
+            "cpu": time.process_time() - c0, "steps_per_cycle": cost["steps"] / max(cyc, 1)}
 
 
 def richardson(f_default: float, f2: float, f1: float, p: int) -> float:
@@ -62,20 +76,40 @@ def observed_order(f: list[float]) -> float:
     return float(np.log2(a / b)) if a * b > 0 else float("nan")
 
 
+def _fmt(v: np.ndarray, nd: int = 3) -> str:
+    """One value, or the cycles of a period as (a, b)."""
+    if len(v) == 1:
+        return f"{v[0]:.{nd}f}"
+    return "(" + ", ".join(f"{x:.{nd}f}" for x in v) + ")"
+
+
 def case(bc: str, n: int, gamma: float) -> dict:
     res = {}
-    for nz, dt in {(g, DEFAULT_DT) for g in GRIDS} | {(DEFAULT_NZ, d) for d in DTS}:
+    for nz, fac in [(g, 1.0) for g in GRIDS] + [(DEFAULT_NZ, f) for f in STEPS if f != 1.0]:
         try:
-            res[nz, dt] = phases(bc, n, gamma, nz, dt)
+            res[nz, fac] = phases(bc, n, gamma, nz, fac)
         except GranflowError as exc:  # SolverError included: reported, not hidden
-            res[nz, dt] = (np.nan, np.nan, 0, 0, np.nan)
-            print(f"  {bc} N={n} Gamma={gamma} nz={nz} dt={dt}: {exc}")
-    out = {"bc": bc, "N": n, "gamma": gamma, "runs": res}
-    for j, name in ((0, "takeoff"), (1, "landing")):
-        d = res[DEFAULT_NZ, DEFAULT_DT][j]
-        ez = richardson(d, res[GRIDS[1], DEFAULT_DT][j], res[GRIDS[2], DEFAULT_DT][j], 2)
-        et = richardson(d, res[DEFAULT_NZ, DTS[1]][j], res[DEFAULT_NZ, DTS[2]][j], TIME_ORDER[SCHEME])
-        out[name] = (d, ez, et, ez + et)
+            res[nz, fac] = {"to": np.array([np.nan]), "la": np.array([np.nan]), "cycles": 0,
+                            "period": 0, "cpu": np.nan, "steps_per_cycle": np.nan}
+            print(f"  {bc} N={n} Gamma={gamma} nz={nz} step x{fac}: {exc}")
+    pers = {r["period"] for r in res.values()}
+    same = len(pers) == 1
+    npc = pers.pop() if same else 1
+    out = {"bc": bc, "N": n, "gamma": gamma, "runs": res, "same_period": same}
+    g1, g2, g3 = ((nz, 1.0) for nz in GRIDS)
+    d = (DEFAULT_NZ, 1.0)
+    for name in ("to", "la"):
+        errs = []
+        for j in range(npc):
+            def f(key):
+                v = res[key][name]
+                return v[j] if same else v[-1]
+            ez = richardson(f(d), f(g2), f(g3), 2)
+            et = richardson(f(d), f((DEFAULT_NZ, 1.0)), f((DEFAULT_NZ, 0.5)), TIME_ORDER[SCHEME])
+            pz = observed_order([f(g1), f(g2), f(g3)])
+            pt = observed_order([f((DEFAULT_NZ, s)) for s in STEPS])
+            errs.append((ez + et, ez, et, abs(f(d) - f(g3)), pz, pt))
+        out[name] = max(errs, key=lambda e: (np.nan_to_num(e[0], nan=np.inf)))
     return out
 
 
@@ -87,46 +121,45 @@ def main() -> None:
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--scheme", choices=sorted(TIME_ORDER), default=None,
                     help="time scheme (default: the config's solver.time_scheme)")
-    ap.add_argument("--dt", type=float, default=None, help="default dt_max d [s] of the study")
     args = ap.parse_args()
-    global SCHEME, DEFAULT_DT, DTS
+    global SCHEME
     if args.scheme:
         SCHEME = args.scheme
-    if args.dt:
-        DEFAULT_DT = args.dt
-        DTS = (2 * DEFAULT_DT, DEFAULT_DT, DEFAULT_DT / 2)
-    print(f"time scheme {SCHEME}, default nz = {DEFAULT_NZ}, dt_max = {DEFAULT_DT:g} s")
-    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
+    s = _BASE.solver
+    print(f"time scheme {SCHEME}, density limiter {s.density_limiter}, wall face {s.wall_face_density}, "
+          f"default nz = {DEFAULT_NZ}, dt_max = {s.dt_max:g} s, cfl = {s.cfl:g}, accel_c = {s.accel_c:g}")
+    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}", flush=True)
     rows = []
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for bc, n, g in itertools.product(args.bc, args.n, args.gamma):
         r = case(bc, n, g)
         rows.append(r)
-        runs = r["runs"]
-        print(f"bc={bc} N={n} Gamma={g}")
-        for (nz, dt), (to, la, cyc, per, sec) in sorted(runs.items()):
-            print(f"  nz={nz:4d} dt_max={dt:.0e}  take-off {to:.4f}  landing {la:.4f}  "
-                  f"({cyc} cycles, period {per}, {sec:.1f} s solver)")
-        for j, name in enumerate(("takeoff", "landing")):
-            d, ez, et, e = r[name]
-            pz = observed_order([runs[nz, DEFAULT_DT][j] for nz in GRIDS])
-            pt = observed_order([runs[DEFAULT_NZ, dt][j] for dt in DTS])
-            print(f"  {name}: default {d:.4f}, error grid {ez:.4f} + time {et:.4f} = {e:.4f} cycle"
-                  f"  (observed order grid {pz:.2f}, time {pt:.2f})")
-    print(f"total {time.perf_counter() - t0:.0f} s")
+        print(f"bc={bc} N={n} Gamma={g}" + ("" if r["same_period"] else "  (periods differ)"))
+        for (nz, fac), x in r["runs"].items():
+            print(f"  nz={nz:4d} step x{fac:<4g} take-off {_fmt(x['to'], 4)}  landing {_fmt(x['la'], 4)}  "
+                  f"({x['cycles']} cycles, period {x['period']}, {x['steps_per_cycle']:.0f} steps/cycle, "
+                  f"{x['cpu']:.1f} s CPU)")
+        for name, label in (("to", "take-off"), ("la", "landing")):
+            e, ez, et, e641, pz, pt = r[name]
+            print(f"  {label}: error grid {ez:.4f} + time {et:.4f} = {e:.4f} cycle; default - nz {GRIDS[2]}: "
+                  f"{e641:.4f}  (observed order grid {pz:.2f}, time {pt:.2f})")
+        print(f"  [{time.perf_counter() - t0:.0f} s wall, {time.process_time() - c0:.0f} s CPU so far, "
+              f"load {os.getloadavg()[0]:.2f}]", flush=True)
+    print(f"total {time.perf_counter() - t0:.0f} s wall, {time.process_time() - c0:.0f} s CPU")
     if args.markdown:
-        print(f"\n| wall | N | Γ | take-off (nz 81/161/321; Δt {'/'.join(f'{d:g}' for d in DTS)} s) | landing (same) "
-              "| error take-off | error landing |")
-        print("|---|---|---|---|---|---|---|")
+        print(f"\n| wall | N | Γ | take-off (nz {'/'.join(map(str, GRIDS))}; step ×2/×1/×½) | landing (same) "
+              f"| error take-off | error landing | landing − nz {GRIDS[2]} |")
+        print("|---|---|---|---|---|---|---|---|")
         for r in rows:
             ru = r["runs"]
             cells = []
-            for j in (0, 1):
-                g = "/".join(f"{ru[nz, DEFAULT_DT][j]:.3f}" for nz in GRIDS)
-                t = "/".join(f"{ru[DEFAULT_NZ, dt][j]:.3f}" for dt in DTS)
+            for name in ("to", "la"):
+                g = "/".join(_fmt(ru[nz, 1.0][name]) for nz in GRIDS)
+                t = "/".join(_fmt(ru[DEFAULT_NZ, f][name]) for f in STEPS)
                 cells.append(f"{g}; {t}")
+            flag = "" if r["same_period"] else " (periods differ)"
             print(f"| {r['bc']} | {r['N']} | {r['gamma']:g} | {cells[0]} | {cells[1]} "
-                  f"| {r['takeoff'][3]:.4f} | {r['landing'][3]:.4f} |")
+                  f"| {r['to'][0]:.4f} | {r['la'][0]:.4f} | {r['la'][3]:.4f}{flag} |")
 
 
 if __name__ == "__main__":

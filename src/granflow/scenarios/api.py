@@ -10,7 +10,7 @@ from typing import Callable
 from ..atomic import output_lock, probe_writable, write_netcdf
 from ..config import RunConfig, load_config
 from ..errors import GranflowError
-from .estimate import Budget, Estimate, check_budget, estimate_run
+from .estimate import SUBSTEPS, Budget, Estimate, check_budget, estimate_run
 from .observers import BaseObserver, ProgressBar
 from .runner import prepare, run
 
@@ -59,8 +59,10 @@ class WorkBudget(BaseObserver):
     naming the flag, instead of a run with no end in sight."""
 
     def __init__(self, budget: Budget, cfg: RunConfig):
+        # cell-steps count Euler sub-steps (3 per extrap2 step), as in the estimate
         self.max_steps = (math.inf if budget.allow_large else
-                          budget.max_cell_steps / (cfg.grid.nx * cfg.grid.nz))
+                          budget.max_cell_steps / (cfg.grid.nx * cfg.grid.nz
+                                                   * SUBSTEPS[cfg.solver.time_scheme]))
         self.steps = 0
 
     def step(self, state, dt, report) -> None:

@@ -73,7 +73,8 @@ def net_variables(rec, n: int) -> dict:
 
 
 def net_attributes(rec, n: int) -> dict:
-    """Run totals of every safety net (``<net>_total``) and the run's largest cell nu."""
+    """Run totals of every safety net (``<net>_total``, summed over the Euler sub-steps of
+    every step: attribute ``substeps_per_step``) and the run's largest cell nu."""
     from ..continuum.solver import NET_NAMES
 
     tot = rec.nets[:n].sum(axis=0)
@@ -158,6 +159,9 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
              "diameter_mm": D, "cell_width_mm": cfg.cell.width * D,
              "cell_height_mm": cfg.cell.height * D, "t0_s": t0,
              "steps": int(cost["steps"]), "retries": int(cost["retries"]),
+             # the safety-net counts (<net>_count, <net>_total) sum the Euler sub-steps of each
+             # step: a fraction of cell-steps is total / (steps x substeps_per_step x cells)
+             "substeps_per_step": int(solver.substeps_per_step),
              "solver_wall_seconds": float(cost["solver_wall_seconds"]),
              "history": f"granflow {__version__}: continuum run ({setup.name}, bc={cfg.bc})",
              "config_json": json_text(cfg.model_dump(mode="json"), indent=None), **net_attributes(rec, n)}

@@ -16,9 +16,13 @@ from ..config import RunConfig
 from ..errors import GranflowError
 
 #: time step the solver takes in fine grids, per cell height dz [t0 per D], at cfl = 0.4.
-#: Measured (docs/inputs.md): 0.107 (vibrated) and 0.125 (free fall) at nz = 641; the
-#: estimate uses a smaller value, so it overestimates the steps rather than under.
-DT_PER_DZ = 0.08
+#: Measured (docs/inputs.md): 0.107 (vibrated) and 0.125 (free fall) at nz = 641 (euler, van
+#: Leer); 0.075 (vibrated, default N = 85) at nz = 321 with the superbee density limiter and
+#: extrap2 (1 181 steps per cycle); the estimate uses a smaller value, so it overestimates the
+#: steps rather than under.
+DT_PER_DZ = 0.07
+#: Euler sub-steps (imex_step calls) per step of each solver.time_scheme: the work of a step
+SUBSTEPS = {"euler": 1, "extrap2": 3}
 #: solver wall time per cell and step [s] on the 2-core machine of docs/inputs.md (0.15-0.22 µs measured)
 SECONDS_PER_CELL_STEP = 0.25e-6
 #: float64 arrays of nx x nz the solver keeps (state, closures, work arrays of the kernel)
@@ -54,6 +58,7 @@ class Estimate:
     memory_bytes: float
     output_bytes: float
     checkpoint_bytes: float
+    substeps: int = 1  # Euler sub-steps per step (SUBSTEPS of the time scheme)
 
     @property
     def cells(self) -> int:
@@ -61,7 +66,8 @@ class Estimate:
 
     @property
     def cell_steps(self) -> float:
-        return float(self.steps) * self.cells
+        """Work: cells x Euler sub-steps (a step of extrap2 is 3 sub-steps)."""
+        return float(self.steps) * self.substeps * self.cells
 
     @property
     def disk_bytes(self) -> float:
@@ -77,7 +83,9 @@ class Estimate:
         return [
             f"estimate: {self.duration_s:.4g} s simulated, {self.frames} output frames, "
             f"grid {self.nx} x {self.nz}",
-            f"estimate: ~{self.steps:.3g} solver steps ({self.cell_steps:.3g} cell-steps, "
+            f"estimate: ~{self.steps:.3g} solver steps"
+            + (f" of {self.substeps} Euler sub-steps" if self.substeps > 1 else "")
+            + f" ({self.cell_steps:.3g} cell-steps, "
             f"~{_duration(self.solver_seconds)} of solver time on the reference machine)",
             f"estimate: memory ~{self.memory_bytes / MB:.3g} MB (beyond the interpreter), "
             f"disk ~{self.disk_bytes / MB:.3g} MB (output {self.output_bytes / MB:.3g} MB "
@@ -130,7 +138,7 @@ def estimate_run(cfg: RunConfig) -> Estimate:
     output = profile + series + 2.0 * frames * 8
     checkpoint = profile + series + 4.0 * nx * (nz + 1) * 8
     return Estimate(cfg.scenario, duration, frames, nx, nz, steps, samples, memory, output,
-                    checkpoint)
+                    checkpoint, SUBSTEPS[cfg.solver.time_scheme])
 
 
 def check_budget(est: Estimate, cfg: RunConfig, budget: Budget = Budget()) -> None:
@@ -151,7 +159,8 @@ def check_budget(est: Estimate, cfg: RunConfig, budget: Budget = Budget()) -> No
             f"grid.nz or {span}, or raise --max-disk (MB) or give --allow-large")
     if est.cell_steps > budget.max_cell_steps:
         raise GranflowError(
-            f"estimated work {est.cell_steps:.3g} cell-steps (~{est.steps:.3g} steps of "
+            f"estimated work {est.cell_steps:.3g} cell-steps (~{est.steps:.3g} steps x "
+            f"{est.substeps} sub-steps of "
             f"{est.cells} cells, ~{_duration(est.solver_seconds)}) exceeds the budget "
             f"{budget.max_cell_steps:.3g}: lower grid.nz, grid.nx or {span}, or raise "
             f"--max-cell-steps or give --allow-large")

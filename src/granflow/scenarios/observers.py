@@ -287,7 +287,8 @@ class Checkpoint(BaseObserver):
 
 @dataclass(frozen=True)
 class Budgets:
-    """Safety-net budgets as fractions of cell-steps (activations / (steps x cells)): past
+    """Safety-net budgets as fractions of cell-steps (activations / (steps x sub-steps per
+    step x cells); a step of extrap2 is 3 Euler sub-steps, each of which counts): past
     ``*_warn`` a warning, past ``*_fail`` a SolverError. ``net``: the nets that move mass,
     energy or momentum (group "net" of ``kernels.NETS``); ``fringe``: the positivity
     limiter and the dropped T MUSCL correction. Vacuum nets and the friction stick are
@@ -307,8 +308,11 @@ class NetBudget(BaseObserver):
     collects the nets past their warn budget (``warnings``: one line each), which
     ``run`` prints on stderr and writes to the dataset (attribute ``net_warnings``)."""
 
-    def __init__(self, budgets: Budgets, n_cells: int):
-        self.budgets, self.n_cells = budgets, n_cells
+    def __init__(self, budgets: Budgets, n_cells: int, substeps: int = 1):
+        # substeps: Euler sub-steps per step (ContinuumSolver.substeps_per_step; 3 for extrap2):
+        # the kernel's counters of a step are summed over its sub-steps, so the fractions are
+        # activations per cell and sub-step
+        self.budgets, self.n_cells, self.substeps = budgets, n_cells, max(int(substeps), 1)
         self.totals = np.zeros(len(NET_NAMES))
         self.steps = 0
         self.warnings: list[str] = []
@@ -325,8 +329,9 @@ class NetBudget(BaseObserver):
         self.steps += 1
 
     def fractions(self) -> np.ndarray:
-        """Activations per cell-step of every net so far."""
-        return self.totals / max(self.steps * self.n_cells, 1)
+        """Activations per cell-step of every net so far (per cell and Euler sub-step: the
+        counters of an extrap2 step sum its 3 sub-steps)."""
+        return self.totals / max(self.steps * self.substeps * self.n_cells, 1)
 
     def handle(self, state: State, frame: int) -> None:
         if self.steps < 100:
