@@ -9,6 +9,10 @@ and one ``granflow fields`` run per scenario on those tracks. ``record DIR`` wri
     .venv/bin/python benchmarks/bit_identity.py record /tmp/bitnew      # after the change
     .venv/bin/python benchmarks/bit_identity.py compare /tmp/bitref /tmp/bitnew
 
+``record --continuum DIR`` records the continuum runs only: the four defaults and the
+solver paths they do not take (extrap2, the nx-column kernel with the fast path off, side
+walls at nx = 8, 2 numba threads).
+
 Exit code 1 if any variable differs. Attributes that record wall-clock time, versions or
 paths are not data and are not compared.
 """
@@ -26,6 +30,17 @@ import xarray as xr
 
 GRANFLOW = str(Path(sys.executable).with_name("granflow"))
 RUNS = [(s, bc) for s in ("freefall", "vibrated") for bc in ("old", "new")]
+# (file name, scenario, bc, extra --set keys): the solver paths the default runs do not take
+EXTRA_RUNS = [
+    ("vibrated-new-extrap2", "vibrated", "new", ["solver.time_scheme=extrap2"]),
+    ("vibrated-old-extrap2", "vibrated", "old", ["solver.time_scheme=extrap2"]),
+    ("vibrated-new-nxcols", "vibrated", "new", ["solver.x_uniform_fast_path=false",
+                                                "vibration.cycles=3", "vibration.periodic_tolerance=1"]),
+    ("vibrated-old-walls8", "vibrated", "old", ["grid.x_boundary=walls", "grid.nx=8",
+                                                "vibration.cycles=1"]),
+    ("vibrated-old-walls8-2threads", "vibrated", "old", ["grid.x_boundary=walls", "grid.nx=8",
+                                                         "vibration.cycles=1", "solver.threads=2"]),
+]
 
 
 def _sh(*args: str) -> None:
@@ -33,10 +48,15 @@ def _sh(*args: str) -> None:
     subprocess.run([GRANFLOW, *args], check=True)
 
 
-def record(out: Path) -> None:
+def record(out: Path, continuum: bool = False) -> None:
     out.mkdir(parents=True, exist_ok=True)
     for scen, bc in RUNS:
         _sh("run", scen, "--bc", bc, "--out", str(out / f"{scen}-{bc}.nc"), "--quiet")
+    if continuum:
+        for name, scen, bc, keys in EXTRA_RUNS:
+            sets = [x for k in keys for x in ("--set", k)]
+            _sh("run", scen, "--bc", bc, *sets, "--out", str(out / f"{name}.nc"), "--quiet")
+        return
     for scen in ("freefall", "vibrated"):
         _sh("dem", scen, "--repeats", "1", "--workers", "1", "--out", str(out / f"dem-{scen}"))
         tracks = sorted(p for p in (out / f"dem-{scen}").glob("repeat-*.parquet")
@@ -85,12 +105,13 @@ def main() -> None:
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("record")
     r.add_argument("out", type=Path)
+    r.add_argument("--continuum", action="store_true", help="continuum runs only, extra solver paths")
     c = sub.add_parser("compare")
     c.add_argument("ref", type=Path)
     c.add_argument("new", type=Path)
     args = ap.parse_args()
     if args.cmd == "record":
-        record(args.out)
+        record(args.out, args.continuum)
     else:
         sys.exit(compare(args.ref, args.new))
 

@@ -13,6 +13,7 @@ from typing import Callable
 
 import numba
 import numpy as np
+from numba import njit
 
 from ..errors import SolverError
 from . import closures as C
@@ -134,6 +135,7 @@ class StepReport:
     limiter_nu: float = 0.0  # densest cell the positivity limiter acted in [1] (0: none)
     muscl_nu: float = 0.0  # densest cell whose T MUSCL correction was dropped [1] (0: none)
     nets: np.ndarray = field(default_factory=lambda: np.zeros(len(NETS)))  # activations, NETS order
+    gz: float = math.nan  # body force along z at the step's end [g] (what the step used)
 
 
 def resolve_threads(threads: int) -> int:
@@ -150,6 +152,50 @@ def resolve_threads(threads: int) -> int:
 _COUNT_SLOTS = np.array([INFO_LIMITER, INFO_FLOOR_COUNT, INFO_CAP, INFO_EMPTY,
                          INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
                          INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP])
+
+@njit(cache=True)
+def _x_uniform_fields(rho, u, w, T):
+    """u == 0 everywhere and every column of rho, w, T equal to the first (``!=``: NaN
+    differs from itself, -0.0 equals 0.0); the check of ``ContinuumSolver.x_uniform``
+    without numpy temporaries (early exit at the first difference)."""
+    for i in range(u.shape[0]):
+        for k in range(u.shape[1]):
+            if u[i, k] != 0.0:
+                return False
+    for a in (rho, w, T):
+        for i in range(1, a.shape[0]):
+            for k in range(a.shape[1]):
+                if a[i, k] != a[0, k]:
+                    return False
+    return True
+
+
+@njit(cache=True)
+def _broadcast_column(c_rho, c_u, c_w, c_T, rho, u, w, T, c_sb, c_st, c_cb, c_ct,
+                      sb, st, cb, ct, c_info, info, count_slots, nx, ok):
+    """The one-column step's outputs to the nx columns (``ContinuumSolver.try_step``):
+    info always (counts of cells and faces times nx when ``ok``); fields and wall
+    outputs only when ``ok``."""
+    for q in range(info.shape[0]):
+        info[q] = c_info[q]
+    if not ok:
+        return
+    for i in range(rho.shape[0]):
+        for k in range(rho.shape[1]):
+            rho[i, k] = c_rho[0, k]
+            T[i, k] = c_T[0, k]
+        for k in range(w.shape[1]):
+            w[i, k] = c_w[0, k]
+        sb[i] = c_sb[0]
+        st[i] = c_st[0]
+        cb[i] = c_cb[0]
+        ct[i] = c_ct[0]
+    for i in range(u.shape[0]):
+        for k in range(u.shape[1]):
+            u[i, k] = c_u[0, k]
+    for q in count_slots:
+        info[q] *= nx
+
 
 NET_NAMES = tuple(n for n, _, _ in NETS)
 NET_GROUPS = tuple(g for _, _, g in NETS)  # "vacuum", "fringe", "net", "model" (kernels.NETS)
@@ -197,6 +243,7 @@ class ContinuumSolver:
                                       side=np.zeros((4, nz)))
         self._col_info = np.zeros(INFO_SIZE)
         self.uniform_steps = 0  # steps taken on one column (x_uniform)
+        self._z_cells = grid.z_cells  # cell-centre heights (centre_of_mass, every frame)
         self._dt_stable: float | None = None
         self.dt_last = numerics.dt_max * 0.01
         self.amax = 0.0
@@ -234,12 +281,8 @@ class ContinuumSolver:
             return False
         if gx != 0.0 or (g_half is not None and g_half[0] != 0.0) or self.model.wall.mu_w != 0.0:
             return False
-        if state.u.any():  # one column has no x-motion (u = 0)
-            return False
-        for a in (state.rho, state.u, state.w, state.T):
-            if (a[1:] != a[:1]).any():
-                return False
-        return True
+        # one column has no x-motion (u = 0); every column equal to the first
+        return bool(_x_uniform_fields(state.rho, state.u, state.w, state.T))
 
     def try_step(self, state: State, dt: float, gx: float, gz: float,
                  g_half: tuple[float, float] | None = None) -> int:
@@ -254,15 +297,12 @@ class ContinuumSolver:
             c, cr = self._col_buf, self._col_report
             status = self._kernel_step(state.rho[:1], state.u[:1], state.w[:1], state.T[:1], dt,
                                        gx, gz, g_half, self._col_par, c, cr, self._col_info)
-            info = self._info
-            info[:] = self._col_info
-            if status == OK:
-                for dst, src in ((b.rho, c.rho), (b.u, c.u), (b.w, c.w), (b.T, c.T)):
-                    dst[:] = src
-                for dst, src in ((r.S_bot, cr.S_bot), (r.S_top, cr.S_top),
-                                 (r.contact_bot, cr.contact_bot), (r.contact_top, cr.contact_top)):
-                    dst[:] = src[0]
-                info[_COUNT_SLOTS] *= self.grid.nx  # cell / face counts: each column has them
+            # fields and wall outputs copied to the nx columns; cell / face counts times nx
+            # (each column has them)
+            _broadcast_column(c.rho, c.u, c.w, c.T, b.rho, b.u, b.w, b.T, cr.S_bot, cr.S_top,
+                              cr.contact_bot, cr.contact_top, r.S_bot, r.S_top, r.contact_bot,
+                              r.contact_top, self._col_info, self._info, _COUNT_SLOTS,
+                              float(self.grid.nx), status == OK)
             return status
         return self._kernel_step(state.rho, state.u, state.w, state.T, dt, gx, gz, g_half,
                                  self.par, b, r, self._info)
@@ -316,20 +356,21 @@ class ContinuumSolver:
         state.w, b.w = b.w, state.w
         state.T, b.T = b.T, state.T
         state.t += dt
-        info = self._info
-        self.amax = float(info[INFO_AMAX])
-        self._dt_stable = float(info[INFO_DT_STABLE])
+        v = self._info.tolist()  # Python floats: cheaper to read and to add up per step
+        self.amax = v[INFO_AMAX]
+        self._dt_stable = v[INFO_DT_STABLE]
         r = self.report
-        r.amax, r.limiter, r.cap = info[INFO_AMAX], info[INFO_LIMITER], info[INFO_CAP]
-        r.floor_count, r.floor_energy = info[INFO_FLOOR_COUNT], info[INFO_FLOOR_ENERGY]
-        r.force_bot, r.force_top = info[INFO_FORCE_BOT], info[INFO_FORCE_TOP]
-        r.frac_bot, r.frac_top = info[INFO_FRAC_BOT], info[INFO_FRAC_TOP]
-        r.force_left, r.force_right = info[INFO_FORCE_LEFT], info[INFO_FORCE_RIGHT]
-        r.frac_left, r.frac_right = info[INFO_FRAC_LEFT], info[INFO_FRAC_RIGHT]
-        r.nu_max = info[INFO_NU_MAX]
-        r.limiter_nu = info[INFO_LIMITER_NU]
-        r.muscl_nu = info[INFO_MUSCL_NU]
-        r.nets[:] = info[_NET_SLOTS]
+        r.amax, r.limiter, r.cap = v[INFO_AMAX], v[INFO_LIMITER], v[INFO_CAP]
+        r.floor_count, r.floor_energy = v[INFO_FLOOR_COUNT], v[INFO_FLOOR_ENERGY]
+        r.force_bot, r.force_top = v[INFO_FORCE_BOT], v[INFO_FORCE_TOP]
+        r.frac_bot, r.frac_top = v[INFO_FRAC_BOT], v[INFO_FRAC_TOP]
+        r.force_left, r.force_right = v[INFO_FORCE_LEFT], v[INFO_FORCE_RIGHT]
+        r.frac_left, r.frac_right = v[INFO_FRAC_LEFT], v[INFO_FRAC_RIGHT]
+        r.nu_max = v[INFO_NU_MAX]
+        r.limiter_nu = v[INFO_LIMITER_NU]
+        r.muscl_nu = v[INFO_MUSCL_NU]
+        r.gz = gz
+        np.take(self._info, _NET_SLOTS, out=r.nets)
         if dt < dt_cap * 0.999999 or dt_cap == math.inf:
             self.dt_last = dt
         self.steps += 1
@@ -373,5 +414,5 @@ class ContinuumSolver:
 
     def centre_of_mass(self, state: State) -> float:
         """Height of the centre of mass [sigma]."""
-        zc = self.grid.z_cells
+        zc = self._z_cells
         return float((state.rho * zc[None, :]).sum() / state.rho.sum())

@@ -106,26 +106,48 @@ class Recorder(BaseObserver):
         self._nets = np.zeros(len(NET_NAMES))
         self._numax = np.zeros(3)  # nu_max, limiter_nu_max, muscl_nu_max over the interval
         self.mass0 = solver.mass(setup.initial)
+        self._load()
 
     def step(self, state: State, dt: float, r: StepReport) -> None:
-        a = self._acc
+        # per step: Python floats (the arrays _acc, _side, _numax are written from them at
+        # each frame, ``sync``); the same additions in the same order as on the arrays
+        a = self._accl
         a[0] += r.force_bot * dt
         a[1] += r.force_top * dt
         a[2] += r.frac_bot * dt
         a[3] += r.frac_top * dt
         a[4] += dt
-        a[5] += self.setup.body_force(state.t)[1] * dt  # the step used g_eff(t_new)
-        sd = self._side
-        sd[0] += r.force_left * dt
-        sd[1] += r.force_right * dt
-        sd[2] += r.frac_left * dt
-        sd[3] += r.frac_right * dt
+        # the step used g_eff(t_new): the solver's report carries it (else evaluate it)
+        gz = r.gz
+        a[5] += (self.setup.body_force(state.t)[1] if gz != gz else gz) * dt
+        if r.force_left or r.force_right or r.frac_left or r.frac_right:  # side walls
+            sd = self._sidel
+            sd[0] += r.force_left * dt
+            sd[1] += r.force_right * dt
+            sd[2] += r.frac_left * dt
+            sd[3] += r.frac_right * dt
         self._floor += r.floor_energy
         self._nets += r.nets
-        m = self._numax
-        m[0] = max(m[0], r.nu_max)
-        m[1] = max(m[1], r.limiter_nu)
-        m[2] = max(m[2], r.muscl_nu)
+        m = self._numaxl
+        if r.nu_max > m[0]:
+            m[0] = r.nu_max
+        if r.limiter_nu > m[1]:
+            m[1] = r.limiter_nu
+        if r.muscl_nu > m[2]:
+            m[2] = r.muscl_nu
+
+    def sync(self) -> None:
+        """Write the per-step accumulators (Python floats) into the arrays ``_acc``,
+        ``_side``, ``_numax`` (what ``record`` and a checkpoint read)."""
+        self._acc[:] = self._accl
+        self._side[:] = self._sidel
+        self._numax[:] = self._numaxl
+
+    def _load(self) -> None:
+        """The per-step accumulators from the arrays (after ``restore``)."""
+        self._accl = self._acc.tolist()
+        self._sidel = self._side.tolist()
+        self._numaxl = self._numax.tolist()
 
     on_step = step  # the solver's on_step signature
 
@@ -134,6 +156,7 @@ class Recorder(BaseObserver):
 
     def record(self, state: State) -> None:
         """Append one frame of ``state`` (frame index ``self.n``)."""
+        self.sync()
         s, g, j = self.solver, self.solver.grid, self.n
         rho = state.rho.mean(axis=0)
         self.nu[j] = math.pi / 4.0 * rho
@@ -181,11 +204,13 @@ class Recorder(BaseObserver):
         self._side[:] = 0.0
         self._nets[:] = 0.0
         self._numax[:] = 0.0
+        self._load()
         self.n += 1
 
     # checkpoint support
     def arrays(self) -> dict[str, np.ndarray]:
         """The recorder's state as named arrays (for a checkpoint)."""
+        self.sync()
         d = {"rec_nu": self.nu, "rec_w": self.w, "rec_T": self.T, "rec_acc": self._acc,
              "rec_floor": np.array([self._floor]), "rec_n": np.array([self.n]),
              "rec_nets": self.nets, "rec_nets_acc": self._nets, "rec_numax": self._numax,
@@ -207,6 +232,7 @@ class Recorder(BaseObserver):
         for k in self.series:
             if f"ser_{k}" in d:
                 self.series[k][:] = d[f"ser_{k}"]
+        self._load()
 
 
 def save_checkpoint(path: Path, state: State, solver: ContinuumSolver, rec: Recorder,

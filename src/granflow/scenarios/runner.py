@@ -23,8 +23,8 @@ from ..errors import SolverError
 from ..hashing import config_hash
 from .builder import build_solver
 from .observers import (
-    Budgets, Checkpoint, NetBudget, Observer, Periodicity, ProgressCallback, Recorder,
-    RunContext,
+    BaseObserver, Budgets, Checkpoint, NetBudget, Observer, Periodicity, ProgressCallback,
+    Recorder, RunContext,
 )
 from .setups import Setup, make_setup, output_times
 
@@ -76,9 +76,12 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
                               resume))
     ctx = RunContext(solver, setup, times, state, cfg.cell.t0)
 
+    # per step only the observers with a step hook of their own (in list order)
+    steppers = [o.step for o in obs if getattr(o.step, "__func__", None) is not BaseObserver.step]
+
     def on_step(st: State, dt: float, report: StepReport) -> None:
-        for o in obs:
-            o.step(st, dt, report)
+        for f in steppers:
+            f(st, dt, report)
 
     started: list[Observer] = []
     try:
