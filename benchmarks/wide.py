@@ -6,11 +6,15 @@ layer depth), run from its initial state for ``--fraction`` of a drive cycle (ta
 flight included with the default 0.5) after a JIT warm-up. The wide cells are 100 D wide
 (dx = 0.78 D at nx = 128, 0.39 D at 256) between side walls (grid.x_boundary = walls).
 
-    .venv/bin/python benchmarks/wide.py [--fraction 0.5] [--measure-256]
+    .venv/bin/python benchmarks/wide.py [--fraction 0.5] [--measure-256] [--only-128]
 
 The machine is shared: the load average is printed with every figure, and the wall time
 of a 2-thread run is only meaningful when 2 cores are free (with more runnable processes
-than cores every parallel region waits for a time slice).
+than cores every parallel region waits for a time slice). A load-insensitive bound is
+printed too: the CPU time of each thread of the process (/proc/self/task) is read, and
+the 1-thread CPU time over the busiest thread's CPU time of the 2-thread run is the
+speed-up the work split allows (the waits at the ends of the parallel regions, which
+the load inflates, not counted; libgomp's spin-waiting counts as busy).
 """
 
 from __future__ import annotations
@@ -24,12 +28,28 @@ from granflow.scenarios.builder import build_solver
 from granflow.scenarios.setups import make_setup
 
 
+def thread_cpu() -> dict[int, float]:
+    """CPU seconds (user + system) of every thread of this process, by thread id."""
+    tick = os.sysconf("SC_CLK_TCK")
+    out = {}
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            with open(f"/proc/self/task/{tid}/stat") as fh:
+                f = fh.read().rsplit(")", 1)[1].split()
+            out[int(tid)] = (int(f[11]) + int(f[12])) / tick  # utime, stime (fields 14, 15)
+        except OSError:
+            pass
+    return out
+
+
 def measure(nx: int, threads: int, fraction: float, walls: bool) -> dict:
     width = 17.5 if nx == 5 else 100.0
     sets = [f"grid.nx={nx}", f"solver.threads={threads}", f"cell.width={width}",
             f"cell.n_balls={round(85 * width / 17.5)}"]
     if walls:
         sets.append("grid.x_boundary=walls")
+    else:  # the nx-column kernel, not the one-column step of an x-uniform state
+        sets.append("solver.x_uniform_fast_path=false")
     cfg = load_config("vibrated", sets)
     solver = build_solver(cfg)
     setup = make_setup(cfg, solver.grid)
@@ -39,38 +59,53 @@ def measure(nx: int, threads: int, fraction: float, walls: bool) -> dict:
     t_end = setup.t_start + fraction * period
     solver.step(state, setup.body_force)  # compile / load the kernel for this thread count
     steps0 = solver.steps
+    th0 = thread_cpu()
     w0, c0 = time.perf_counter(), time.process_time()
     solver.advance(state, t_end, setup.body_force)
     wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    th1 = thread_cpu()
+    busy = sorted((th1[t] - th0.get(t, 0.0) for t in th1), reverse=True)
     steps = solver.steps - steps0
     cells = nx * cfg.grid.nz
     return {"nx": nx, "threads": threads, "steps": steps, "wall": wall, "cpu": cpu,
             "us_cell": 1e6 * wall / (steps * cells), "cpu_us_cell": 1e6 * cpu / (steps * cells),
-            "steps_per_cycle": steps / fraction, "cells": cells, "load": os.getloadavg()[0]}
+            "steps_per_cycle": steps / fraction, "cells": cells, "load": os.getloadavg()[0],
+            "busiest_cpu": busy[0] if busy else cpu, "threads_cpu": busy[:max(threads, 1)]}
 
 
 def show(r: dict) -> None:
     print(f"{r['nx']:>4d} x 161  threads {r['threads']}  steps {r['steps']:>6d}  "
           f"steps/cycle {r['steps_per_cycle']:>7.0f}  wall us/cell-step {r['us_cell']:.4f}  "
-          f"cpu us/cell-step {r['cpu_us_cell']:.4f}  (load average {r['load']:.1f})", flush=True)
+          f"cpu us/cell-step {r['cpu_us_cell']:.4f}  (load average {r['load']:.1f}; thread cpu s "
+          f"{', '.join(f'{c:.2f}' for c in r['threads_cpu'])})", flush=True)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--fraction", type=float, default=0.5, help="fraction of a drive cycle run")
     ap.add_argument("--measure-256", action="store_true", help="also run 256 x 161 (2 threads)")
+    ap.add_argument("--nx", type=int, default=128, help="the wide grid (default 128)")
+    ap.add_argument("--no-base", action="store_true", help="skip the 5 x 161 reference")
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
-    base = measure(5, 1, args.fraction, walls=False)
-    show(base)
-    one = measure(128, 1, args.fraction, walls=True)
+    base = None
+    if not args.no_base:
+        # the nx-column kernel (x-uniform fast path off), as the per cell-step reference
+        base = measure(5, 1, args.fraction, walls=False)
+        show(base)
+    nx = args.nx
+    one = measure(nx, 1, args.fraction, walls=True)
     show(one)
-    two = measure(128, 2, args.fraction, walls=True)
+    two = measure(nx, 2, args.fraction, walls=True)
     show(two)
-    print(f"cost per cell-step 128 x 161 / 5 x 161 (1 thread, wall): {one['us_cell'] / base['us_cell']:.2f} "
-          f"(cpu: {one['cpu_us_cell'] / base['cpu_us_cell']:.2f}; target <= 1)")
-    print(f"speed-up on 2 threads at 128 x 161 (wall): {one['wall'] / two['wall'] * two['steps'] / one['steps']:.2f} "
-          f"(target >= 1.7)")
+    if base is not None:
+        print(f"cost per cell-step {nx} x 161 / 5 x 161 (1 thread, wall): {one['us_cell'] / base['us_cell']:.2f} "
+              f"(cpu: {one['cpu_us_cell'] / base['cpu_us_cell']:.2f}; target <= 1)")
+    per_step = two["steps"] / one["steps"]
+    print(f"speed-up on 2 threads at {nx} x 161 (wall): {one['wall'] / two['wall'] * per_step:.2f} "
+          f"(target >= 1.7; load average {two['load']:.1f})")
+    print(f"speed-up the work split allows (1-thread cpu / busiest thread's cpu on 2): "
+          f"{one['cpu'] / two['busiest_cpu'] * per_step:.2f}")
     best = min(one["us_cell"], two["us_cell"])
     if args.measure_256:
         r = measure(256, 2, args.fraction, walls=True)

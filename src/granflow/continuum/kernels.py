@@ -88,6 +88,17 @@ def _vl(a, b):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
+def _wrap(j, n):
+    """j % n for j in [-n, 2n) (the periodic neighbours of a node, two at most either
+    side): compares instead of an integer division per cell."""
+    if j < 0:
+        return j + n
+    if j >= n:
+        return j - n
+    return j
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def _xface_flux(rho, u, f, k, nx, xw):
     """Arithmetic-mean mass flux through x-face f of row k (the advection weights of the
     momenta); identically 0 at a side wall (f = 0, nx)."""
@@ -95,8 +106,8 @@ def _xface_flux(rho, u, f, k, nx, xw):
         if f <= 0 or f >= nx:
             return 0.0
         return 0.5 * (rho[f - 1, k] + rho[f, k]) * u[f, k]
-    fm = (f - 1) % nx
-    fc = f % nx
+    fm = _wrap(f - 1, nx)
+    fc = _wrap(f, nx)
     return 0.5 * (rho[fm, k] + rho[fc, k]) * u[fc, k]
 
 
@@ -105,7 +116,8 @@ def _xslope(q, j, k, n, periodic):
     """van Leer slope along x of q[:, k] at node j of n nodes (periodic, or one-sided at
     the two ends as the z slopes at the walls)."""
     if periodic:
-        return _vl(q[j % n, k] - q[(j - 1) % n, k], q[(j + 1) % n, k] - q[j % n, k])
+        jc = _wrap(j, n)
+        return _vl(q[jc, k] - q[_wrap(j - 1, n), k], q[_wrap(j + 1, n), k] - q[jc, k])
     if j <= 0:
         return q[1, k] - q[0, k]
     if j >= n - 1:
@@ -130,7 +142,7 @@ def _cell_in_out(Fz, Fx, i, k, dt, dz, dx, has_x):
     inn = dt * (max(-Fz[i, k + 1], 0.0) + max(Fz[i, k], 0.0)) / dz
     out = dt * (max(Fz[i, k + 1], 0.0) + max(-Fz[i, k], 0.0)) / dz
     if has_x:
-        ip = (i + 1) % nx
+        ip = _wrap(i + 1, nx)
         inn += dt * (max(-Fx[ip, k], 0.0) + max(Fx[i, k], 0.0)) / dx
         out += dt * (max(Fx[ip, k], 0.0) + max(-Fx[i, k], 0.0)) / dx
     return inn, out
@@ -259,8 +271,9 @@ def closure_fields(rho, T, par, cl, info):
     # searched serially afterwards (results do not depend on the thread count)
     emp = np.zeros(nx)
     bad = np.full(nx, -1, dtype=np.int64)
+    bufs = np.empty((nx, 8))  # one closure buffer per column (no allocation per column)
     for i in prange(nx):
-        buf = np.empty(8)
+        buf = bufs[i]
         e = 0.0
         for k in range(nz):
             if rho[i, k] < rfl:  # empty cell: no pressure, no transport
@@ -356,14 +369,20 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                     - (lam[i, k] - mu[i, k]) * dwdz[i, k]
         # faces in parallel, each with its own work arrays and counters (summed serially)
         cnt = np.zeros((nxu, 2))
+        # tridiagonal work rows, one per face (allocated once per step, not per face)
+        wa = np.empty((nxu, nz))
+        wb = np.empty((nxu, nz))
+        wc = np.empty((nxu, nz))
+        wd = np.empty((nxu, nz))
+        wx = np.empty((nxu, nz))
         for i in prange(nxu):
             if xw and (i == 0 or i == nx):
                 continue  # the side-wall faces: set by x_walls
-            ta = np.empty(nz)
-            tb = np.empty(nz)
-            tc = np.empty(nz)
-            td = np.empty(nz)
-            tx = np.empty(nz)
+            ta = wa[i]
+            tb = wb[i]
+            tc = wc[i]
+            td = wd[i]
+            tx = wx[i]
             im = (i - 1) % nx  # cell left of face i (face i-1 with side walls: i >= 1)
             ip = i + 1 if xw else (i + 1) % nx  # next face
             for k in range(nz):
@@ -508,7 +527,7 @@ def rest_empty_x_faces(rho, u_n, par, info):
 # ------------------------------------------------------------------------- 3. w momentum
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
-                    S_bot, S_top, con_bot, con_top):
+                    S_bot, S_top, con_bot, con_top, A, B, C, D):
     """The normal-velocity wall condition of column i: solve the w system (rows 0..nz,
     assembled with free wall rows, i.e. zero wall stress) into x_ [sqrt(g sigma)].
 
@@ -517,16 +536,16 @@ def wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
     the wall, then the face is clamped (contact). The wall force per unit wall length
     [m g / sigma] is the residual of the free wall row times dz/2, written to S_bot[i] /
     S_top[i] along the inward normal (0 when released); con_bot[i] / con_top[i] = 1 in
-    contact, 0 released. a_..d_ are left as assembled.
+    contact, 0 released. a_..d_ are left as assembled; A..D (size nz+1) are work arrays.
     """
     nf = nz + 1
     # keep copies of the free rows for the wall-force residual
     b0, c0, d0 = b_[0], c_[0], d_[0]
     bN, aN, dN = b_[nz], a_[nz], d_[nz]
-    A = a_.copy()
-    B = b_.copy()
-    C = c_.copy()
-    D = d_.copy()
+    A[:] = a_
+    B[:] = b_
+    C[:] = c_
+    D[:] = d_
     fix_b = mode_bot == WALL_NO_PENETRATION
     fix_t = mode_top == WALL_NO_PENETRATION
     if not (fix_b and fix_t):
@@ -596,18 +615,21 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     # column, combined serially afterwards
     cnt = np.zeros((nx, 3))  # inertia floor, rest faces, friction cap
     amx = np.zeros(nx)
+    # work rows, one per column (allocated once per step, not per column)
+    wk = np.empty((11, nx, nf))
+    sws = np.zeros((nx, nf))
     for i in prange(nx):
-        ta = np.empty(nf)
-        tb = np.empty(nf)
-        tc = np.empty(nf)
-        td = np.empty(nf)
-        tx = np.empty(nf)
+        ta = wk[0, i]
+        tb = wk[1, i]
+        tc = wk[2, i]
+        td = wk[3, i]
+        tx = wk[4, i]
         im = (i - 1) % nx
         ip = (i + 1) % nx
         right_wall = xw and i == nx - 1  # face/corner ip is the right side wall
         # explicit part of P_zz at cells
-        Pe = np.empty(nz)
-        eta = np.empty(nz)
+        Pe = wk[5, i]
+        eta = wk[6, i]
         for k in range(nz):
             Pe[k] = p[i, k] + pj[i, k] - (lam[i, k] - mu[i, k]) * dudx[i, k]
             eta[k] = lam[i, k] + mu[i, k]
@@ -618,7 +640,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             rh[k] = _muscl(rho[i, k - 2] if k >= 2 else 0.0, rho[i, k - 1], rho[i, k],
                            rho[i, k + 1] if k + 1 < nz else 0.0, w[i, k], k >= 2, k + 1 < nz)
         # limited slopes of w (deferred second-order correction of the upwind advection)
-        sw = np.zeros(nf)
+        sw = sws[i]
         for k in range(1, nz):
             sw[k] = _vl(w[i, k] - w[i, k - 1], w[i, k + 1] - w[i, k])
         sw[0] = w[i, 1] - w[i, 0]  # one-sided at the walls
@@ -695,7 +717,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
         tc[nz] = 0.0
         td[nz] = rN / dt * w[i, nz] + rN * gz + 2.0 * Pe[nz - 1] / dz
         wall_projection(ta, tb, tc, td, tx, nz, dz, mode_bot, mode_top, i,
-                        S_bot, S_top, con_bot, con_top)
+                        S_bot, S_top, con_bot, con_top, wk[7, i], wk[8, i], wk[9, i], wk[10, i])
         for k in range(nf):
             # empty faces (no mass on either side) carry no momentum: vacuum is at rest
             if k >= 1 and k < nz and rho[i, k - 1] + rho[i, k] < 2.0 * rfl:
@@ -750,8 +772,10 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
                                       rho[i + 1, k] if i + 1 < nx else 0.0, u_n[i, k],
                                       i >= 2, i + 1 < nx) * u_n[i, k]
                 continue
+            i2 = _wrap(i - 2, nx)
+            i1 = _wrap(i + 1, nx)
             for k in range(nz):
-                Fx[i, k] = _muscl(rho[(i - 2) % nx, k], rho[im, k], rho[i, k], rho[(i + 1) % nx, k],
+                Fx[i, k] = _muscl(rho[i2, k], rho[im, k], rho[i, k], rho[i1, k],
                                   u_n[i, k], True, True) * u_n[i, k]
     # positivity: scale each cell's outgoing fluxes so it keeps >= 0 (donor-based)
     lim_count = 0.0
@@ -870,13 +894,16 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     cnt = np.zeros((nx, 5))  # T rhs clip, MUSCL drop, MUSCL nu max, floor count, floor energy
     bad = np.full(nx, -1, dtype=np.int64)
     why = np.zeros(nx, dtype=np.int64)
+    # work rows, one per column (allocated once per step, not per column)
+    wk = np.empty((5, nx, nz))
+    sTs = np.zeros((nx, nz))
     for i in prange(nx):
-        sT = np.zeros(nz)
-        ta = np.empty(nz)
-        tb = np.empty(nz)
-        tc = np.empty(nz)
-        td = np.empty(nz)
-        tx = np.empty(nz)
+        sT = sTs[i]
+        ta = wk[0, i]
+        tb = wk[1, i]
+        tc = wk[2, i]
+        td = wk[3, i]
+        tx = wk[4, i]
         im = (i - 1) % nx
         ip = (i + 1) % nx
         ipf = i + 1 if xw else ip  # the x-face right of cell i
@@ -904,7 +931,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                     continue  # side-wall corner: free slip, zero shear
                 s_ = (u_n[ci, ck] - u_n[ci, ck - 1]) / dz
                 if has_x:
-                    s_ += (w_n[ci, ck] - w_n[(ci - 1) % nx, ck]) / dx
+                    s_ += (w_n[ci, ck] - w_n[_wrap(ci - 1, nx), ck]) / dx
                 sh += 0.25 * s_ * s_
             phi = lam[i, k] * div * div + mu[i, k] * ((exx - ezz) * (exx - ezz) + sh)
             # advection with the step's own (limited) mass fluxes, upwind: implicit in z
@@ -1133,22 +1160,26 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     mu = cl[:, :, 4]
     kap = cl[:, :, 5]
     gamT = cl[:, :, 6]
-    dudx = np.zeros((nx, nz))
-    dwdz = np.empty((nx, nz))
-    mu_c = np.zeros((nx, nf))
-    dudz_c = np.zeros((nx, nf))
-    dwdx_c = np.zeros((nx, nf))
+    # the step's cell and face arrays in two blocks (few allocations per step)
+    cells = np.zeros((4, nx, nz))  # dudx, dwdz, Fx (zeros), sc (ones)
+    faces = np.zeros((5, nx, nf))  # mu_c, dudz_c, dwdx_c, Rh, Fz (zeros)
+    dudx = cells[0]
+    dwdz = cells[1]
+    mu_c = faces[0]
+    dudz_c = faces[1]
+    dwdx_c = faces[2]
     velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c)
     # side walls (x_boundary "walls"): contact per row, wall faces of u_n
     x_walls(rho, u, dt, gx, par, p, pj, lam, mu, dudx, dwdz, side, u_n, info)
     # tridiagonal work arrays shared by the implicit solves
-    a_ = np.empty(nf)
-    b_ = np.empty(nf)
-    c_ = np.empty(nf)
-    d_ = np.empty(nf)
-    x_ = np.empty(nf)
+    tri = np.empty((5, nf))
+    a_ = tri[0]
+    b_ = tri[1]
+    c_ = tri[2]
+    d_ = tri[3]
+    x_ = tri[4]
     # 2. w and the walls (first: the contact state of this step decides the friction)
-    Rh = np.zeros((nx, nf))
+    Rh = faces[3]
     amax = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                       mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
                       a_, b_, c_, d_, x_, info, side)
@@ -1157,9 +1188,10 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                con_bot, con_top, u_n, a_, b_, c_, d_, x_, info)
     rest_empty_x_faces(rho, u_n, par, info)  # vacuum x-faces at rest (as z_momentum's)
     # 4. mass
-    Fz = np.zeros((nx, nf))
-    Fx = np.zeros((nx, nz))
-    sc = np.ones((nx, nz))
+    Fz = faces[4]
+    Fx = cells[2]
+    sc = cells[3]
+    sc[:] = 1.0
     status, lim_count, cap_count = mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc,
                                                rho_n, info)
     if status != OK:
