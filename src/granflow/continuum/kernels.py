@@ -205,7 +205,8 @@ INFO_FORCE_LEFT = 26    # total left side-wall force, sum over rows of S_left dz
 INFO_FORCE_RIGHT = 27   # total right side-wall force [m g]
 INFO_FRAC_LEFT = 28     # fraction of rows in contact with the left side wall [1] (0: periodic)
 INFO_FRAC_RIGHT = 29    # fraction of rows in contact with the right side wall [1]
-INFO_SIZE = 30
+INFO_MUSCL_DROP_U = 30  # u-faces whose deferred MUSCL correction was dropped (Courant > 1)
+INFO_SIZE = 31
 
 # rows of the side-wall array ``side`` (4, nz) that imex_step fills
 SIDE_S_LEFT, SIDE_S_RIGHT, SIDE_CON_LEFT, SIDE_CON_RIGHT = 0, 1, 2, 3
@@ -227,6 +228,7 @@ NETS = (
     ("rest_face", INFO_REST, "vacuum"),
     ("limiter", INFO_LIMITER, "fringe"),
     ("muscl_drop", INFO_MUSCL_DROP, "fringe"),
+    ("muscl_drop_u", INFO_MUSCL_DROP_U, "fringe"),
     ("limiter_dense", INFO_LIMITER_DENSE, "fringe"),
     ("cap", INFO_CAP, "net"),
     ("negative_density", INFO_NEG_DENSITY, "net"),
@@ -355,7 +357,7 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 Pxx[i, k] = p[i, k] + pj[i, k] - (lam[i, k] + mu[i, k]) * dudx[i, k] \
                     - (lam[i, k] - mu[i, k]) * dwdz[i, k]
         # faces in parallel, each with its own work arrays and counters (summed serially)
-        cnt = np.zeros((nxu, 2))
+        cnt = np.zeros((nxu, 3))  # inertia floor, friction cap, MUSCL correction dropped
         for i in prange(nxu):
             if xw and (i == 0 or i == nx):
                 continue  # the side-wall faces: set by x_walls
@@ -383,9 +385,6 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 fr_ = 0.5 * (_xface_flux(rho, u, ip, k, nx, xw) + _xface_flux(rho, u, i, k, nx, xw))
                 fl_ = 0.5 * (_xface_flux(rho, u, i, k, nx, xw) + _xface_flux(rho, u, i - 1, k, nx, xw))
                 advx = (min(fr_, 0.0) * (u[ip, k] - uu) + max(fl_, 0.0) * (uu - u[i - 1 if xw else im, k])) / dx
-                cax = 0.5 * _xslope(u, i, k, nxu, not xw) if fr_ > 0.0 else -0.5 * _xslope(u, i + 1, k, nxu, not xw)
-                cbx = 0.5 * _xslope(u, i - 1, k, nxu, not xw) if fl_ > 0.0 else -0.5 * _xslope(u, i, k, nxu, not xw)
-                advx += (fr_ * cax - fl_ * cbx) / dx
                 ft_ = 0.0
                 fb_ = 0.0
                 if k + 1 < nz:
@@ -394,15 +393,30 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 if k >= 1:
                     fb_ = 0.25 * ((rho[im, k - 1] + rho[im, k]) * w[im, k]
                                   + (rho[i, k - 1] + rho[i, k]) * w[i, k])
+                # the explicit deferred correction is stable only where none of its mass
+                # fluxes moves more than the face's own mass in the step (Courant number
+                # dt |F| / (rf dx or dz) <= 1). The corner fluxes are means of the
+                # neighbouring rows' and columns' fluxes: in a near-vacuum row under a dense
+                # one (the floor row after take-off) they exceed rf dz / dt by 1e4-1e5 and
+                # the correction gave |u| ~ 10 in one step (issue 15). There it is dropped
+                # (first-order upwind, implicit in z; counted as muscl_drop_u, "fringe").
+                keep = (dt * max(abs(fr_), abs(fl_)) <= rf * dx
+                        and dt * max(abs(ft_), abs(fb_)) <= rf * dz)
+                if not keep:
+                    cnt[i, 2] += 1.0
+                cax = 0.5 * _xslope(u, i, k, nxu, not xw) if fr_ > 0.0 else -0.5 * _xslope(u, i + 1, k, nxu, not xw)
+                cbx = 0.5 * _xslope(u, i - 1, k, nxu, not xw) if fl_ > 0.0 else -0.5 * _xslope(u, i, k, nxu, not xw)
+                if keep:
+                    advx += (fr_ * cax - fl_ * cbx) / dx
                 # implicit z viscous + advection: rf/dt u' - d/dz(mu_c du'/dz) + upwind
                 mt = mu_c[i, k + 1] if k + 1 < nz else 0.0
                 mb = mu_c[i, k] if k >= 1 else 0.0
                 at = -min(ft_, 0.0) / dz
                 ab = max(fb_, 0.0) / dz
-                if k + 1 < nz:
+                if k + 1 < nz and keep:
                     cz = 0.5 * _zslope(u, i, k, nz) if ft_ > 0.0 else -0.5 * _zslope(u, i, k + 1, nz)
                     advx += ft_ * cz / dz
-                if k >= 1:
+                if k >= 1 and keep:
                     cz = 0.5 * _zslope(u, i, k - 1, nz) if fb_ > 0.0 else -0.5 * _zslope(u, i, k, nz)
                     advx -= fb_ * cz / dz
                 ta[k] = -mb / (dz * dz) - ab
@@ -425,6 +439,7 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
         for i in range(nxu):
             info[INFO_INERTIA_FLOOR] += cnt[i, 0]
             info[INFO_FRICTION_CAP] += cnt[i, 1]
+            info[INFO_MUSCL_DROP_U] += cnt[i, 2]
     else:
         for k in range(nz):
             u_n[0, k] = 0.0
@@ -1221,7 +1236,7 @@ def stable_dt(rho, u, w, T, par):
 # counters summed over the sub-steps of ``extrap_step`` (the others: max or final)
 _SUM_SLOTS = (INFO_LIMITER, INFO_FLOOR_COUNT, INFO_FLOOR_ENERGY, INFO_CAP, INFO_EMPTY,
               INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
-              INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP)
+              INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U)
 _MAX_SLOTS = (INFO_AMAX, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_CAP_PASSES)
 
 

@@ -48,6 +48,7 @@ _NET_LONG = {
     "order_fallback": "second-order steps that kept the first-order result (contact switch or invalid extrapolation)",
     "limiter": "positivity-limiter activations (cells)",
     "muscl_drop": "cells whose T MUSCL correction was dropped",
+    "muscl_drop_u": "u-faces whose MUSCL correction was dropped (mass-flux Courant number > 1)",
     "limiter_dense": "positivity-limiter activations in cells with nu >= 0.01",
     "cap": "dense-cap (nu <= solver.nu_max) activations (cells, summed over passes)",
     "negative_density": "round-off negative densities set to 0",
