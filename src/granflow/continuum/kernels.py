@@ -89,15 +89,17 @@ def _vl(a, b):
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def _xface_flux(rho, u, f, k, nx, xw):
-    """Arithmetic-mean mass flux through x-face f of row k (the advection weights of the
-    momenta); identically 0 at a side wall (f = 0, nx)."""
+    """Mass flux through x-face f of row k with the MUSCL (upwind-biased, van Leer) face
+    density of the mass update, as z_momentum weights the z-advection of w (``rh``):
+    the advection weights of u; identically 0 at a side wall (f = 0, nx)."""
     if xw:
         if f <= 0 or f >= nx:
             return 0.0
-        return 0.5 * (rho[f - 1, k] + rho[f, k]) * u[f, k]
-    fm = (f - 1) % nx
+        return _muscl(rho[f - 2, k] if f >= 2 else 0.0, rho[f - 1, k], rho[f, k],
+                      rho[f + 1, k] if f + 1 < nx else 0.0, u[f, k], f >= 2, f + 1 < nx) * u[f, k]
     fc = f % nx
-    return 0.5 * (rho[fm, k] + rho[fc, k]) * u[fc, k]
+    return _muscl(rho[(f - 2) % nx, k], rho[(f - 1) % nx, k], rho[fc, k], rho[(f + 1) % nx, k],
+                  u[fc, k], True, True) * u[fc, k]
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
