@@ -24,7 +24,7 @@ from .kernels import (
     INFO_CAP_PASSES, INFO_LIMITER, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_NU_MAX, INFO_SIZE, NETS, OK, DENSE, CAP_NOT_CONVERGED,
     INFO_FORCE_LEFT, INFO_FORCE_RIGHT, INFO_FRAC_LEFT, INFO_FRAC_RIGHT, extrap_step, imex_step,
     INFO_EMPTY, INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
-    INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, LIMITERS,
+    INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U, LIMITERS,
     imex_step_parallel, stable_dt,
 )
 from .walls import JenkinsWall, NormalCondition
@@ -155,7 +155,7 @@ def resolve_threads(threads: int) -> int:
 # the others are extrema, flags, totals over the width or per-step values
 _COUNT_SLOTS = np.array([INFO_LIMITER, INFO_FLOOR_COUNT, INFO_CAP, INFO_EMPTY,
                          INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
-                         INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP])
+                         INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U])
 
 @njit(cache=True)
 def _x_uniform_fields(rho, u, w, T):
