@@ -51,7 +51,8 @@ GROUPS: dict[str, tuple[list[str], list[str], dict]] = {
     "fields": (["fields/voronoi.py", "fields/average.py", "fields/kinematics.py"],
                ["tests/fields/test_voronoi.py", "tests/fields/test_pipeline.py",
                 "tests/fields/test_promises_fields.py", "tests/test_promises_signal_drive.py",
-                "tests/fields/test_fast_paths.py", "tests/fields/test_average_units.py"], {}),
+                "tests/fields/test_fast_paths.py", "tests/fields/test_average_units.py",
+                "tests/fields/test_fields_values.py"], {}),
     "contact": (["particles/contact.py"],
                 ["tests/particles/test_units.py", "tests/particles/test_contact_promises.py",
                  "tests/particles/test_contact_estimates.py"], {}),
@@ -62,6 +63,15 @@ GROUPS: dict[str, tuple[list[str], list[str], dict]] = {
     # cluster (minutes per mutant on 2 shared cores); run_point, run_sweep and _client are
     # left to it and show as "no tests" here
     "sweep_run": (["sweep/run.py"], ["tests/sweep/test_run_units.py"], {}),
+}
+
+# Tests of a group's files left out of its runs: end-to-end ones that are redundant for killing
+# (the unit tests listed kill what they kill) and cost seconds per mutant, or start processes
+# (a process pool, a CLI subprocess that imports the installed tree, not the mutated one).
+DESELECT: dict[str, list[str]] = {
+    "fields": ["tests/fields/test_pipeline.py::test_cli_error_is_one_line_exit_2",
+               "tests/fields/test_pipeline.py::test_repeats_combine_and_file_written",
+               "tests/fields/test_promises_fields.py::test_tracking_with_a_wrong_calibration_fails_the_accuracy_check"],
 }
 
 # Case changes of string literals (message text) are not run: every literal still gets
@@ -88,7 +98,8 @@ def _prepare(group: str) -> Path:
     cfg = ["", "[tool.mutmut]", 'source_paths = ["src/"]', 'also_copy = ["examples/"]',
            f"only_mutate = {_toml_list('src/granflow/' + f for f in files)}",
            f"pytest_add_cli_args_test_selection = {_toml_list(tests)}",
-           'pytest_add_cli_args = ["-m", "not slow", "-p", "no:cacheprovider", "-q", "-x"]',
+           "pytest_add_cli_args = " + _toml_list(["-m", "not slow", "-p", "no:cacheprovider", "-q", "-x"]
+                                                  + [f"--deselect={t}" for t in DESELECT.get(group, [])]),
            f"disable_mutation_types = {_toml_list(DISABLED)}"]
     cfg += [f'{k} = "{v}"' for k, v in extra.items()]
     (d / "pyproject.toml").write_text(text + "\n".join(cfg) + "\n")

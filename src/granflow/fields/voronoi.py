@@ -57,16 +57,19 @@ def close_pairs(points: np.ndarray, diameter: float) -> np.ndarray:
     """Index pairs (M, 2), i < j, of centres closer than 2 D (the footprint's stadiums).
 
     A compiled cell list (bins of 2 D) where the centres fill a compact region; a k-d tree
-    otherwise (non-finite centres, or more bins than about four per centre). The same
-    criterion either way: hypot(dx, dz) < 2 D."""
+    otherwise (more bins than about four per centre). The same criterion either way:
+    hypot(dx, dz) < 2 D, which a non-finite centre never meets (it is left out)."""
     pts = np.asarray(points, float)
     if len(pts) < 2:
         return np.zeros((0, 2), np.int64)
+    finite = np.isfinite(pts).all(axis=1)
+    if not finite.all():  # (cKDTree rejects non-finite data) pairs of the finite ones
+        keep = np.nonzero(finite)[0]
+        return keep[close_pairs(pts[keep], diameter)].reshape(-1, 2)
     dmax = 2.0 * diameter
-    if np.isfinite(pts).all():
-        span = (pts.max(axis=0) - pts.min(axis=0)) / dmax
-        if (span[0] + 1) * (span[1] + 1) <= 4 * len(pts) + 16:
-            return _close_pairs_kernel(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), dmax)
+    span = (pts.max(axis=0) - pts.min(axis=0)) / dmax
+    if (span[0] + 1) * (span[1] + 1) <= 4 * len(pts) + 16:
+        return _close_pairs_kernel(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), dmax)
     pairs = cKDTree(pts).query_pairs(dmax, output_type="ndarray")
     if len(pairs):
         d = np.hypot(*(pts[pairs[:, 0]] - pts[pairs[:, 1]]).T)

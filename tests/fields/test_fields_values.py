@@ -1,0 +1,161 @@
+"""Hand-worked values of the field helpers (the `fields` mutation group's fast tests).
+
+Each test pins numbers worked out by hand in the comment next to it, so that a one-token
+slip in the helper (an off-by-one, a lost default, a flipped comparison, a dropped factor)
+fails here in milliseconds instead of only in an end-to-end pipeline run.
+"""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from granflow.fields.average import (horizontal_average, kernel_size, masked_average,
+                                     phase_bin_centres)
+from granflow.fields.kinematics import line_crossings, track_velocities
+from granflow.fields.voronoi import PixelGrid, close_pairs, raster_frame, row_window, sub_grid
+
+D = 3.175
+
+
+# ---------------------------------------------------------------- grid
+
+
+def test_pixel_grid_covering_counts_and_centres_by_hand():
+    # 1.0 / 0.1 = 10 exactly, 0.3 / 0.1 = 2.9999999999999996 -> 3 (the 1e-9 slack), 0.31 -> 4
+    g = PixelGrid.covering(1.0, 0.3, 0.1)
+    assert (g.nx, g.nz, g.x0, g.z0, g.h) == (10, 3, 0.0, 0.0, 0.1)
+    assert PixelGrid.covering(1.0, 0.31, 0.1).nz == 4
+    assert PixelGrid.covering(1.05, 0.3, 0.1).nx == 11
+    g = PixelGrid.covering(0.4, 0.2, 0.1, x0=2.0, z0=-1.0)
+    assert (g.x0, g.z0, g.nx, g.nz) == (2.0, -1.0, 4, 2)
+    np.testing.assert_allclose(g.x, [2.05, 2.15, 2.25, 2.35], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(g.z, [-0.95, -0.85], rtol=0, atol=1e-12)
+
+
+def test_sub_grid_keeps_the_pixel_centres():
+    g = PixelGrid(1.0, 2.0, 0.5, 6, 10)
+    s = sub_grid(g, 3, 7)
+    assert (s.x0, s.z0, s.h, s.nx, s.nz) == (1.0, 3.5, 0.5, 6, 4)  # z0 + 3 * 0.5
+
+
+def test_row_window_by_hand():
+    # h = 1, z0 = 0, D = 2: reach = sqrt(5) (1 + 1e-9) + 1 = 3.2360679...
+    # z_lo = 10: floor(10 - 3.236) = 6; z_hi = 12: floor(12 + 3.236) + 1 = 16
+    g = PixelGrid(0.0, 0.0, 1.0, 5, 40)
+    assert row_window(g, 10.0, 12.0, 2.0) == (6, 16)
+    assert row_window(g, 1.0, 2.0, 2.0) == (0, 6)  # clipped at row 0: floor(-2.24) < 0
+    assert row_window(g, 37.0, 39.0, 2.0) == (33, 40)  # clipped at nz
+    assert row_window(g, 60.0, 70.0, 2.0) == (56, 56)  # above the grid: empty (i1 = i0)
+
+
+# ---------------------------------------------------------------- averaging
+
+
+def test_kernel_size_is_the_odd_pixel_count_of_the_width():
+    assert kernel_size(2 * D, D / 10) == 21  # round(20) = 20 is even -> 21
+    assert kernel_size(2 * D, D / 8) == 17  # 16 -> 17
+    assert kernel_size(3.0, 1.0) == 3  # odd: kept
+    assert kernel_size(2.6, 1.0) == 3  # round(2.6) = 3
+    assert kernel_size(0.4, 1.0) == 1  # round(0.4) = 0 -> 1
+
+
+def test_horizontal_average_is_the_row_sum_times_h_over_w():
+    img = np.array([[1.0, 2.0, 3.0], [0.0, 0.0, 6.0]])
+    np.testing.assert_allclose(horizontal_average(img, 0.5, 3.0), [1.0, 1.0], rtol=1e-15)
+
+
+def test_phase_bin_centres_by_hand():
+    ph, t = phase_bin_centres(4, 2.0)
+    np.testing.assert_allclose(ph, [0.125, 0.375, 0.625, 0.875], rtol=1e-15)
+    np.testing.assert_allclose(t, [0.0625, 0.1875, 0.3125, 0.4375], rtol=1e-15)
+
+
+def test_masked_average_by_hand_on_a_row():
+    # a 1 x 5 row, mask = first four pixels, size 3 (box of 3 x 3, the rows beyond are 0):
+    # pixel 0: (1 + 2)/2 = 1.5; 1: (1+2+3)/3 = 2; 2: (2+3+4)/3 = 3; 3: (3+4)/2 = 3.5; 4: outside
+    nu = np.array([[1.0, 2.0, 3.0, 4.0, 100.0]])
+    mask = np.array([[True, True, True, True, False]])
+    np.testing.assert_allclose(masked_average(nu, mask, 3), [[1.5, 2.0, 3.0, 3.5, 0.0]], rtol=1e-12)
+    # size 1: the field itself on the mask, 0 off it
+    np.testing.assert_array_equal(masked_average(nu, mask, 1), [[1.0, 2.0, 3.0, 4.0, 0.0]])
+
+
+# ---------------------------------------------------------------- Voronoi
+
+
+def test_close_pairs_of_fewer_than_two_centres_is_an_empty_int_array():
+    for p in (np.zeros((0, 2)), np.array([[1.0, 2.0]])):
+        got = close_pairs(p, D)
+        assert got.shape == (0, 2) and got.dtype == np.int64
+
+
+def test_close_pairs_by_hand_on_both_paths():
+    # D = 1: pairs closer than 2. (0, 1) at 1.5, (1, 2) at 1.9, (0, 2) at 3.4: not a pair
+    p = np.array([[0.0, 0.0], [1.5, 0.0], [1.5, 1.9]])
+    want = [[0, 1], [1, 2]]
+    got = close_pairs(p, 1.0)
+    assert got.dtype == np.int64
+    np.testing.assert_array_equal(sorted(map(list, got)), want)
+    far = np.vstack([p, [[1e6, 1e6]]])  # a far centre: many empty bins -> the k-d tree
+    got = close_pairs(far, 1.0)
+    assert got.dtype == np.int64
+    np.testing.assert_array_equal(sorted(map(list, got)), want)
+    # a NaN centre first (it shifts the indices) and an inf one: never a pair, the rest kept
+    bad = np.vstack([[[np.nan, 0.0]], p, [[np.inf, 0.0]]])
+    got = close_pairs(bad, 1.0)
+    assert got.dtype == np.int64
+    np.testing.assert_array_equal(sorted(map(list, got)), [[1, 2], [2, 3]])
+    assert close_pairs(np.array([[np.nan, 0.0], [0.0, 0.0], [0.5, 0.0]]), 1.0).tolist() == [[1, 2]]
+    assert close_pairs(np.array([[np.nan, 0.0], [0.0, 0.0]]), 1.0).shape == (0, 2)
+
+
+def test_raster_frame_of_one_ball_by_hand():
+    # D = 2 (r = 1) at (2, 2) on a 4 x 4 grid of h = 1: pixel centres 0.5 ... 3.5; those within
+    # 1 of the centre: (1.5, 1.5), (1.5, 2.5), (2.5, 1.5), (2.5, 2.5) at sqrt(0.5) -> 4 pixels,
+    # area 4, nu = (pi * 4 / 4) / 4 = pi / 4 on them
+    g = PixelGrid(0.0, 0.0, 1.0, 4, 4)
+    nu, label, area = raster_frame(np.array([[2.0, 2.0]]), 2.0, g, (0.0, 4.0, 0.0, 4.0))
+    want = np.full((4, 4), -1)
+    want[1:3, 1:3] = 0
+    np.testing.assert_array_equal(label, want)
+    np.testing.assert_allclose(area, [4.0], rtol=1e-15)
+    np.testing.assert_allclose(nu[1:3, 1:3], math.pi / 4, rtol=1e-12)
+    assert np.all(nu[label < 0] == 0.0)
+    none, lab2, area2 = raster_frame(np.array([[2.0, 2.0]]), 2.0, g, (0.0, 4.0, 0.0, 4.0), fill=False)
+    assert none is None
+    np.testing.assert_array_equal(lab2, want)
+    np.testing.assert_allclose(area2, [4.0], rtol=1e-15)
+
+
+# ---------------------------------------------------------------- kinematics
+
+
+def test_track_velocities_with_a_gap_two_tracks_and_a_lone_frame():
+    # particle 0 at frames 0, 1, 3 (a gap) with times 0, 0.1, 0.3: x = 0, 1, 5
+    #   frame 0: one-sided (1 - 0)/0.1 = 10; frame 1: central (5 - 0)/0.3 = 16.67;
+    #   frame 3: one-sided (5 - 1)/0.2 = 20
+    # particle 1 only at frame 1: NaN; particle 2 at frames 0, 1: z 2 -> 1: vz = -10 both
+    tr = pd.DataFrame({"frame": [3, 0, 1, 1, 1, 0], "particle": [0, 0, 0, 1, 2, 2],
+                       "x": [5.0, 0.0, 1.0, 7.0, 3.0, 3.0], "z": [0.0, 0.0, 0.0, 4.0, 1.0, 2.0]})
+    tof = pd.Series([0.0, 0.1, 0.2, 0.3], index=[0, 1, 2, 3])
+    v = track_velocities(tr, tof)
+    assert list(zip(v.frame, v.particle)) == [(0, 0), (0, 2), (1, 0), (1, 1), (1, 2), (3, 0)]
+    assert list(v.index) == list(range(6))
+    np.testing.assert_allclose(v.vx.to_numpy(), [10.0, 0.0, 5 / 0.3, np.nan, 0.0, 20.0], rtol=1e-12)
+    np.testing.assert_allclose(v.vz.to_numpy(), [0.0, -10.0, 0.0, np.nan, -10.0, 0.0], rtol=1e-12)
+    assert tr.columns.tolist() == ["frame", "particle", "x", "z"]  # the input is not modified
+
+
+def test_line_crossings_sign_time_and_column():
+    # a track crossing z = 1 down between frames 0 (z 2) and 1 (z 0): t = 0.05 s, +1;
+    # up between frames 1 and 2 (z 0 -> 4): t = 0.1 + 0.1 / 4 = 0.125 s, -1
+    tr = pd.DataFrame({"frame": [2, 0, 1], "particle": 0, "z": [4.0, 2.0, 0.0],
+                       "zz": [9.0, 9.0, 9.0]})
+    tof = pd.Series([0.0, 0.1, 0.2], index=[0, 1, 2])
+    t, s = line_crossings(tr, tof, 1.0)
+    np.testing.assert_allclose(t, [0.05, 0.125], rtol=1e-12)
+    np.testing.assert_array_equal(s, [1.0, -1.0])
+    t2, s2 = line_crossings(tr, tof, 1.0, z_column="zz")  # a constant column: no crossing
+    assert len(t2) == 0 and len(s2) == 0
