@@ -224,3 +224,88 @@ def test_freefall_without_samples_after_release_or_a_total():
                     coords={"time": t}, attrs={"scenario": "freefall"})
     assert math.isnan(summarize(ds)["t50"])  # no N / n_balls and none given
     assert summarize(ds, n_balls=5.0)["t50"] == pytest.approx(0.025, abs=1e-12)
+
+
+# ---------------------------------------------------------------- mutation survivors (issue 13)
+
+
+def test_flight_events_default_smoothing_is_a_5_ms_top_hat():
+    from granflow.observables import flight_events
+
+    # 1 ms samples, 10 Hz; a_b = 1 g except -1 g on samples 50..79. The 5 ms top-hat is the
+    # mean of 5 samples (i - 2 .. i + 2): 1 at 47, 0.6 at 48, 0.2 at 49, -0.2 at 50 -> the
+    # take-off (0.05 g) at 49 + (0.2 - 0.05) / 0.4 = 49.375 ms; back up: -0.2 at 79, 0.2 at 80,
+    # 0.6 at 81 -> the landing (0.25 g) at 80 + (0.25 - 0.2) / 0.4 = 80.125 ms. (Unsmoothed the
+    # take-off would be at 49.475 ms; a much wider top-hat would leave no flight at all.)
+    t = np.arange(200) * 1e-3
+    a = np.ones(200)
+    a[50:80] = -1.0
+    ev = flight_events(t, a, 0.1)
+    assert len(ev) == 1 and ev.cycle.iloc[0] == 0
+    assert ev.takeoff_phase.iloc[0] == pytest.approx(0.49375, abs=1e-9)
+    assert ev.landing_phase.iloc[0] == pytest.approx(0.80125, abs=1e-9)
+    assert ev.flight_fraction.iloc[0] == pytest.approx(0.3075, abs=1e-9)
+
+
+def test_flight_events_take_off_right_after_a_one_sample_landing():
+    from granflow.observables import flight_events
+
+    # unsmoothed, 10 ms samples, period 40 ms (phase k/4): down at 1-2 (-> take-off at
+    # 1 + 0.95/2 = 1.475 samples), up at 3-4 (landing at 3 + 1.25/2 = 3.625), down again at
+    # once at 4-5 (4.475: the sample before the landing was below take-off too), up at 7-8
+    # (7.625). Phases /4: 0.36875, 0.90625 | cycle 1: 0.11875, landing 1.90625 - 1
+    a = np.array([1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0, 1.0, 1.0])
+    ev = flight_events(np.arange(10) * 0.01, a, 0.04, smoothing=0.0)
+    assert ev.cycle.tolist() == [0, 1]
+    np.testing.assert_allclose(ev.takeoff_phase, [0.36875, 0.11875], atol=1e-12)
+    np.testing.assert_allclose(ev.landing_phase, [0.90625, 0.90625], atol=1e-12)
+    np.testing.assert_allclose(ev.flight_fraction, [0.5375, 0.7875], atol=1e-12)
+
+
+def test_tension_run_from_the_first_sample_starts_before_phase_zero():
+    # samples at phases 0, 1/4, 1/2, 3/4 (not bin centres); the first two pull: the run
+    # covers [0 - 1/8, 1/4 + 1/8] = [-0.125, 0.375], reported as start 0.875 and end 1.375
+    w = tension_interval(np.array([0.0, 0.25, 0.5, 0.75]), np.array([-1.0, -1.0, 1.0, 1.0]))
+    assert w == {"tension_start": 0.875, "tension_end": 1.375, "tension_fraction": 0.5}
+
+
+def test_cycle_means_message_gives_the_last_sample_time():
+    # 3 samples: median interval 750 s, (1500 + 750) x 1 Hz = 2250 cycles > 4 x 3 + 1000
+    with pytest.raises(InputError) as e:
+        cycle_means(np.array([0.0, 1.0, 1500.0]), np.array([1.0, 2.0, 3.0]), 1.0)
+    assert str(e.value).startswith("a record of 3 samples ends at t = 1500 s, 2250 drive cycles after")
+
+
+def test_particle_tension_smoothing_spans_3_bins_of_the_phase_binning():
+    # 40 bins of 2.5 ms at 10 Hz, 0.3 g everywhere but -1 g in bin 0; a 7.5 ms top-hat is 3
+    # bins wide: bins 39, 0, 1 become (-1 + 0.6)/3 = -0.133 (tension), bins 2 and 38 stay 0.3.
+    # (Were the bins taken as 5 ms, 7.5 ms would be 1.5 bins: weights 1/6, 2/3, 1/6, and the
+    # neighbours -1/6 + 5/6 x 0.3 = +0.083 would not pull.)
+    ds = _particles(per_cycle=False)
+    ds["a_b"] = xr.where(ds.a_b < 0, -1.0, 0.3)
+    s = summarize(ds, smoothing=7.5e-3)
+    assert s["tension_fraction"] == pytest.approx(3 / 40, abs=1e-12)
+    assert s["tension_start"] == pytest.approx(0.975, abs=1e-12)
+    assert s["tension_end"] == pytest.approx(1.05, abs=1e-12)
+
+
+def test_particle_summary_with_no_cycle_in_flight_keeps_the_cm_keys_as_nan():
+    # per-cycle variables present but empty (no cycle took off), with the centre-of-mass
+    # ones beside: not released (the pooled curve has no take-off either), counts 0, and
+    # the *_cm keys are there, NaN
+    ds = _particles(per_cycle=False)
+    for k in ("takeoff_phase", "landing_phase", "flight_fraction"):
+        ds[k] = xr.DataArray(np.zeros(0), dims="cycle")
+        ds[f"{k}_cm"] = xr.DataArray(np.zeros(0), dims="cycle")
+    s = summarize(ds, smoothing=0.0)
+    assert s["released"] == 0.0 and s["takeoff_phase_n"] == 0.0 and math.isnan(s["takeoff_phase"])
+    for k in ("takeoff_phase_cm", "landing_phase_cm_sd", "flight_fraction_force_minus_cm"):
+        assert k in s and math.isnan(s[k]), k
+
+
+def test_continuum_summary_without_a_frequency_uses_10_hz():
+    ds = _continuum()
+    del ds.attrs["frequency"]
+    s = summarize(ds, smoothing=1e-4)
+    # the last 10 Hz cycle (0.2 s to 0.3 s): 200 pulling samples + the -0.4 g one of 1000
+    assert s["tension_fraction"] == pytest.approx(201 / 1000, abs=1e-12)

@@ -159,3 +159,60 @@ def test_line_crossings_sign_time_and_column():
     np.testing.assert_array_equal(s, [1.0, -1.0])
     t2, s2 = line_crossings(tr, tof, 1.0, z_column="zz")  # a constant column: no crossing
     assert len(t2) == 0 and len(s2) == 0
+
+
+# ---------------------------------------------------------------- phase clock edges
+
+
+def test_phase_of_snaps_within_1e_12_cycles_of_the_boundary_and_no_further():
+    from granflow.fields.average import phase_of
+
+    # under one cycle the slack is 1e-12: 1 - 1e-12 itself snaps to 0 (inclusive bound),
+    # 1 - 1.5e-12 does not
+    assert phase_of(np.array([1.0 - 1e-12]), 1.0)[0] == 0.0
+    assert phase_of(np.array([1.0 - 1.5e-12]), 1.0)[0] == 1.0 - 1.5e-12
+    # 10^4 cycles in: the slack is 1e-12 x 10^4 = 1e-8 of a cycle; 5e-9 short snaps, 2e-8 not
+    assert phase_of(np.array([1e4 - 5e-9]), 1.0)[0] == 0.0
+    assert abs(phase_of(np.array([1e4 - 2e-8]), 1.0)[0] - (1.0 - 2e-8)) < 1e-11
+
+
+# ---------------------------------------------------------------- work buffers
+
+
+def _labels_and_values():
+    # 3 cells on a 4 x 5 label image, two channels of cell values
+    label = np.array([[0, 0, 1, 1, -1], [0, 0, 1, 1, -1], [2, 2, 2, -1, -1], [-1, -1, -1, -1, -1]],
+                     np.int32)
+    return label, np.array([[1.0, 2.0, 4.0], [0.5, -1.0, 3.0]])
+
+
+def test_cell_averages_reuse_the_scratch_buffers_between_calls():
+    from granflow.fields.average import cell_averages
+
+    label, vals = _labels_and_values()
+    sc = {}
+    first = cell_averages(label, vals, 3, sc).copy()
+    kept = dict(sc)
+    assert kept  # the work arrays are kept in the caller's dict
+    again = cell_averages(label, 2 * vals, 3, sc)
+    assert all(sc[k] is kept[k] for k in kept) and len(sc) == len(kept)  # reused, not regrown
+    np.testing.assert_allclose(again, 2 * first, rtol=1e-15)
+    # size 1: each labelled pixel keeps its cell's value, 0 off the cells
+    one = cell_averages(label, vals, 1)
+    np.testing.assert_array_equal(one[0], np.where(label >= 0, vals[0][np.maximum(label, 0)], 0.0))
+
+
+def test_cell_average_profiles_keep_their_work_arrays_in_the_scratch():
+    from granflow.fields.average import cell_average_profiles
+
+    label, vals = _labels_and_values()
+    sc = {}
+    p1 = cell_average_profiles(label, vals, 3, sc)
+    kept = dict(sc)
+    assert kept
+    p2 = cell_average_profiles(label, vals, 3, sc)
+    assert all(sc[k] is kept[k] for k in kept) and len(sc) == len(kept)
+    assert not np.shares_memory(p1, p2)  # the result is not one of them
+    np.testing.assert_array_equal(p1, p2)
+    # size 1, row 0: cells 0, 0, 1, 1 -> channel 0: 1 + 1 + 2 + 2 = 6; row 2: 4 * 3 = 12; row 3: 0
+    np.testing.assert_allclose(cell_average_profiles(label, vals, 1)[0], [6.0, 6.0, 12.0, 0.0], rtol=1e-15)
