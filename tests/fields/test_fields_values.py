@@ -216,3 +216,101 @@ def test_cell_average_profiles_keep_their_work_arrays_in_the_scratch():
     np.testing.assert_array_equal(p1, p2)
     # size 1, row 0: cells 0, 0, 1, 1 -> channel 0: 1 + 1 + 2 + 2 = 6; row 2: 4 * 3 = 12; row 3: 0
     np.testing.assert_allclose(cell_average_profiles(label, vals, 1)[0], [6.0, 6.0, 12.0, 0.0], rtol=1e-15)
+
+
+# ---------------------------------------------------------------- survivors of the fields run
+
+
+def test_row_window_keeps_the_1e_9_slack_of_the_reach():
+    # D = 2, h = 1: reach = sqrt(5) (1 + 1e-9) + 1. A lowest centre at 4 + sqrt(5) + 1 + 1e-9
+    # is 1e-9 - sqrt(5) 1e-9 = -1.2e-9 from the row boundary z = 4 once the reach is taken
+    # off: row 3 is in the window (without the slack, or with it taken off, it would be row 4)
+    g = PixelGrid(0.0, 0.0, 1.0, 5, 40)
+    z_lo = 4.0 + math.sqrt(5.0) + 1.0 + 1e-9
+    assert row_window(g, z_lo, z_lo, 2.0)[0] == 3
+
+
+def test_raster_frame_reuses_the_scratch_images_for_the_same_grid():
+    g = PixelGrid(0.0, 0.0, 1.0, 4, 4)
+    sc = {}
+    nu1, lab1, _ = raster_frame(np.array([[2.0, 2.0]]), 2.0, g, (0.0, 4.0, 0.0, 4.0), scratch=sc)
+    lab1 = lab1.copy()
+    nu2, lab2, _ = raster_frame(np.array([[1.0, 1.0]]), 2.0, g, (0.0, 4.0, 0.0, 4.0), scratch=sc)
+    assert nu2 is nu1 and lab2 is sc["label"]  # the same arrays, refilled
+    assert lab2[0, 0] == 0 and lab1[0, 0] == -1  # refilled: the ball moved to (1, 1)
+    g2 = PixelGrid(0.0, 0.0, 1.0, 5, 4)  # another shape: new arrays
+    nu3, lab3, _ = raster_frame(np.array([[1.0, 1.0]]), 2.0, g2, (0.0, 5.0, 0.0, 4.0), scratch=sc)
+    assert lab3.shape == (4, 5) and nu3 is not nu1
+
+
+def test_footprint_polygon_resolution_by_hand():
+    from granflow.fields.voronoi import footprint_polygon
+
+    # a lone ball, r = 1: 32 segments per quarter circle make the inscribed 128-gon,
+    # area (128 / 2) sin(2 pi / 128) = 3.14033116 (33 would give 3.14040...)
+    F = footprint_polygon(np.array([[0.0, 0.0]]), 2.0)
+    assert F.area == pytest.approx(64 * math.sin(2 * math.pi / 128), rel=1e-12)
+    # quad_segs = 1, a pair 3 apart: each disk is a diamond (area 2) and each stadium cap a
+    # triangle (half a diamond): the union is the 2 x 3 rectangle + two half diamonds = 8
+    F = footprint_polygon(np.array([[0.0, 0.0], [3.0, 0.0]]), 2.0, quad_segs=1)
+    assert F.area == pytest.approx(8.0, rel=1e-12)
+
+
+def test_exact_cells_default_resolution_and_two_close_balls():
+    from granflow.fields.voronoi import modified_voronoi_cells
+
+    cells, areas, F = modified_voronoi_cells(np.array([[20.0, 20.0]]), 2.0, (0.0, 50.0, 0.0, 50.0))
+    assert areas[0] == pytest.approx(64 * math.sin(2 * math.pi / 128), rel=1e-12)  # the 128-gon
+    # two balls 0.2 apart (r = 1): the Voronoi diagram must reach the whole footprint, not
+    # only the centres' small envelope: the two cells are the two halves of the stadium,
+    # area 128-gon + 2 r L = 3.14033 + 0.4 each half 1.77017
+    cells, areas, F = modified_voronoi_cells(np.array([[20.0, 20.0], [20.2, 20.0]]), 2.0,
+                                             (0.0, 50.0, 0.0, 50.0))
+    want = 64 * math.sin(2 * math.pi / 128) + 0.4
+    assert F.area == pytest.approx(want, rel=1e-9)
+    np.testing.assert_allclose(areas, [want / 2, want / 2], rtol=1e-9)
+
+
+def test_masked_average_of_an_even_box_is_not_the_raw_field():
+    # size 2: scipy's even window covers pixels i - 1 and i (zero beyond the image). Row
+    # [2, 4, 6] on a full mask: sums of nu over the 2 x 2 boxes 2, 6, 10, of the mask 1, 2, 2
+    # -> 2, 3, 5
+    out = masked_average(np.array([[2.0, 4.0, 6.0]]), np.ones((1, 3), bool), 2)
+    np.testing.assert_allclose(out, [[2.0, 3.0, 5.0]], rtol=1e-12)
+
+
+def test_safe_divide_by_fractional_weights():
+    from granflow.fields.average import safe_divide
+
+    got = safe_divide(np.array([1.0, 3.0, 2.0]), np.array([0.5, 1.5, 0.0]))
+    assert got[0] == 2.0 and got[1] == 2.0 and np.isnan(got[2])
+
+
+def test_track_velocities_returns_a_fresh_index_and_no_extra_column():
+    tr = pd.DataFrame({"frame": [1, 0], "particle": [0, 0], "x": [1.0, 0.0], "z": [0.0, 0.0]},
+                      index=[7, 3])
+    v = track_velocities(tr, pd.Series([0.0, 0.5], index=[0, 1]))
+    assert v.columns.tolist() == ["frame", "particle", "x", "z", "vx", "vz"]
+    assert v.index.tolist() == [0, 1] and v.vx.tolist() == [2.0, 2.0]
+
+
+def test_a_b_from_cm_smooths_by_default_at_50_hz():
+    from granflow.fields.kinematics import a_b_from_cm
+
+    # z = A sin(w t), A = 1 mm, f = 50 Hz, dt = 0.1 ms. The central second difference of a
+    # sine is exactly -(4/dt^2) sin^2(w dt/2) A sin(w t); the 5 ms top-hat on 0.1 ms samples
+    # is 49 samples of weight 1 and one of 1/2 at each end (sum 50), which multiplies a sine
+    # by R = (1 + 2 sum_{k=1..24} cos(k w dt) + cos(25 w dt)) / 50 = 0.90 (a 10 % cut of a
+    # 10 g peak: without smoothing, or a 1 s top-hat, this fails by about 1 g)
+    dt, f, A, g = 1e-4, 50.0, 1.0, 9.81
+    w = 2 * math.pi * f
+    t = np.arange(4000) * dt
+    R = (1 + 2 * sum(math.cos(k * w * dt) for k in range(1, 25)) + math.cos(25 * w * dt)) / 50
+    assert 0.89 < R < 0.91
+    a = -(4 / dt**2) * math.sin(w * dt / 2) ** 2 * A * 1e-3 * R * np.sin(w * t)  # m/s^2
+    got = a_b_from_cm(A * np.sin(w * t), dt, 1.0, g=g)
+    mid = slice(100, 3900)
+    np.testing.assert_allclose(got[mid], (a[mid] + g) / g, rtol=0, atol=1e-9)
+    # smoothing 0: the raw second difference
+    raw = a_b_from_cm(A * np.sin(w * t), dt, -1.0, smoothing=0.0, g=g)
+    np.testing.assert_allclose(raw[mid], -((a[mid] / R + g) / g), rtol=0, atol=1e-9)
