@@ -314,3 +314,27 @@ def test_a_b_from_cm_smooths_by_default_at_50_hz():
     # smoothing 0: the raw second difference
     raw = a_b_from_cm(A * np.sin(w * t), dt, -1.0, smoothing=0.0, g=g)
     np.testing.assert_allclose(raw[mid], -((a[mid] / R + g) / g), rtol=0, atol=1e-9)
+
+
+def test_raster_frame_of_a_one_pixel_cell_by_hand():
+    # h = 0.5, D = 0.5 (r = 0.25) centred on pixel (0, 0)'s centre (0.25, 0.25): the next pixel
+    # centres are 0.5 away, so the cell is that one pixel, area 0.25 (< 1), and
+    # nu = (pi 0.25^2) / 0.25 = pi / 4
+    g = PixelGrid(0.0, 0.0, 0.5, 3, 3)
+    nu, label, area = raster_frame(np.array([[0.25, 0.25]]), 0.5, g, (0.0, 1.5, 0.0, 1.5))
+    assert (label == 0).sum() == 1 and label[0, 0] == 0
+    np.testing.assert_allclose(area, [0.25], rtol=1e-15)
+    assert nu[0, 0] == pytest.approx(math.pi / 4, rel=1e-12) and nu.sum() == nu[0, 0]
+
+
+@pytest.mark.parametrize("pts, diameter, pair", [
+    ([[0.0, 0.0], [1e17, 0.0], [2.0, 0.0]], 2.0, [0, 2]),  # spread along x: 5e16 bins of 2 D
+    ([[0.0, 0.0], [0.0, 1e17], [0.0, 2.0]], 2.0, [0, 2]),  # along z
+    ([[-1e17, 0.0], [1e17, 0.0], [-1e17, 1.0]], 2.0, [0, 2]),  # centred on x = 0
+    ([[0.0, 0.0], [1e8, 0.0], [1e-9, 0.0]], 1e-9, [0, 2]),  # tiny balls, 5e16 bins of 2 D
+])
+def test_close_pairs_of_sparse_centres_never_build_a_bin_per_2d(pts, diameter, pair):
+    # more bins than about four per centre: the k-d tree, so a far-apart set costs nothing
+    # (a cell list would need ~1e17 bins here and fail to allocate). The one close pair is
+    # centres 0 and 2: 2 or 1 apart at D = 2 (< 4), 1e-9 apart at D = 1e-9 (< 2e-9)
+    np.testing.assert_array_equal(close_pairs(np.array(pts), diameter), [pair])
