@@ -172,3 +172,32 @@ def test_a_lone_ball_above_the_bed_is_not_the_surface():
     h = heights(_record(nu))
     np.testing.assert_allclose(h[:, 17], 6.0, atol=0.3)
     np.testing.assert_allclose(h[:, 5], 6.0, atol=0.05)
+
+
+def test_phase_maps_give_the_variance_about_the_phase_mean_as_T():
+    from granflow.study.measure import T_NU_MIN, phase_maps
+
+    f, per, n_cycles, nz, nx = 10.0, 20, 12, 6, 8
+    nt = n_cycles * per
+    t = np.arange(nt) / (f * per)
+    nu = np.full((nt, nz, nx), 0.5)
+    nu[:, -1] = 0.5 * T_NU_MIN  # the top row: too dilute for a temperature
+    # w = +c in cycles 0, 1 (mod 4) and -c in cycles 2, 3: over a two-cycle fold, each phase
+    # sees +c and -c equally often, so w's phase mean is 0 and its variance c^2; u = 0 with a
+    # thermal second moment <u^2> = 2 gD (no w part): T = (2 gD + c^2) / 2 / gD
+    c, D, g = 30.0, 3.0, 9.81
+    gD = g * 1e3 * D
+    cyc = (np.arange(nt) // per) % 4
+    w = np.where(cyc < 2, c, -c)[:, None, None] * np.ones((1, nz, nx))
+    ch = np.stack([nu, 0 * nu, nu * w, nu * 2.0 * gD, nu * w * w], axis=1)
+    rec = SourceRecord("particles", t, np.arange(nx) + 0.5, np.arange(nz) + 0.5, nu, nu * w,
+                       np.zeros(nt), 0.0, "walls", channels=ch)
+    m = phase_maps(rec, f, 4, D, g)  # 8 cycles after the transient: 4 frames in each of 40 bins
+    assert m["nu"].shape == (2 * per, nz, nx) and np.all(m["counts"] == 4)
+    expected = (2.0 * gD + c * c) / 2.0 / gD
+    assert np.allclose(m["T"][:, :-1], expected, rtol=1e-12)
+    assert np.isnan(m["T"][:, -1]).all()
+    assert np.allclose(m["nu"], np.where(np.arange(nz) == nz - 1, 0.5 * T_NU_MIN, 0.5)[None, :, None])
+    # no velocity channels, or not one fold period after the transient: no maps
+    assert phase_maps(SourceRecord("new", t, rec.x, rec.z, nu, nu, np.zeros(nt), 0.0, "periodic"), f, 4, D) is None
+    assert phase_maps(rec, f, 11, D) is None

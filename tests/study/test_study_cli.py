@@ -37,8 +37,11 @@ def _check_outputs(out: Path, study: str, sources: list[str]):
     html = (out / "report.html").read_text()
     assert "data:image/gif;base64," in html and html.count("data:image/png;base64,") >= 3
     assert "<script" not in html
-    for f in ("snapshots.png", "spacetime_h.png", "scan.png", "animation.gif"):
+    for f in ("snapshots.png", "T_maps.png", "spacetime_h.png", "scan.png", "animation.gif"):
         assert (out / f).stat().st_size > 1000
+    # the T(x, z, phase) maps are in the report, right after the nu(x, z) snapshots
+    assert s["figures"]["T_maps"] == "T_maps.png"
+    assert html.index("alt='snapshots'") < html.index("alt='T_maps'") < html.index("alt='spacetime_h'")
     return s
 
 

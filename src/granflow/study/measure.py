@@ -150,3 +150,34 @@ def onset(values: list[float], flags: list[bool]) -> float | None:
         if f[i:].all():
             return float(v[i])
     return None
+
+
+#: T is shown (and compared) only where the folded nu reaches this: in a bin that a ball
+#: crosses in a few frames the variance of a handful of velocities is not a temperature
+T_NU_MIN = 0.05
+
+
+def phase_maps(rec, frequency: float, transient: int, diameter_mm: float, g: float = G_SI,
+               period_cycles: int = 2) -> dict | None:
+    """nu(phase, z, x) and T(phase, z, x) [g D] of a record, folded over ``period_cycles``
+    drive periods (2: an f/2 pattern survives the fold) after ``transient`` cycles, one
+    phase bin per frame interval, with :func:`granflow.fields.maps.fold` and
+    :func:`granflow.fields.maps.nu_T_maps` (the same definition for every source: T is the
+    mass-weighted variance of the velocity about its phase mean, T = (T_x + T_z)/2). T is
+    NaN where the folded nu is below ``T_NU_MIN``. None: the record has no velocity channels
+    or less than one fold period after the transient."""
+    from ..fields.maps import fold, nu_T_maps
+
+    if rec.channels is None or len(rec.t) < 2:
+        return None
+    per = int(round(1.0 / (frequency * np.median(np.diff(rec.t)))))
+    nbins = period_cycles * per
+    t0 = transient / frequency - 0.5 / (frequency * per)  # frames sit at the bin centres
+    if rec.t[-1] - t0 < period_cycles / frequency * (1.0 - 1e-9):
+        return None
+    sums, counts = fold(rec.t, rec.channels, period_cycles / frequency, nbins, t_start=t0)
+    gD = g * 1e3 * diameter_mm  # (mm/s)^2
+    m = nu_T_maps(sums, counts, gD)
+    T = np.where(np.nan_to_num(m["nu"]) >= T_NU_MIN, m["T"], np.nan)
+    return {"phase": np.arange(nbins) * period_cycles / nbins, "nu": m["nu"], "T": T,
+            "counts": counts, "period_cycles": period_cycles}

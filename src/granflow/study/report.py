@@ -12,7 +12,7 @@ import numpy as np
 
 from ..atomic import write_bytes, write_text
 from ..compare.report import CSS
-from .measure import heights
+from .measure import T_NU_MIN, heights, phase_maps
 from ..plotting import pyplot
 
 LABEL = {"particles": "particles (DEM)", "new": "continuum, new wall", "old": "continuum, old wall"}
@@ -123,6 +123,52 @@ def profiles_figure(plan, points, path: Path) -> Path:
     return _save(fig, path)
 
 
+def t_maps(plan, keep, f, v, path: Path, diameter_mm: float, g: float, n_phases: int = 4) -> Path | None:
+    """Phase-folded nu(x, z) and T(x, z) side by side for each source: folded over two drive
+    periods after the transient (:func:`granflow.study.measure.phase_maps`), at ``n_phases``
+    phases t f mod 2 = 0, 0.5, 1, 1.5; T on a log scale shared by all sources (grey: T not
+    defined, folded nu < T_NU_MIN). None: no record with velocity channels."""
+    from matplotlib.colors import LogNorm
+
+    plt = pyplot()
+    srcs, pm = [], []
+    for s in plan.sources:
+        if (f, v, s) in keep:
+            m = phase_maps(keep[(f, v, s)], f, plan.transient, diameter_mm, g)
+            if m is not None:
+                srcs.append(s)
+                pm.append(m)
+    if not srcs:
+        return None
+    tv = np.concatenate([m["T"][np.isfinite(m["T"]) & (m["T"] > 0)] for m in pm])
+    lo, hi = (np.percentile(tv, [5, 99]) if tv.size else (1e-3, 1.0))
+    hi = max(float(hi), 1e-6)
+    lo = min(max(float(lo), 1e-3 * hi), 0.1 * hi)  # at most three decades: a lone ball's T ~ 0 is not the scale
+    fig, axes = plt.subplots(n_phases, 2 * len(srcs), figsize=(3.0 * 2 * len(srcs), 1.4 * n_phases + 0.8),
+                             squeeze=False, sharex=True, sharey=True, gridspec_kw={"right": 0.9})
+    cmap_t = plt.get_cmap("inferno").copy()
+    cmap_t.set_bad("0.75")
+    for j, (s, m) in enumerate(zip(srcs, pm)):
+        rec = keep[(f, v, s)]
+        ext = (0, rec.x[-1] + rec.x[0], 0, rec.z[-1] + rec.z[0])
+        nb = m["nu"].shape[0]
+        axes[0, 2 * j].set_title(f"{LABEL[s]}: ν", fontsize=8)
+        axes[0, 2 * j + 1].set_title(f"{LABEL[s]}: T", fontsize=8)
+        for i in range(n_phases):
+            k = int(round(i * nb / n_phases)) % nb
+            im_nu = axes[i, 2 * j].imshow(m["nu"][k], origin="lower", aspect="auto", vmin=0, vmax=NU_MAX,
+                                          cmap="viridis", extent=ext)
+            im_t = axes[i, 2 * j + 1].imshow(np.ma.masked_invalid(m["T"][k]), origin="lower", aspect="auto",
+                                             cmap=cmap_t, norm=LogNorm(lo, hi), extent=ext)
+            if j == 0:
+                axes[i, 0].set_ylabel(f"t f mod 2 = {m['phase'][k]:.2f}\nz [D]", fontsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel("x [D]")
+    fig.colorbar(im_nu, cax=fig.add_axes((0.915, 0.55, 0.012, 0.33)), label="ν (folded)")
+    fig.colorbar(im_t, cax=fig.add_axes((0.915, 0.12, 0.012, 0.33)), label="T [g D]")
+    return _save(fig, path)
+
+
 def animation(plan, keep, f, v, path: Path, frames: int = 24) -> Path | None:
     """A short GIF (PillowWriter) of nu(x, z, t) over the last two cycles, sources side by side."""
     plt = pyplot()
@@ -156,13 +202,18 @@ def animation(plan, keep, f, v, path: Path, frames: int = 24) -> Path | None:
     return path
 
 
-def write_figures(plan, keep: dict, points: list[dict], out: Path) -> dict:
+def write_figures(plan, keep: dict, points: list[dict], out: Path, diameter_mm: float = 3.175,
+                  g: float = 9.81) -> dict:
     """name -> path of every figure (in report order)."""
     shown = _show_point(plan, keep, points)
     if shown is None:
         return {}
     f, v = shown
-    figs = {"snapshots": snapshots(plan, keep, f, v, out / "snapshots.png"),
+    figs = {"snapshots": snapshots(plan, keep, f, v, out / "snapshots.png")}
+    tm = t_maps(plan, keep, f, v, out / "T_maps.png", diameter_mm, g)
+    if tm is not None:
+        figs["T_maps"] = tm
+    figs |= {
             "spacetime_h": spacetime_h(plan, keep, f, v, out / "spacetime_h.png"),
             "scan": scan_figure(plan, points, out / "scan.png")}
     if plan.study == "leidenfrost":
@@ -176,6 +227,10 @@ def write_figures(plan, keep: dict, points: list[dict], out: Path) -> dict:
 CAPTIONS = {
     "snapshots": "ν(x, z) at four instants of the last two drive cycles (plate frame; white: the surface h(x)) "
                  "at the largest scan value, one column per source.",
+    "T_maps": "ν(x, z) and the granular temperature T(x, z) folded over two drive cycles after the transient "
+              "(the same scan point), at four phases, one pair of columns per source; T is the mass-weighted "
+              "variance of the velocity about its phase mean, (T_x + T_z)/2, "
+              f"on a log scale (grey: ν < {T_NU_MIN:g}).",
     "spacetime_h": "Space-time plot of the surface height h(x, t) minus its mean over x; an f/2 standing wave shows "
                    "as a checkerboard that repeats every two cycles.",
     "scan": "The measures against the scanned drive, per source and frequency.",

@@ -221,7 +221,8 @@ def run_study(plan: Plan, out: Path, say: Callable[[str], None] = print) -> dict
                               "inversion": measure.INVERSION_THRESHOLD,
                               "convection": measure.CONVECTION_THRESHOLD},
                "cpu_count": os.cpu_count(), "wall_seconds": _time.time() - started}
-    figures = write_figures(plan, keep, points, out)
+    base = load_config(plan.preset, list(plan.overrides)).cell
+    figures = write_figures(plan, keep, points, out, base.diameter_mm, base.g)
     summary["figures"] = {k: str(Path(v).name) for k, v in figures.items()}
     summary["wall_seconds"] = _time.time() - started
     write_text(out / "summary.json", json_text(_clean(summary)))
@@ -237,6 +238,7 @@ def save_record(path: Path, rec: SourceRecord, digest: str = "") -> None:
     buf = io.BytesIO()
     np.savez_compressed(buf, t=rec.t, x=rec.x, z=rec.z, nu=rec.nu.astype(np.float32),
                         flux=rec.flux.astype(np.float32), force=rec.force,
+                        **({} if rec.channels is None else {"channels": rec.channels.astype(np.float32)}),
                         meta=np.array(json.dumps({"source": rec.source, "x_boundary": rec.x_boundary,
                                                   "wall_seconds": rec.wall_seconds, "note": rec.note,
                                                   "digest": digest})))
@@ -254,7 +256,8 @@ def load_record(path: Path, digest: str | None = None) -> SourceRecord | None:
                 return None
             return SourceRecord(meta["source"], z["t"], z["x"], z["z"], z["nu"].astype(float),
                                 z["flux"].astype(float), z["force"], float(meta["wall_seconds"]),
-                                meta["x_boundary"], meta.get("note", "") + " (saved record)")
+                                meta["x_boundary"], meta.get("note", "") + " (saved record)",
+                                z["channels"].astype(float) if "channels" in z.files else None)
     except (OSError, KeyError, ValueError, json.JSONDecodeError):
         return None
 
