@@ -201,3 +201,21 @@ def test_phase_maps_give_the_variance_about_the_phase_mean_as_T():
     # no velocity channels, or not one fold period after the transient: no maps
     assert phase_maps(SourceRecord("new", t, rec.x, rec.z, nu, nu, np.zeros(nt), 0.0, "periodic"), f, 4, D) is None
     assert phase_maps(rec, f, 11, D) is None
+
+
+def test_x_variation_growth_per_cycle_of_a_growing_column_mass_pattern():
+    from granflow.study.measure import x_variation
+
+    f, per, nx, nz = 10.0, 20, 16, 10
+    nt = 10 * per
+    x = np.arange(nx) + 0.5
+    cyc = np.arange(nt) // per
+    # column mass 1 + 0.01 * 1.5^n * cos(2 pi x / 8) in cycle n, constant within a cycle:
+    # rms over x of the relative variation = 0.01 * 1.5^n / sqrt(2)
+    amp = 0.01 * 1.5 ** cyc
+    col = 1.0 + amp[:, None] * np.cos(2 * np.pi * x / 8.0)[None, :]
+    nu = np.repeat(col[:, None, :] / nz, nz, axis=1)
+    xv = x_variation(_record(nu, f=f, per=per), f, transient=2)
+    assert len(xv["x_variation"]) == 8
+    assert xv["x_variation"][0] == pytest.approx(0.01 * 1.5**2 / math.sqrt(2), rel=1e-12)
+    assert xv["growth_per_cycle"] == pytest.approx(1.5, rel=1e-9)

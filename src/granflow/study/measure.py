@@ -75,6 +75,25 @@ def heights(rec) -> np.ndarray:
     return surface_height(smoothed(rec.nu), rec.z)
 
 
+def x_variation(rec, frequency: float, transient: int = 0) -> dict:
+    """How the layer's x-variation evolves: per whole cycle n after ``transient``, A_n =
+    the rms over the cycle's frames and over x of (m(x) - mean_x m) / mean_x m, with m(x)
+    the column mass sum_z nu (the continuum's seeded perturbation starts at
+    ``sources.PERTURBATION``); ``growth_per_cycle`` = exp(b) of the least-squares fit
+    ln A_n = a + b n (> 1: the variation grows; < 1: it decays)."""
+    idx, _ = _cycles(rec, frequency, transient)
+    if idx.shape[0] < 2:
+        return {"x_variation": [], "growth_per_cycle": math.nan}
+    m = np.nan_to_num(np.asarray(rec.nu, float)).sum(axis=-2)[idx]  # (cycle, phase, x)
+    mean = m.mean(axis=-1, keepdims=True)
+    rel = np.where(mean > 0, (m - mean) / np.where(mean > 0, mean, 1.0), 0.0)
+    a = np.sqrt(np.mean(rel * rel, axis=(1, 2)))
+    n = np.arange(a.size) + transient
+    ok = a > 0
+    b = float(np.polyfit(n[ok], np.log(a[ok]), 1)[0]) if ok.sum() >= 2 else math.nan
+    return {"x_variation": a.tolist(), "growth_per_cycle": math.exp(b) if math.isfinite(b) else math.nan}
+
+
 def waves(rec, frequency: float, transient: int) -> dict:
     """Period doubling (plate force), f/2 amplitude [D], its wavelength [D], h(x, t)."""
     idx, per = _cycles(rec, frequency, transient)
@@ -104,6 +123,10 @@ def waves(rec, frequency: float, transient: int) -> dict:
     if not out["waves"]:
         out["wavelength_of_pattern"] = out.pop("wavelength")
         out["wavelength"] = math.nan
+    xv = x_variation(rec, frequency, transient)
+    out["x_variation_first"] = xv["x_variation"][0] if xv["x_variation"] else math.nan
+    out["x_variation_last"] = xv["x_variation"][-1] if xv["x_variation"] else math.nan
+    out["x_variation_growth_per_cycle"] = xv["growth_per_cycle"]
     return out
 
 

@@ -297,9 +297,9 @@ def build_html(summary: dict, figures: dict) -> str:
              else "The Leidenfrost state and convection of a strongly shaken layer")
     walls = summary["continuum_x_boundary"]
     wall_note = ("The continuum runs between side walls (grid.x_boundary = walls)." if walls == "walls" else
-                 "The continuum runs with <b>periodic x</b>: this build has no grid.x_boundary key (side walls in "
-                 "the continuum arrive with issue 15's wall work; the study sets it to walls as soon as the schema "
-                 "has it). The particles always have side walls, so the two sources differ in their x boundary.")
+                 "The continuum runs with <b>periodic x</b> (grid.x_boundary = periodic, asked for with --set, or a "
+                 "build without side walls in the continuum). The particles always have side walls, so the two "
+                 "sources differ in their x boundary.")
     quick = "<p><b>--quick smoke run: tiny cell, few cycles; the numbers test the pipeline, not the physics.</b></p>" \
         if summary["quick"] else ""
     th = summary["thresholds"]

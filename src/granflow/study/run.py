@@ -3,7 +3,7 @@ continuum new and old), measure, write figures, ``summary.json`` and ``report.ht
 
 The full studies (presets ``waves`` and ``leidenfrost``):
 
-* waves: Gamma = 2, 3, 4, 5, 6 at f = 12 and 20 Hz, 12 cycles (the first 6 dropped);
+* waves: Gamma = 2, 3, 4, 5, 6 at f = 12 and 20 Hz, 32 cycles (the first 8 dropped);
 * leidenfrost: S = A^2 omega^2 / (g D) = 10, 20, 40, 70, 100 at f = 15 Hz, 12 cycles.
 
 ``--quick`` shrinks everything (a 20 D cell, a few balls, two scan points, 4 cycles) to
@@ -30,6 +30,8 @@ from . import measure
 from .sources import PERTURBATION, SourceRecord, has_x_boundary_key, run_continuum, run_particles
 
 SOURCES = ("particles", "new", "old")
+#: the full waves plan: cycles simulated and dropped (issue 15: 24 measured cycles, >= 16)
+WAVES_CYCLES, WAVES_TRANSIENT = 32, 8
 
 
 @dataclass(frozen=True)
@@ -56,8 +58,10 @@ def plan_of(study: str, quick: bool = False, sources: tuple[str, ...] = SOURCES)
             return Plan("waves", "waves", "gamma", (2.0, 4.5), (15.0,), 4, 2, 20,
                         ("cell.width=24", "cell.height=12", "cell.n_balls=60", "grid.nx=24", "grid.nz=25",
                          "dem.settle_time=0.05"), sources, True)
-        return Plan("waves", "waves", "gamma", (2.0, 3.0, 4.0, 5.0, 6.0), (12.0, 20.0), 12, 6, 20,
-                    sources=sources)
+        # 32 cycles, 8 dropped: the f/2 test compares against a noise floor that falls as
+        # 1/sqrt(cycles); with 12 (6 dropped) it was 0.6-1.25 D, with 24 measured 0.2-0.6 D
+        return Plan("waves", "waves", "gamma", (2.0, 3.0, 4.0, 5.0, 6.0), (12.0, 20.0), WAVES_CYCLES,
+                    WAVES_TRANSIENT, 20, sources=sources)
     if study == "leidenfrost":
         if quick:
             return Plan("leidenfrost", "leidenfrost", "S", (10.0, 40.0), (15.0,), 4, 2, 20,
@@ -123,9 +127,23 @@ def config_for(plan: Plan, value: float, frequency: float, bc: str = "new") -> R
         f"vibration.cycles={plan.cycles}", f"dem.cycles={plan.cycles}",
         f"vibration.output_rate={rate!r}", f"dem.frame_rate={rate!r}", "analysis.smoothing=0.0",
         f"vibration.max_cycles={plan.cycles}"]
-    if has_x_boundary_key():
+    if has_x_boundary_key() and not _x_boundary_set(plan):
         sets.append("grid.x_boundary=walls")
     return load_config(plan.preset, sets, bc=bc)
+
+
+def _x_boundary_set(plan: Plan) -> str | None:
+    """The continuum's x boundary given with ``--set grid.x_boundary=...`` (None: not given)."""
+    given = [o.split("=", 1)[1].strip() for o in plan.overrides if o.split("=", 1)[0].strip() == "grid.x_boundary"]
+    return given[-1] if given else None
+
+
+def continuum_x_boundary(plan: Plan) -> str:
+    """The continuum's x boundary in this plan: side walls when the schema has them, unless
+    ``--set grid.x_boundary=periodic`` asks for periodic x."""
+    if not has_x_boundary_key():
+        return "periodic"
+    return _x_boundary_set(plan) or "walls"
 
 
 def _load() -> float:
@@ -216,7 +234,7 @@ def run_study(plan: Plan, out: Path, say: Callable[[str], None] = print) -> dict
     onsets = onsets_of(plan, points)
     summary = {"study": plan.study, "quick": plan.quick, "plan": asdict(plan), "points": points,
                "onsets": onsets, "perturbation": PERTURBATION,
-               "continuum_x_boundary": "walls" if has_x_boundary_key() else "periodic",
+               "continuum_x_boundary": continuum_x_boundary(plan),
                "thresholds": {"wave_D": measure.WAVE_THRESHOLD, "doubling": measure.DOUBLING_THRESHOLD,
                               "inversion": measure.INVERSION_THRESHOLD,
                               "convection": measure.CONVECTION_THRESHOLD},
