@@ -9,6 +9,8 @@ and the load average. Writes OUT/TAG/measures.json and the record.
 
 Usage: nice -n 19 .venv/bin/python benchmarks/study_waves_point.py --gamma 5.5 --frequency 15 \
            --cycles 32 --transient 8 --source particles --out results/waves-points
+"""
+
 from __future__ import annotations
 
 import argparse
