@@ -75,6 +75,25 @@ def heights(rec) -> np.ndarray:
     return surface_height(smoothed(rec.nu), rec.z)
 
 
+def x_variation(rec, frequency: float, transient: int = 0) -> dict:
+    """How the layer's x-variation evolves: per whole cycle n after ``transient``, A_n =
+    the rms over the cycle's frames and over x of (m(x) - mean_x m) / mean_x m, with m(x)
+    the column mass sum_z nu (the continuum's seeded perturbation starts at
+    ``sources.PERTURBATION``); ``growth_per_cycle`` = exp(b) of the least-squares fit
+    ln A_n = a + b n (> 1: the variation grows; < 1: it decays)."""
+    idx, _ = _cycles(rec, frequency, transient)
+    if idx.shape[0] < 2:
+        return {"x_variation": [], "growth_per_cycle": math.nan}
+    m = np.nan_to_num(np.asarray(rec.nu, float)).sum(axis=-2)[idx]  # (cycle, phase, x)
+    mean = m.mean(axis=-1, keepdims=True)
+    rel = np.where(mean > 0, (m - mean) / np.where(mean > 0, mean, 1.0), 0.0)
+    a = np.sqrt(np.mean(rel * rel, axis=(1, 2)))
+    n = np.arange(a.size) + transient
+    ok = a > 0
+    b = float(np.polyfit(n[ok], np.log(a[ok]), 1)[0]) if ok.sum() >= 2 else math.nan
+    return {"x_variation": a.tolist(), "growth_per_cycle": math.exp(b) if math.isfinite(b) else math.nan}
+
+
 def waves(rec, frequency: float, transient: int) -> dict:
     """Period doubling (plate force), f/2 amplitude [D], its wavelength [D], h(x, t)."""
     idx, per = _cycles(rec, frequency, transient)
@@ -104,6 +123,10 @@ def waves(rec, frequency: float, transient: int) -> dict:
     if not out["waves"]:
         out["wavelength_of_pattern"] = out.pop("wavelength")
         out["wavelength"] = math.nan
+    xv = x_variation(rec, frequency, transient)
+    out["x_variation_first"] = xv["x_variation"][0] if xv["x_variation"] else math.nan
+    out["x_variation_last"] = xv["x_variation"][-1] if xv["x_variation"] else math.nan
+    out["x_variation_growth_per_cycle"] = xv["growth_per_cycle"]
     return out
 
 
@@ -150,3 +173,34 @@ def onset(values: list[float], flags: list[bool]) -> float | None:
         if f[i:].all():
             return float(v[i])
     return None
+
+
+#: T is shown (and compared) only where the folded nu reaches this: in a bin that a ball
+#: crosses in a few frames the variance of a handful of velocities is not a temperature
+T_NU_MIN = 0.05
+
+
+def phase_maps(rec, frequency: float, transient: int, diameter_mm: float, g: float = G_SI,
+               period_cycles: int = 2) -> dict | None:
+    """nu(phase, z, x) and T(phase, z, x) [g D] of a record, folded over ``period_cycles``
+    drive periods (2: an f/2 pattern survives the fold) after ``transient`` cycles, one
+    phase bin per frame interval, with :func:`granflow.fields.maps.fold` and
+    :func:`granflow.fields.maps.nu_T_maps` (the same definition for every source: T is the
+    mass-weighted variance of the velocity about its phase mean, T = (T_x + T_z)/2). T is
+    NaN where the folded nu is below ``T_NU_MIN``. None: the record has no velocity channels
+    or less than one fold period after the transient."""
+    from ..fields.maps import fold, nu_T_maps
+
+    if rec.channels is None or len(rec.t) < 2:
+        return None
+    per = int(round(1.0 / (frequency * np.median(np.diff(rec.t)))))
+    nbins = period_cycles * per
+    t0 = transient / frequency - 0.5 / (frequency * per)  # frames sit at the bin centres
+    if rec.t[-1] - t0 < period_cycles / frequency * (1.0 - 1e-9):
+        return None
+    sums, counts = fold(rec.t, rec.channels, period_cycles / frequency, nbins, t_start=t0)
+    gD = g * 1e3 * diameter_mm  # (mm/s)^2
+    m = nu_T_maps(sums, counts, gD)
+    T = np.where(np.nan_to_num(m["nu"]) >= T_NU_MIN, m["T"], np.nan)
+    return {"phase": np.arange(nbins) * period_cycles / nbins, "nu": m["nu"], "T": T,
+            "counts": counts, "period_cycles": period_cycles}
