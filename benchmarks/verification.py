@@ -92,9 +92,9 @@ def case(bc: str, n: int, gamma: float) -> dict:
             res[nz, fac] = {"to": np.array([np.nan]), "la": np.array([np.nan]), "cycles": 0,
                             "period": 0, "cpu": np.nan, "steps_per_cycle": np.nan}
             print(f"  {bc} N={n} Gamma={gamma} nz={nz} step x{fac}: {exc}")
-    pers = {r["period"] for r in res.values()}
+    pers = {r["period"] for r in res.values() if r["period"] > 0}  # failed runs: NaN, no period
     same = len(pers) == 1
-    npc = pers.pop() if same else 1
+    npc = pers.pop() if same and pers else 1
     out = {"bc": bc, "N": n, "gamma": gamma, "runs": res, "same_period": same}
     g1, g2, g3 = ((nz, 1.0) for nz in GRIDS)
     d = (DEFAULT_NZ, 1.0)
@@ -103,7 +103,7 @@ def case(bc: str, n: int, gamma: float) -> dict:
         for j in range(npc):
             def f(key):
                 v = res[key][name]
-                return v[j] if same else v[-1]
+                return v[j] if same and len(v) > j else v[-1]
             ez = richardson(f(d), f(g2), f(g3), 2)
             et = richardson(f(d), f((DEFAULT_NZ, 1.0)), f((DEFAULT_NZ, 0.5)), TIME_ORDER[SCHEME])
             pz = observed_order([f(g1), f(g2), f(g3)])

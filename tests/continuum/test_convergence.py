@@ -9,11 +9,12 @@ from granflow.continuum.solver import ContinuumSolver, Model, Numerics
 from granflow.continuum.walls import JenkinsWall, NoPenetrationWall
 
 
-def standing_wave(nz, t_end=1.0, dt=2e-4, gz=-0.3):
+def standing_wave(nz, t_end=1.0, dt=2e-4, gz=-0.3, limiter="superbee", wall_face="upwind"):
     """A dense elastic gas (nu = 0.3) in gravity with a finite-amplitude standing wave.
     The time step is fixed and equal on all grids, so grid differences are spatial."""
     g = StaggeredGrid(1, nz, 17.5, 10.0)
-    s = ContinuumSolver(g, Model(e0=1.0, wall=JenkinsWall(e_w=1.0)), Numerics(dt_max=dt),
+    num = Numerics(dt_max=dt, density_limiter=limiter, wall_face_density=wall_face)
+    s = ContinuumSolver(g, Model(e0=1.0, wall=JenkinsWall(e_w=1.0)), num,
                         NoPenetrationWall(), NoPenetrationWall())
     z, zf = g.z_cells, g.z_faces
     rho0 = 4 * 0.3 / math.pi * (1 + 0.02 * np.cos(math.pi * z / g.height))
@@ -37,9 +38,25 @@ def observed_orders(res, ns):
     return out
 
 
-def test_second_order_in_space():
+@pytest.mark.parametrize("limiter", ["superbee", "van_leer"])
+def test_second_order_in_space(limiter):
+    """With the two-cell mean at the wall-adjacent faces: second order everywhere."""
     ns = (20, 40, 80, 160)
-    res = {n: standing_wave(n) for n in ns}
+    res = {n: standing_wave(n, limiter=limiter, wall_face="mean") for n in ns}
     orders = observed_orders(res, ns)
     for var, o in orders.items():
-        assert min(o) >= 1.8, (var, o)  # measured: 1.99-2.06
+        # measured: superbee rho 2.14/2.08, T 1.99/1.99, w 2.00/2.00; van Leer 1.99-2.06
+        assert min(o) >= 1.8, (var, o)
+
+
+def test_upwind_wall_face_is_first_order_at_that_face_only():
+    """The default wall-face density (the donor's own value at the face next to a wall,
+    solver.wall_face_density = "upwind") is first order at that one face: the RMS error of
+    rho then falls as dz^1.5 (one cell of O(dz) error among N), while T and w stay second
+    order. Measured (superbee): rho 1.54/1.49, T 2.00/2.00, w 2.03/2.03."""
+    ns = (20, 40, 80, 160)
+    res = {n: standing_wave(n) for n in ns}  # the defaults: superbee, upwind
+    orders = observed_orders(res, ns)
+    assert 1.35 <= min(orders["rho"]) and max(orders["rho"]) <= 1.7, orders["rho"]
+    for var in ("T", "w"):
+        assert min(orders[var]) >= 1.8, (var, orders[var])

@@ -63,3 +63,35 @@ def test_net_past_warn_budget_warns_on_stderr_and_in_attrs(capsys):
 def test_net_past_fail_budget_is_a_solver_error():
     with pytest.raises(SolverError, match="safety net 'cap'.*net_budget_fail"):
         run(_packed_freefall(["solver.net_budget_warn=0", "solver.net_budget_fail=1e-9"]))
+
+
+def test_budget_fractions_are_per_euler_substep():
+    """extrap2 sums its counters over 3 Euler sub-steps: the budget divides by them too.
+    10 cells, 200 steps of 3 sub-steps, 6 activations of net 0 per step: 6 * 200 / (200 * 3
+    * 10) = 0.2 (with substeps = 1 it would be 0.6)."""
+    from types import SimpleNamespace
+
+    from granflow.scenarios.observers import Budgets, NetBudget
+
+    b = NetBudget(Budgets(), n_cells=10, substeps=3)
+    nets = np.zeros(len(NET_NAMES))
+    nets[0] = 6.0
+    for _ in range(200):
+        b.step(None, 0.0, SimpleNamespace(nets=nets))
+    assert b.fractions()[0] == pytest.approx(0.2, rel=1e-15)
+    assert NetBudget(Budgets(), n_cells=10).substeps == 1
+
+
+def test_estimate_counts_substeps():
+    """The work estimate of extrap2 is 3 Euler sub-steps per step, of euler 1."""
+    from granflow.scenarios.estimate import estimate_run
+
+    e2 = estimate_run(load_config("vibrated", ["solver.time_scheme=extrap2"]))
+    e1 = estimate_run(load_config("vibrated", ["solver.time_scheme=euler"]))
+    assert (e2.substeps, e1.substeps) == (3, 1)
+    assert e2.steps == e1.steps  # same step limits
+    assert e2.cell_steps == 3 * e1.cell_steps == 3.0 * e1.steps * 5 * 321
+
+
+def test_default_run_records_substeps_per_step(runs):
+    assert runs[("vibrated", "new")].attrs["substeps_per_step"] == 3

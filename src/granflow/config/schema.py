@@ -113,7 +113,7 @@ class Solver(_Section):
     time_scheme: Literal["euler", "extrap2"] = Field(
         "extrap2", description="time integration: IMEX Euler (order 1) or its Richardson "
         "extrapolation (order 2, docs/continuum.md)", json_schema_extra={"unit": "choice"})
-    density_limiter: Literal["superbee", "van_leer", "mc"] = Field(
+    density_limiter: Literal["superbee", "van_leer", "mc", "koren"] = Field(
         "superbee", description="slope limiter of the face density in the mass flux (MUSCL): "
         "superbee keeps the layer's fronts sharpest (docs/continuum.md)",
         json_schema_extra={"unit": "choice"})

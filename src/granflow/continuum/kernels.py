@@ -43,8 +43,8 @@ from .closures import (
 
 PI = math.pi
 # density face limiters (par[P_RLIM], solver.density_limiter)
-LIM_VAN_LEER, LIM_MC, LIM_SUPERBEE = 0, 1, 2
-LIMITERS = {"van_leer": LIM_VAN_LEER, "mc": LIM_MC, "superbee": LIM_SUPERBEE}
+LIM_VAN_LEER, LIM_MC, LIM_SUPERBEE, LIM_KOREN = 0, 1, 2, 3
+LIMITERS = {"van_leer": LIM_VAN_LEER, "mc": LIM_MC, "superbee": LIM_SUPERBEE, "koren": LIM_KOREN}
 
 # wall modes
 WALL_NO_PENETRATION = 0
@@ -68,18 +68,22 @@ def _harm(a, b):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def _limited_slope(a, b, kind):
-    """Limited slope of two one-sided differences a, b: kind 0 van Leer (harmonic), 1 MC
-    (monotonized central), 2 superbee (the least diffusive TVD limiter); 0 at an extremum."""
-    if a * b <= 0.0:
+def _limited_slope(up, down, kind):
+    """Limited slope of a cell from its upwind and downwind one-sided differences (the
+    downwind one points to the face being reconstructed): kind 0 van Leer (harmonic), 1 MC
+    (monotonized central), 2 superbee, 3 Koren (third order where smooth, phi = (1 + 2r)/3,
+    and compressive at fronts: phi = min(2r, 2)); 0 at an extremum."""
+    if up * down <= 0.0:
         return 0.0
     if kind == LIM_VAN_LEER:
-        return 2.0 * a * b / (a + b)
-    aa = abs(a)
-    bb = abs(b)
-    sg = 1.0 if a > 0.0 else -1.0
+        return 2.0 * up * down / (up + down)
+    aa = abs(up)
+    bb = abs(down)
+    sg = 1.0 if up > 0.0 else -1.0
     if kind == LIM_MC:
         return sg * min(2.0 * aa, 2.0 * bb, 0.5 * (aa + bb))
+    if kind == LIM_KOREN:
+        return sg * min(2.0 * aa, (bb + 2.0 * aa) / 3.0, 2.0 * bb)
     return sg * max(min(2.0 * aa, bb), min(aa, 2.0 * bb))
 
 
@@ -104,7 +108,7 @@ def _muscl(rm2, rm1, rp1, rp2, vel, has_m2, has_p2, kind, wall_upwind):
         return rp1
     a = rp1 - rm1
     b = rp2 - rp1 if has_p2 else a
-    return rp1 - 0.5 * _limited_slope(a, b, kind)
+    return rp1 - 0.5 * _limited_slope(b, a, kind)
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
