@@ -14,11 +14,12 @@ from granflow.continuum.grid import StaggeredGrid, State
 from granflow.continuum.solver import ContinuumSolver, Model, Numerics
 from granflow.continuum.walls import JenkinsWall, normal_condition
 
-def _solver(nx, nz, width, height, bc, x_walls, e_w=1.0, dt_max=0.011, threads=0):
+def _solver(nx, nz, width, height, bc, x_walls, e_w=1.0, dt_max=0.011, threads=0, scheme="euler"):
     cond = normal_condition(bc)
     model = Model(wall=JenkinsWall(e_w=e_w))
     return ContinuumSolver(StaggeredGrid(nx, nz, width, height, x_walls=x_walls), model,
-                           Numerics(dt_max=dt_max, threads=threads), cond, cond, side=cond)
+                           Numerics(dt_max=dt_max, threads=threads, time_scheme=scheme), cond, cond,
+                           side=cond)
 
 
 def _random_wide_state(seed, nx=12, nz=30):
@@ -81,13 +82,15 @@ def test_x_uniform_layer_between_old_side_walls_stays_uniform():
 
 
 @pytest.mark.slow  # compiles the parallel build of the kernel (minutes on a cold cache)
-def test_threads_give_bit_identical_results():
+@pytest.mark.parametrize("scheme", ["euler", "extrap2"])
+def test_threads_give_bit_identical_results(scheme):
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("numba has one thread only here")
     out = []
     for threads in (1, 2):
         g, st = _random_wide_state(11, nx=16, nz=24)
-        s = _solver(g.nx, g.nz, g.width, g.height, "new", True, e_w=0.5, threads=threads)
+        s = _solver(g.nx, g.nz, g.width, g.height, "new", True, e_w=0.5, threads=threads,
+                    scheme=scheme)
         for _ in range(25):
             s.step(st, lambda t: (0.3, -1.0))
         assert numba.get_num_threads() == threads

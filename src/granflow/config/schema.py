@@ -279,9 +279,6 @@ def cross_field_problems(cfg: RunConfig) -> list[str]:
         if not warn <= fail:
             out.append(f"solver.{key}_budget_warn = {_g(warn)} must be <= solver.{key}_budget_fail = "
                        f"{_g(fail)} (allowed: 0 to {_g(fail)})")
-    if s.time_scheme == "extrap2" and s.threads != 1:
-        out.append(f"solver.threads = {s.threads} with solver.time_scheme = extrap2: allowed: 1 "
-                   "(the second-order step has a serial kernel only)")
     if cfg.grid.x_boundary == "walls" and cfg.grid.nx < 2:
         out.append(f"grid.nx = {cfg.grid.nx} with grid.x_boundary = walls: allowed: nx >= 2")
     if not m.nu0 < m.nu_f:

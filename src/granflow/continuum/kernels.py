@@ -90,12 +90,15 @@ def _vl(a, b):
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def _wrap(j, n):
     """j % n for j in [-n, 2n) (the periodic neighbours of a node, two at most either
-    side): compares instead of an integer division per cell."""
-    if j < 0:
-        return j + n
-    if j >= n:
-        return j - n
-    return j
+    side): compares instead of an integer division per cell. j is made int64 first: a
+    prange index is unsigned in the parallel build, and unsigned - signed is a float in
+    numba (an array index must be an integer)."""
+    jj = np.int64(j)
+    if jj < 0:
+        return jj + n
+    if jj >= n:
+        return jj - n
+    return jj
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -1311,6 +1314,65 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
                        rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
     if status != OK:
         return status
+    return _extrap_combine(rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
+                           Sb_h, St_h, cb_h, ct_h, info_h, side_h, par,
+                           rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def extrap_step_parallel(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
+                         rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+    """``extrap_step`` with its three Euler sub-steps on numba's threads
+    (``imex_step_parallel``); the combination is elementwise, so any thread count gives
+    the same bits."""
+    nx, nz = rho.shape
+    rho_c = np.empty_like(rho)
+    u_c = np.empty_like(u)
+    w_c = np.empty_like(w)
+    T_c = np.empty_like(T)
+    rho_h = np.empty_like(rho)
+    u_h = np.empty_like(u)
+    w_h = np.empty_like(w)
+    T_h = np.empty_like(T)
+    Sb_c = np.empty(nx)
+    St_c = np.empty(nx)
+    cb_c = np.empty(nx)
+    ct_c = np.empty(nx)
+    Sb_h = np.empty(nx)
+    St_h = np.empty(nx)
+    cb_h = np.empty(nx)
+    ct_h = np.empty(nx)
+    info_c = np.zeros(INFO_SIZE)
+    info_h = np.zeros(INFO_SIZE)
+    side_c = side.copy()
+    side_h = side.copy()
+    status = imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                                rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c)
+    if status != OK:
+        info[:] = info_c
+        return status
+    h = 0.5 * dt
+    status = imex_step_parallel(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
+                                rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h)
+    if status != OK:
+        info[:] = info_h
+        return status
+    status = imex_step_parallel(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
+                                rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+    if status != OK:
+        return status
+    return _extrap_combine(rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
+                           Sb_h, St_h, cb_h, ct_h, info_h, side_h, par,
+                           rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _extrap_combine(rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
+                    Sb_h, St_h, cb_h, ct_h, info_h, side_h, par,
+                    rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+    """The combination of ``extrap_step``'s sub-steps (c: the full step, h: the first half
+    step, the outputs: the second half step) into the outputs, in place."""
+    nx, nz = rho_n.shape
     for q in _SUM_SLOTS:
         info[q] += info_c[q] + info_h[q]
     for q in _MAX_SLOTS:

@@ -22,7 +22,8 @@ from .kernels import (
     INFO_AMAX, INFO_CAP, INFO_CELL, INFO_COLUMN, INFO_DT_STABLE, INFO_FLOOR_COUNT,
     INFO_FLOOR_ENERGY, INFO_FORCE_BOT, INFO_FORCE_TOP, INFO_FRAC_BOT, INFO_FRAC_TOP,
     INFO_CAP_PASSES, INFO_LIMITER, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_NU_MAX, INFO_SIZE, NETS, OK, DENSE, CAP_NOT_CONVERGED,
-    INFO_FORCE_LEFT, INFO_FORCE_RIGHT, INFO_FRAC_LEFT, INFO_FRAC_RIGHT, extrap_step, imex_step,
+    INFO_FORCE_LEFT, INFO_FORCE_RIGHT, INFO_FRAC_LEFT, INFO_FRAC_RIGHT, extrap_step,
+    extrap_step_parallel, imex_step,
     INFO_EMPTY, INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
     INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP,
     imex_step_parallel, stable_dt,
@@ -216,9 +217,6 @@ class ContinuumSolver:
         if numerics.time_scheme not in TIME_SCHEMES:
             raise SolverError(f"solver.time_scheme = {numerics.time_scheme!r} must be one of "
                               f"{', '.join(TIME_SCHEMES)}")
-        if numerics.time_scheme == "extrap2" and numerics.threads != 1:
-            raise SolverError(f"solver.threads = {numerics.threads} with solver.time_scheme = extrap2: "
-                              "allowed: 1 (the second-order step has a serial kernel only)")
         if not numerics.nu_max < model.nu_c:
             raise SolverError(f"solver.nu_max = {numerics.nu_max} must be below nu_c = {model.nu_c}")
         if grid.x_walls and grid.nx < 2:
@@ -309,16 +307,18 @@ class ContinuumSolver:
 
     def _kernel_step(self, rho, u, w, T, dt, gx, gz, g_half, par, b: State, r: StepReport,
                      info) -> int:
+        # the one-column step of an x-uniform state has nothing to split: the serial build
+        # (any build gives the same bits)
+        parallel = self.threads > 1 and rho.shape[0] > 1
+        if parallel and numba.get_num_threads() != self.threads:
+            numba.set_num_threads(self.threads)
         if self.num.time_scheme == "extrap2":
             gxh, gzh = (gx, gz) if g_half is None else g_half
-            return extrap_step(rho, u, w, T, dt, gx, gz, gxh, gzh,
-                               par, self.bottom.mode, self.top.mode, b.rho, b.u, b.w, b.T,
-                               r.S_bot, r.S_top, r.contact_bot, r.contact_top, info, r.side)
-        step = imex_step
-        if self.threads > 1:
-            step = imex_step_parallel
-            if numba.get_num_threads() != self.threads:
-                numba.set_num_threads(self.threads)
+            ex = extrap_step_parallel if parallel else extrap_step
+            return ex(rho, u, w, T, dt, gx, gz, gxh, gzh,
+                      par, self.bottom.mode, self.top.mode, b.rho, b.u, b.w, b.T,
+                      r.S_bot, r.S_top, r.contact_bot, r.contact_top, info, r.side)
+        step = imex_step_parallel if parallel else imex_step
         return step(rho, u, w, T, dt, gx, gz, par, self.bottom.mode, self.top.mode,
                     b.rho, b.u, b.w, b.T, r.S_bot, r.S_top, r.contact_bot, r.contact_top, info,
                     r.side)
