@@ -307,9 +307,12 @@ class ContinuumSolver:
 
     def _kernel_step(self, rho, u, w, T, dt, gx, gz, g_half, par, b: State, r: StepReport,
                      info) -> int:
-        # the one-column step of an x-uniform state has nothing to split: the serial build
-        # (any build gives the same bits)
-        parallel = self.threads > 1 and rho.shape[0] > 1
+        # nx-column steps take the parallel build on any thread count, 1 included: the serial
+        # build is compiled apart and fastmath contracts/vectorises it differently (round-off
+        # differences), while the parallel build's bits do not depend on the thread count
+        # (no reduction crosses columns). The one-column step of an x-uniform state has
+        # nothing to split: always the serial build.
+        parallel = rho.shape[0] > 1
         if parallel and numba.get_num_threads() != self.threads:
             numba.set_num_threads(self.threads)
         if self.num.time_scheme == "extrap2":
