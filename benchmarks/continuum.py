@@ -38,9 +38,10 @@ def main() -> None:
     print("s/cycle: solver wall time per simulated cycle; cpu s/cycle: process CPU time of the")
     print("whole run (stepping, recording, dataset) per cycle, insensitive to other load")
     print("(the run goes on until periodic: cycles = the cycles it used; us/cell-step = solver")
-    print("wall time per step and grid cell)")
+    print("wall time per step and grid cell; cpu us/cell-step = the process CPU time per step")
+    print("and grid cell, the whole run)")
     print(f"{'case':<22}{'cycles':>7}{'steps/cycle':>12}{'us/step':>10}{'us/cell-step':>13}"
-          f"{'s/cycle':>10}{'cpu s/cycle':>13}{'retries':>9}")
+          f"{'s/cycle':>10}{'cpu s/cycle':>13}{'cpu us/cell-step':>17}{'retries':>9}")
     for bc in ("new", "old"):
         r = measure("vibrated", bc, [f"vibration.cycles={args.cycles}"], args.repeat)
         cyc = int(r["ds"].attrs.get("cycles_used", args.cycles))
@@ -49,7 +50,7 @@ def main() -> None:
         us = 1e6 * r["solver_wall_seconds"] / r["steps"]
         print(f"{'vibrated bc=' + bc:<22}{cyc:>7d}{spc:>12.0f}{us:>10.1f}{us / cells:>13.4f}"
               f"{r['solver_wall_seconds'] / cyc:>10.4f}{r['cpu_seconds'] / cyc:>13.4f}"
-              f"{r['retries']:>9d}")
+              f"{1e6 * r['cpu_seconds'] / (r['steps'] * cells):>17.4f}{r['retries']:>9d}")
     for bc in ("new", "old"):
         r = measure("freefall", bc, [], args.repeat)
         t_sim = r["ds"].time.values[-1] - r["ds"].time.values[0]
