@@ -309,3 +309,25 @@ def test_continuum_summary_without_a_frequency_uses_10_hz():
     s = summarize(ds, smoothing=1e-4)
     # the last 10 Hz cycle (0.2 s to 0.3 s): 200 pulling samples + the -0.4 g one of 1000
     assert s["tension_fraction"] == pytest.approx(201 / 1000, abs=1e-12)
+
+
+def test_continuum_period_one_and_a_wall_that_never_released():
+    # period 1: one row, the last cycle (2); its flight (with the one-sample top-hat, the
+    # identity) leaves between 0.304 (1 g) and 0.305 (-0.3 g): 0.304 + 0.95/1.3 ms-cycles,
+    # and lands between 0.504 and 0.505: 0.504 + 0.55/1.3 x 0.001
+    ds = _continuum()
+    ds.attrs["period_cycles"] = 1
+    s = summarize(ds, smoothing=1e-4)
+    assert s["period_cycles"] == 1.0 and len(s["period"]) == 1
+    row = s["period"][0]
+    assert (row["cycle"], row["of_period"]) == (2.0, 1.0)
+    assert row["takeoff_phase"] == pytest.approx(0.304 + 0.95 / 1.3 * 1e-3, abs=1e-9)
+    assert row["landing_phase"] == pytest.approx(0.504 + 0.55 / 1.3 * 1e-3, abs=1e-9)
+    # a wall whose contact only falls to 0.5 never released: the a_b dips are no flights,
+    # every cycle of the period is reported without events
+    ds = _continuum(contact_min=0.5)
+    ds.attrs["period_cycles"] = 2
+    s = summarize(ds, smoothing=1e-4)
+    assert [(r["cycle"], r["of_period"]) for r in s["period"]] == [(1.0, 1.0), (2.0, 2.0)]
+    assert all(math.isnan(r[k]) for r in s["period"] for k in ("takeoff_phase", "landing_phase",
+                                                                 "flight_fraction"))
