@@ -331,3 +331,14 @@ def test_continuum_period_one_and_a_wall_that_never_released():
     assert [(r["cycle"], r["of_period"]) for r in s["period"]] == [(1.0, 1.0), (2.0, 2.0)]
     assert all(math.isnan(r[k]) for r in s["period"] for k in ("takeoff_phase", "landing_phase",
                                                                  "flight_fraction"))
+
+
+def test_flight_events_record_starting_in_flight_keeps_the_hysteresis():
+    from granflow.observables import flight_events
+
+    # the record starts below take-off (in flight, take-off unseen), wobbles up to 0.1 g
+    # (between the 0.05 and 0.25 g thresholds) and down again, then lands: no flight is
+    # reported (a take-off needs the layer on the wall first)
+    a = np.array([-1.0, 0.1, -1.0, 1.0, 1.0])
+    ev = flight_events(np.arange(5) * 0.01, a, 0.1, smoothing=0.0)
+    assert len(ev) == 0
