@@ -404,23 +404,35 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 # (first-order upwind, implicit in z; counted as muscl_drop_u, "fringe").
                 keep = (dt * max(abs(fr_), abs(fl_)) <= rf * dx
                         and dt * max(abs(ft_), abs(fb_)) <= rf * dz)
-                if not keep:
-                    cnt[i, 2] += 1.0
                 cax = 0.5 * _xslope(u, i, k, nxu, not xw) if fr_ > 0.0 else -0.5 * _xslope(u, i + 1, k, nxu, not xw)
                 cbx = 0.5 * _xslope(u, i - 1, k, nxu, not xw) if fl_ > 0.0 else -0.5 * _xslope(u, i, k, nxu, not xw)
+                corr = (fr_ * cax - fl_ * cbx) / dx
+                dropped = False  # counted only where the dropped correction is not zero
                 if keep:
-                    advx += (fr_ * cax - fl_ * cbx) / dx
+                    advx += corr
+                else:
+                    dropped = corr != 0.0
                 # implicit z viscous + advection: rf/dt u' - d/dz(mu_c du'/dz) + upwind
                 mt = mu_c[i, k + 1] if k + 1 < nz else 0.0
                 mb = mu_c[i, k] if k >= 1 else 0.0
                 at = -min(ft_, 0.0) / dz
                 ab = max(fb_, 0.0) / dz
-                if k + 1 < nz and keep:
+                if k + 1 < nz:
                     cz = 0.5 * _zslope(u, i, k, nz) if ft_ > 0.0 else -0.5 * _zslope(u, i, k + 1, nz)
-                    advx += ft_ * cz / dz
-                if k >= 1 and keep:
+                    corr = ft_ * cz / dz
+                    if keep:
+                        advx += corr
+                    elif corr != 0.0:
+                        dropped = True
+                if k >= 1:
                     cz = 0.5 * _zslope(u, i, k - 1, nz) if fb_ > 0.0 else -0.5 * _zslope(u, i, k, nz)
-                    advx -= fb_ * cz / dz
+                    corr = fb_ * cz / dz
+                    if keep:
+                        advx -= corr
+                    elif corr != 0.0:
+                        dropped = True
+                if dropped:
+                    cnt[i, 2] += 1.0
                 ta[k] = -mb / (dz * dz) - ab
                 tc[k] = -mt / (dz * dz) - at
                 tb[k] = rf / dt + (mb + mt) / (dz * dz) + at + ab
