@@ -60,7 +60,7 @@ def test_side_walls_conserve_mass_and_carry_no_mass_flux(bc):
     status, _, _ = K.mass_update(rho, u_n, w_n, 0.01, s.par, Rh, Fz, Fx, np.ones_like(rho), rho_n, info)
     assert status == K.OK
     assert np.all(Fx[0] == 0.0)  # face 0: left wall, read as the right wall too
-    assert np.all(Fx[1:][rho[:-1] + rho[1:] > 0.0] != 0.0)  # every face with mass carries some
+    assert np.all(Fx[1:][rho[:-1] > 1e-100] != 0.0)  # u > 0: a face with mass upwind carries some
     assert abs(rho_n.sum() / rho.sum() - 1.0) <= 1e-13
     # the wall column changes only by its one interior face
     assert np.allclose(rho_n[0] - rho[0], -0.01 * Fx[1] / g.dx, rtol=0, atol=1e-14)
