@@ -85,7 +85,8 @@ def test_option_errors_are_one_line(tmp_path, monkeypatch, args, needles):
     (["vibration.frequency=1000"], ["vibration.sample_rate", "vibration.frequency = 1000"]),
     (["vibration.output_rate=1e6"], ["estimated memory", "vibration.output_rate", "--max-memory"]),
     (["grid.nz=10000"], ["estimated memory", "grid.nz", "--max-memory"]),
-    (["grid.nz=10000", "--max-memory", "1e6"], ["estimated work", "grid.nz", "--max-cell-steps"]),
+    (["grid.nz=10000", "--max-memory", "1e6", "--max-disk", "1e6"],
+     ["estimated work", "grid.nz", "--max-cell-steps"]),
     (["solver.dt_min=0.1", "solver.dt_max=0.001"], ["solver.dt_min = 0.1", "solver.dt_max = 0.001"]),
     (["vibration.gamma=true"], ["vibration.gamma = True: must be a number"]),
 ])
@@ -147,10 +148,13 @@ def test_work_budget_is_enforced_while_running():
     from granflow.scenarios.estimate import Budget
     from granflow.scenarios.runner import run
 
-    cfg = load_config("vibrated", ["vibration.cycles=1", "grid.nz=41"])
-    budget = Budget(max_cell_steps=100 * 5 * 41)  # 100 steps; the run takes ~600
+    cfg = load_config("vibrated", ["vibration.cycles=1", "grid.nz=41", "solver.time_scheme=extrap2"])
+    # 100 steps of 3 Euler sub-steps (extrap2 counts its sub-steps); the run takes ~300 steps
+    budget = Budget(max_cell_steps=100 * 3 * 5 * 41)
     with pytest.raises(GranflowError, match="work budget after 101 steps"):
         run(cfg, observers=[WorkBudget(budget, cfg)])
+    assert WorkBudget(Budget(max_cell_steps=100 * 5 * 41),
+                      load_config("vibrated", ["solver.time_scheme=euler"])).max_steps == pytest.approx(100 / 321 * 41)
     assert WorkBudget(Budget(max_cell_steps=1, allow_large=True), cfg).max_steps == math.inf
 
 

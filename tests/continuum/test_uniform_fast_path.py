@@ -16,8 +16,14 @@ _X_FACE_ONLY = {"inertia_floor_count"}
 @pytest.mark.parametrize("scheme", ["euler", "extrap2"])
 @pytest.mark.parametrize("bc", ["new", "old"])
 def test_uniform_columns_give_the_nx_column_run(bc, scheme):
+    # explicit numerics (those the fast path was verified with): at the issue-11 defaults
+    # (dt_max 4e-4 s, superbee, upwind wall face) the round-off difference of the two paths is
+    # amplified by the dynamics (measured, old wall, euler, nz = 81, 3 cycles: 984 vs 974 steps,
+    # max |d nu| 0.02, landing 0.5104 vs 0.5098), so the comparison would test the dynamics'
+    # sensitivity, not the fast path
     keys = [f"bc={bc}", "vibration.cycles=3", "vibration.periodic_tolerance=1", "grid.nz=81",
-            f"solver.time_scheme={scheme}"]
+            f"solver.time_scheme={scheme}", "solver.dt_max=2e-4", "solver.density_limiter=van_leer",
+            "solver.wall_face_density=mean"]
     fast, cost_f = run(load_config("vibrated", keys))
     slow, cost_s = run(load_config("vibrated", keys + ["solver.x_uniform_fast_path=false"]))
     assert cost_f["steps"] == cost_s["steps"]
