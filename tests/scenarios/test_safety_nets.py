@@ -38,9 +38,10 @@ def test_default_runs_use_no_net_that_moves_matter(runs, key):
 def test_paper_range_runs_clean(n_balls, bc):
     """N = 51 and 117 (the paper's range), vibrated, 10 cycles: nu < nu_c, no moving net."""
     ds, _ = run(load_config("vibrated", [f"bc={bc}", f"cell.n_balls={n_balls}"]))
-    # measured: at N = 117 (new wall) the limiter acts in ~10 cells at nu 0.011-0.013 just
-    # after take-off (released plate); at N <= 85 only below nu = 0.01 (docs/continuum.md)
-    _check_clean(ds, fringe_nu=0.02 if n_balls > 85 else 0.01)
+    # measured at the issue-11 defaults (upwind wall-face density): the limiter acts only in
+    # cells with nu <= 7.9e-9 at N = 51, 85, 102, 117, both walls (docs/continuum.md); with the
+    # former mean wall face it reached nu = 0.013 at N = 117
+    _check_clean(ds)
     if n_balls == 117:  # the dense limit is exercised: p_jam carries the kick above 0.815
         assert 0.815 < ds.attrs["nu_max"] < 0.82
 
