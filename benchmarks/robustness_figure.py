@@ -47,8 +47,11 @@ def collect(d: Path) -> list[dict]:
                            limiter_dense=int(a["limiter_dense_total"]),
                            warnings=a.get("net_warnings", ""), cycles=int(a.get("cycles_used", 0)),
                            period=int(a.get("period_cycles", 0)),
-                           takeoff_k=ds.takeoff_phase.values[-per:].copy(),
-                           landing_k=ds.landing_phase.values[-per:].copy())
+                           extended=int(a.get("converging_from_cycle", 0)),
+                           takeoff_k=np.atleast_1d(a.get("period_takeoff_phase",
+                                                         ds.takeoff_phase.values[-per:])).copy(),
+                           landing_k=np.atleast_1d(a.get("period_landing_phase",
+                                                         ds.landing_phase.values[-per:])).copy())
                 row["takeoff"] = float(np.nanmean(row["takeoff_k"])) if np.isfinite(row["takeoff_k"]).any() else np.nan
                 row["landing"] = float(np.nanmean(row["landing_k"])) if np.isfinite(row["landing_k"]).any() else np.nan
         else:
@@ -88,8 +91,12 @@ def main() -> None:
         if k >= 2:
             print(f"  period {k}: " + ", ".join(f"(N={r['N']}, G={r['gamma']:g}, f={r['f']:g}, {r['bc']})"
                                                for r in done if r["period"] == k))
+    ext = [r for r in done if r["extended"]]
+    print(f"extended past vibration.patience_cycles while converging: {len(ext)} points "
+          + ", ".join(f"(N={r['N']}, G={r['gamma']:g}, f={r['f']:g}, {r['bc']}: from cycle "
+                      f"{r['extended']}, period {r['period']} after {r['cycles']})" for r in ext))
     nof = [r for r in done if not (np.isfinite(r["takeoff"]) and np.isfinite(r["landing"]))]
-    print(f"no flight event in the last cycle: {len(nof)} points "
+    print(f"no flight event in the reported period: {len(nof)} points "
           + ", ".join(f"(N={r['N']}, G={r['gamma']:g}, f={r['f']:g}, {r['bc']})" for r in nof))
 
     Ns = sorted({r["N"] for r in done})

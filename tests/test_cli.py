@@ -103,8 +103,8 @@ def test_dry_run_prints_the_estimate_and_writes_nothing(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     code, out, err = invoke("run", "vibrated", "--dry-run")
     assert code == 0, err
-    # the bound: a run goes on until periodic, up to vibration.max_cycles = 40 (4 s at 840 Hz)
-    assert "3361 output frames" in out and "solver steps" in out and "memory" in out and "disk" in out
+    # the bound: a run goes on until periodic, up to vibration.max_cycles = 120 (12 s at 840 Hz)
+    assert "10081 output frames" in out and "solver steps" in out and "memory" in out and "disk" in out
     assert "nothing run" in out
     code, out, err = invoke("run", "vibrated", "--dry-run", "--set", "grid.nz=10000")
     one_line_error(code, err, "estimated memory", "grid.nz")

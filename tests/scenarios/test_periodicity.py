@@ -16,7 +16,7 @@ from granflow.scenarios.observers import Periodicity, RunContext, cycle_change
 PER = 20  # frames per cycle
 
 
-def _drive(profile, cycles, min_cycles=3, tol=0.01, max_period=None):
+def _drive(profile, cycles, min_cycles=3, tol=0.01, max_period=None, patience=None):
     """Feed a Periodicity observer frame by frame with nu(frame) = profile(cycle, phase);
     returns (observer, frames handled)."""
     n_frames = cycles * PER + 1
@@ -26,6 +26,8 @@ def _drive(profile, cycles, min_cycles=3, tol=0.01, max_period=None):
                             periodic_tolerance=tol)
     if max_period is not None:
         setup.max_period = max_period
+    if patience is not None:
+        setup.patience_cycles = patience
     ctx = RunContext(None, setup, np.arange(n_frames) / PER, None, 1.0)
     obs = Periodicity(rec)
     ctx.frame = 1
@@ -152,3 +154,75 @@ def test_one_cycle_smoke_run_is_neither_extended_nor_checked():
     ds, _ = run(load_config("vibrated", ["vibration.cycles=1", "grid.nz=41"]))
     assert ds.attrs["cycles_used"] == 1 and ds.attrs["period_cycles"] == 0
     assert ds.sizes["cycle"] == 1
+
+
+# Patience: past patience_cycles a run goes on (to the end of the feed, t_max) only while
+# it converges. The feeds: a decaying alternation base + a (-r)^c on the profile above. Its
+# lag-1 change at cycle end n is a r^(n-2) (1 + r) x 1.0 (the z-profile maximum) over the range
+# of nu; the range over the whole feed is 0.7 + a - (0.1 - a r) x 0.1 ... the exact value does
+# not matter for what is asserted below: when the decay is steady the run goes on and ends
+# period 1, when it is not (or too slow) it stops at the patience cycle.
+
+def test_slowly_decaying_alternation_goes_on_past_patience_to_period_one():
+    """r = 0.9 per cycle, a = 0.05: at cycle end 20 the lag-1 change is about
+    0.05 * 0.9^18 * 1.9 / 0.76 = 1.9 % (> 1 %) and falls by 0.9 per cycle: within 1 % about
+    6-7 cycles later, well before the feed's end at 60. Without patience the same feed ends
+    at the same cycle (the patience rule only decides whether to go on)."""
+    feed = lambda c, ph: base(ph) + 0.05 * (-0.9) ** c  # noqa: E731
+    obs, j = _drive(feed, cycles=60, patience=20)
+    r = obs.result
+    assert r["period_cycles"] == 1 and 20 < r["cycles_used"] < 35
+    assert r["converging_from_cycle"] == 20 and r["converging_lag"] == 1
+    assert r["cycles_used"] <= r["converging_projected_cycles"] + 2
+    ref, _ = _drive(feed, cycles=60)
+    assert ref.result["cycles_used"] == r["cycles_used"]
+
+
+def test_wandering_change_stops_at_patience_with_not_converging():
+    with pytest.raises(SolverError, match=r"not periodic after 12 cycles and not converging"
+                                          r".*vibration.patience_cycles = 12"):
+        _drive(lambda c, ph: base(ph) + 0.05 * math.sin(1.3 * c), cycles=40, patience=12)
+
+
+def test_decay_too_slow_for_the_hard_limit_stops_at_patience():
+    """A quasi-periodic change whose envelope decays by 0.99 per cycle: about 7 % at cycle
+    end 20, it would need ~190 more cycles to reach 1 % even if it fell steadily, far past
+    the feed's end at 60: refused at cycle 20, not run to 60."""
+    with pytest.raises(SolverError, match=r"not periodic after 20 cycles and not converging"):
+        _drive(lambda c, ph: base(ph) + 0.05 * 0.99 ** c * math.sin(1.3 * c), cycles=60, patience=20)
+
+
+def test_refused_period_names_the_lag_that_is_not_steady():
+    """A decaying alternation r = 0.9 cut off at cycle 24 (no patience): the lag-2 change is
+    within tolerance (0.05 * 0.9^22 * 0.19 over the range of nu: about 0.2 %) but the lag-1
+    change still falls by 1 - 0.9^2 = 19 % per period: the error says so instead of 'above
+    tolerance'."""
+    with pytest.raises(SolverError, match=r"from 2 cycle\(s\) back is .*\(within vibration"
+                                          r"\.periodic_tolerance.*from 1 cycle\(s\) back moved"):
+        _drive(lambda c, ph: base(ph) + 0.05 * (-0.9) ** c, cycles=24)
+
+
+def test_period_copy_skips_a_last_copy_whose_flight_outlasts_the_run():
+    from granflow.scenarios.runner import period_copy
+
+    nan = math.nan
+    # period 2: a flight of 1.5 cycles taking off every other cycle; the last one (cycle 5)
+    # has not landed when the run ends after cycle 5
+    to = np.array([0.09, nan, 0.09, nan, nan, 0.09])
+    la = np.array([1.52, nan, 1.52, nan, nan, nan])
+    assert period_copy(to, la, 2, 4) == 2
+    la[5] = 1.52  # landed: the last copy is reported
+    assert period_copy(to, la, 2, 4) == 4
+    # no earlier copy to fall back to: keep the last
+    assert period_copy(to[:2], np.array([nan, nan]), 2, 0) == 0
+
+
+def test_steady_drift_within_tolerance_per_cycle_is_not_periodic():
+    """nu grows by d = 0.0045 per cycle (a drift, never periodic). The range of nu is 0.69 +
+    0.0045 c (0.7 + 0.0045 c at z0 minus 0.01 at z3), so the change from one cycle to the next
+    is 0.0045 / 0.87 = 0.52 % at most at cycle 40 (0.65 % at cycle 1): within the 1 %
+    tolerance at every cycle end. The change over the three copies the period-1 check claims
+    (2 cycles back) is twice that, 1.0-1.3 %, above it: not periodic (before the lag-2k check it was
+    reported period 1 at cycle 3)."""
+    with pytest.raises(SolverError, match="not periodic after 40 cycles"):
+        _drive(lambda c, ph: base(ph) + 0.0045 * c, cycles=40)

@@ -152,8 +152,12 @@ class Vibration(_Section):
     cycles: int = q(10, "1", "cycles simulated at least (the last is reported)", ge=1, le=100000)
     periodic_tolerance: float = q(0.01, "1", "run on until the cycle-to-cycle change of nu (max over "
                                   "z and phase, relative to its range) is below this", gt=0.0, le=1.0)
-    max_cycles: int = q(40, "1", "give up (error) if not periodic after this many cycles "
-                        "(at least vibration.cycles)", ge=1, le=100000)
+    max_cycles: int = q(120, "1", "hard limit: give up (error) if not periodic after this many "
+                        "cycles (at least vibration.cycles)", ge=1, le=100000)
+    patience_cycles: int = q(40, "1", "a run not periodic after this many cycles goes on (up to "
+                             "vibration.max_cycles) only while it converges: the change at some lag "
+                             "falling over two successive windows at a rate that reaches "
+                             "vibration.periodic_tolerance by max_cycles", ge=2, le=100000)
     max_period: int = q(4, "1", "longest period, in drive cycles, the periodicity check looks for "
                         "(period k: each of the last k cycles repeats the one k back)", ge=1, le=16)
     sample_rate: float = q(840.0, "Hz", "position sampling rate (camera)", gt=0.0, le=1e7)

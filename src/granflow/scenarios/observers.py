@@ -370,9 +370,16 @@ class Periodicity(BaseObserver):
     - the tolerance is ``setup.periodic_tolerance``;
     - period k (the smallest such k): the change at lag k within tolerance at ``CONFIRM``
       x k = 2k successive cycle ends (each cycle repeats the one k back: the last 3k cycles
-      are three copies of one period), while the change at every shorter lag j < k stays
+      are three copies of one period), the last copy also within tolerance of the first
+      (lag 2k: a slow drift of up to the tolerance per period, which adds up, is not taken
+      for periodic; ``span_change``), while the change at every shorter lag j < k stays
       put: within 10 % of its value k cycles earlier (same place in the period). A decaying
       alternation, which converges to a shorter period, is so not taken for period k.
+
+    Patience: a run not periodic after ``setup.patience_cycles`` goes on (up to
+    ``setup.t_max``) only while it converges (``converging``: the change at some lag falls over
+    two successive windows and the slower of the two rates brings it within tolerance by
+    ``t_max``); otherwise it stops there with the error.
 
     Not periodic by ``setup.t_max``: SolverError (one line). ``result`` holds cycles_used,
     period_cycles (1..max_period, or 0 when fewer than 2 cycles were run),
@@ -391,6 +398,7 @@ class Periodicity(BaseObserver):
         self.result: dict = {}
         self._done = 0
         self._cache: dict[tuple[int, int], float] = {}
+        self._converging: dict = {}
 
     def start(self, run: RunContext) -> None:
         self._run = run
@@ -420,14 +428,70 @@ class Periodicity(BaseObserver):
             return math.inf
         return max(self.change(n - i, k) for i in range(seen))
 
+    def span_change(self, n: int, k: int) -> float:
+        """The largest change of the last k cycles (each cycle of the last copy of a period-k
+        state) against the cycles (CONFIRM * k) back: the first of the CONFIRM + 1 copies the
+        period-k check claims (inf if the run is too short)."""
+        lag = self.CONFIRM * k
+        if n - k + 1 <= lag:
+            return math.inf
+        return max(self.change(n - i, lag) for i in range(k))
+
     def period(self, n: int, tol: float) -> int:
         """The smallest period k <= max_period the cycles up to cycle end ``n`` show, else 0."""
         for k in range(1, self.max_period + 1):
-            if self.lag_change(n, k) <= tol and all(
+            if self.lag_change(n, k) <= tol and self.span_change(n, k) <= tol and all(
                     abs(self.change(n, j) - self.change(n - k, j)) <= self.STEADY * self.change(n, j)
                     for j in range(1, k)):
                 return k
         return 0
+
+    def converging(self, n: int, tol: float, last_cycle: int) -> tuple[int, float] | None:
+        """(lag j, projected cycle end) if the run is converging at cycle end ``n``, else None.
+
+        For each lag j whose change is above tolerance: L0, L1, L2 = ``lag_change`` over the
+        windows of 2j cycle ends ending at n, n - 2j, n - 4j. Converging at lag j: L0 < L1 < L2
+        (falling over two successive windows) and the slower of the two rates, rho per cycle,
+        reaches the tolerance by ``last_cycle``: n + ln(tol / L0) / ln(rho) <= last_cycle. A
+        geometrically decaying transient (e.g. an alternation decaying to period 1) passes; a
+        change that wanders (noise, chaos) or decays too slowly to make it does not. The lag
+        with the earliest projected end is returned."""
+        best = None
+        for j in range(1, self.max_period + 1):
+            w = self.CONFIRM * j
+            L = [self.lag_change(n - i * w, j) for i in range(3)]
+            if not all(math.isfinite(x) and x > 0.0 for x in L) or L[0] <= tol:
+                continue
+            if not L[0] < L[1] < L[2]:
+                continue
+            rho = max(L[0] / L[1], L[1] / L[2]) ** (1.0 / w)
+            end = n + math.log(tol / L[0]) / math.log(rho)
+            if end <= last_cycle and (best is None or end < best[1]):
+                best = (j, end)
+        return best
+
+    def _not_periodic(self, cycles: int, tol: float, why: str) -> SolverError:
+        lags = range(1, self.max_period + 1)
+        best = min(lags, key=lambda j: self.lag_change(cycles, j))
+        lb = self.lag_change(cycles, best)
+        if lb <= tol:  # within tolerance, refused: a shorter lag still changes from period to period
+            short = [j for j in range(1, best) if abs(self.change(cycles, j) - self.change(cycles - best, j))
+                     > self.STEADY * self.change(cycles, j)]
+            j = short[0] if short else 1
+            what = (f"the change of nu from {best} cycle(s) back is {100 * lb:.3g} % of its range "
+                    f"(within vibration.periodic_tolerance = {100 * tol:g} %), but the change from "
+                    f"{j} cycle(s) back moved from {100 * self.change(cycles - best, j):.3g} % to "
+                    f"{100 * self.change(cycles, j):.3g} % over that period (not steady: a decaying "
+                    f"alternation, or noise)")
+        else:
+            what = (f"the change of nu from {best} cycle(s) back over the last {self.CONFIRM * best} "
+                    f"cycle ends is {100 * lb:.3g} % of its range at best (lag 1: "
+                    f"{100 * self.lag_change(cycles, 1):.3g} %), above vibration.periodic_tolerance = "
+                    f"{100 * tol:g} %")
+        return SolverError(
+            f"vibrated run not periodic after {cycles} cycles{why}: {what} (periods "
+            f"1..vibration.max_period = {self.max_period} checked); raise vibration.max_cycles "
+            f"(a measured trajectory CSV must also cover the cycles)")
 
     def handle(self, state: State, frame: int) -> None:
         run, s = self._run, self._run.setup
@@ -443,21 +507,28 @@ class Periodicity(BaseObserver):
             return
         p1 = self.change(cycles, 1)
         self.result = {"cycles_used": cycles, "periodicity_change": p1,
-                       "periodicity_change_2": self.change(cycles, 2)}
+                       "periodicity_change_2": self.change(cycles, 2), **self._converging}
         k = self.period(cycles, tol)
         if k:
             self.result.update(period_cycles=k, period_first_cycle=cycles - k,
                                periodicity_change_period=self.lag_change(cycles, k))
             run.stop = True
         elif last:
-            best = min(range(1, self.max_period + 1), key=lambda j: self.lag_change(cycles, j))
-            raise SolverError(
-                f"vibrated run not periodic after {cycles} cycles: the change of nu from {best} "
-                f"cycle(s) back over the last {self.CONFIRM * best} cycle ends is "
-                f"{100 * self.lag_change(cycles, best):.3g} % of its range at best (lag 1: "
-                f"{100 * self.lag_change(cycles, 1):.3g} %), above vibration.periodic_tolerance = "
-                f"{100 * tol:g} % (periods 1..vibration.max_period = {self.max_period} checked); "
-                f"raise vibration.max_cycles (a measured trajectory CSV must also cover the cycles)")
+            raise self._not_periodic(cycles, tol, "")
+        else:
+            patience = int(getattr(s, "patience_cycles", 0) or 0)
+            if patience and cycles >= patience:
+                last_cycle = int(math.floor((run.times[-1] - s.t_start) / s.period + 1e-6))
+                conv = self.converging(cycles, tol, last_cycle)
+                if conv is None:
+                    raise self._not_periodic(
+                        cycles, tol, f" and not converging (vibration.patience_cycles = {patience}: "
+                        f"no lag whose change falls steadily enough to be within tolerance by "
+                        f"vibration.max_cycles = {last_cycle})")
+                if not self._converging:  # the cycle end, lag and projection of the first grant
+                    self._converging = {"converging_from_cycle": cycles, "converging_lag": conv[0],
+                                        "converging_projected_cycles": conv[1]}
+                self.result.update(self._converging)
 
 
 class ProgressCallback(BaseObserver):

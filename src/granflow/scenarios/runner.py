@@ -119,8 +119,27 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
         res = periodic.result
         ds.attrs.update({k: v for k, v in res.items() if np.isfinite(v)})
         if res.get("period_cycles", 0) >= 1 and "period_first_cycle" in res:
-            # each cycle of the period, in order (cycles period_first_cycle .. cycles_used - 1)
-            sl = slice(res["period_first_cycle"], res["period_first_cycle"] + res["period_cycles"])
-            ds.attrs["period_takeoff_phase"] = ds.takeoff_phase.values[sl].copy()
-            ds.attrs["period_landing_phase"] = ds.landing_phase.values[sl].copy()
+            # each cycle of the period, in order (cycles period_first_cycle .. + k - 1): the last
+            # copy, or the one before it when a flight of the last copy has not landed by the
+            # end of the run (a flight longer than the rest of the run); the check confirmed the
+            # last 3k cycles as copies of one period, so the copy before is the same period
+            k = res["period_cycles"]
+            to, la = ds.takeoff_phase.values, ds.landing_phase.values
+            first = period_copy(to, la, k, res["period_first_cycle"])
+            ds.attrs["period_first_cycle"] = first
+            ds.attrs["period_takeoff_phase"] = to[first:first + k].copy()
+            ds.attrs["period_landing_phase"] = la[first:first + k].copy()
     return ds, cost
+
+
+def period_copy(takeoff: np.ndarray, landing: np.ndarray, k: int, first: int) -> int:
+    """First cycle of the copy of a period-k state to report: ``first`` (the last copy), or
+    ``first - k`` when a take-off in the last copy has no landing (the flight outlasts the
+    run) and the copy before has all its flights complete."""
+    def unlanded(f: int) -> bool:
+        sl = slice(f, f + k)
+        return bool(np.any(np.isfinite(takeoff[sl]) & ~np.isfinite(landing[sl])))
+
+    if unlanded(first) and first - k >= 0 and not unlanded(first - k):
+        return first - k
+    return first

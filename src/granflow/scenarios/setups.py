@@ -38,6 +38,7 @@ class Setup:
     min_cycles: int = 0  # cycles always run before the periodicity check (vibrated)
     periodic_tolerance: float = 0.0
     max_period: int = 1  # longest period [cycles] the periodicity check looks for
+    patience_cycles: int = 0  # not periodic by then: go on only while converging (0: to t_max)
 
     @property
     def normal_sign(self) -> float:
@@ -111,7 +112,8 @@ def vibrated_setup(cfg: RunConfig, grid: StaggeredGrid) -> Setup:
     return Setup("vibrated", "boundary", "bottom", initial_layer(cfg, grid, bottom=True), body_force,
                  0.0, t_end, 0.0, 1.0 / (cfg.vibration.output_rate * t0), None, drive, period,
                  t_max=max_cycles * period, min_cycles=vib.cycles,
-                 periodic_tolerance=vib.periodic_tolerance, max_period=vib.max_period)
+                 periodic_tolerance=vib.periodic_tolerance, max_period=vib.max_period,
+                 patience_cycles=vib.patience_cycles)
 
 
 def make_setup(cfg: RunConfig, grid: StaggeredGrid) -> Setup:
