@@ -9,7 +9,7 @@ def test_paper_defaults():
     # the paper's 5 x 161 grid was refined to 321 cells in z (issue 11: the landing phase
     # within 0.003 cycle of nz = 641; docs/decisions.md)
     assert (c.cell.n_balls, c.grid.nx, c.grid.nz) == (85, 5, 321)
-    assert (c.solver.time_scheme, c.solver.dt_max) == ("extrap2", 4e-4)
+    assert (c.solver.time_scheme, c.solver.dt_max) == ("extrap2", 2e-4)
     assert (c.solver.density_limiter, c.solver.wall_face_density) == ("superbee", "upwind")
     assert (c.material.e0, c.material.T0, c.wall.e_w, c.wall.mu_w) == (0.7, 1.0, 0.5, 0.0)
     assert c.vibration.gamma == 3.0 and c.vibration.frequency == 10.0

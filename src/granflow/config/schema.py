@@ -106,7 +106,7 @@ class Solver(_Section):
     cfl: float = q(0.4, "1", "acoustic/advective Courant number", gt=0.0, le=1.0)
     accel_c: float = q(0.25, "1", "c in dt <= c sqrt(dz/|a|max)", gt=0.0, le=2.0)
     dt_min: float = q(1e-9, "s", "smallest time step before the run stops", gt=0.0, le=1.0)
-    dt_max: float = q(4e-4, "s", "largest time step", gt=0.0, le=1.0)
+    dt_max: float = q(2e-4, "s", "largest time step", gt=0.0, le=1.0)
     nu_max: float = q(0.8195, "1", "safety net behind the diverging p_jam: mass fluxes keep nu <= this (< nu_c)",
                       gt=0.1, lt=0.9)
     T_floor: float = q(1e-8, "g*D", "temperature floor (energy added is reported)", gt=0.0, le=1.0)
