@@ -86,7 +86,7 @@ def _run_transposable(bc, dt, along_x, t_end=1.0):
     relative mass change) of the blob falling onto the floor (x = 0 when along_x)."""
     cond, old = normal_condition(bc), normal_condition("old")
     model = Model(wall=JenkinsWall(e_w=1.0, mu_w=0.0))
-    num = Numerics(dt_max=dt, dt_min=1e-3 * dt)
+    num = Numerics(dt_max=dt, dt_min=1e-3 * dt, density_limiter="van_leer")  # the same limiter along x and z
     rho, w, T = _blob()
     if along_x:
         s = ContinuumSolver(StaggeredGrid(_N, 2, _L, 1.0, x_walls=True), model, num, old, old,

@@ -88,6 +88,15 @@ def _limited_slope(up, down, kind):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
+def _x_limiter(kind):
+    """The density limiter of the x faces: superbee (solver.density_limiter's default, chosen
+    for the z front of a landing layer) is replaced by van Leer along x, where superbee made
+    runs with x-structure blow up (study waves --quick with nx = 12, issue 11); the other
+    limiters act in both directions."""
+    return LIM_VAN_LEER if kind == LIM_SUPERBEE else kind
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def _muscl(rm2, rm1, rp1, rp2, vel, has_m2, has_p2, kind, wall_upwind):
     """Face value between cells m1 and p1 by limited upwind reconstruction (second order on
     smooth fields, monotone at fronts: no odd-even stripes); ``kind``: the limiter
@@ -413,7 +422,7 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
         wc = np.empty((nxu, nz))
         wd = np.empty((nxu, nz))
         wx = np.empty((nxu, nz))
-        rlim = int(par[P_RLIM])  # the mass update's face density (weights of the advection)
+        rlim = _x_limiter(int(par[P_RLIM]))  # the mass update's x face density (advection weights)
         wallup = par[P_WALLUP] > 0.0
         for i in prange(nxu):
             if xw and (i == 0 or i == nx):
@@ -825,7 +834,7 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
     rho_dilute = 0.01 * 4.0 / PI  # the positivity limiter is expected only below nu = 0.01
     has_x = nx > 1
     xw = par[P_XWALL] >= 0.0
-    rlim = int(par[P_RLIM])
+    rlim = _x_limiter(int(par[P_RLIM]))  # x faces (z faces: Rh from z_momentum)
     wallup = par[P_WALLUP] > 0.0
     for i in prange(nx):
         for k in range(1, nz):
