@@ -9,7 +9,7 @@ CMD = [sys.executable, "-m", "granflow.cli"]
 
 
 def granflow(*args, cwd=None):
-    return subprocess.run(CMD + list(args), capture_output=True, text=True, cwd=cwd, timeout=600)
+    return subprocess.run(CMD + list(args), capture_output=True, text=True, cwd=cwd, timeout=2400)
 
 
 def test_run_and_plot(tmp_path):

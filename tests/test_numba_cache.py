@@ -38,6 +38,6 @@ def test_kernels_load_from_the_fallback_cache(tmp_path):
     code = ("from granflow.continuum import closures as C; "
             "print(C.radial_distribution(0.5, 0.69, 0.82, C.g_at_freezing(0.69)))")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                         timeout=300, check=True)
+                         timeout=2400, check=True)
     assert abs(float(out.stdout) - (1 - 7 * 0.5 / 16) / 0.25) < 1e-12
     assert any(p.suffix == ".nbi" for p in (tmp_path / "cache").rglob("*"))

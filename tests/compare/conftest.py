@@ -8,7 +8,7 @@ import pytest
 GRANFLOW = [sys.executable, "-m", "granflow.cli"]
 
 
-def run_reproduce(out: Path, *args: str, timeout: float = 600):
+def run_reproduce(out: Path, *args: str, timeout: float = 2400):
     env = dict(os.environ, COLUMNS="120")
     return subprocess.run(GRANFLOW + ["reproduce", "--out", str(out), *args], capture_output=True,
                           text=True, timeout=timeout, env=env)

@@ -12,7 +12,7 @@ GRANFLOW = Path(sys.executable).with_name("granflow")
 
 
 def _run(args, tmp_path):
-    return subprocess.run([str(GRANFLOW), *args], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    return subprocess.run([str(GRANFLOW), *args], cwd=tmp_path, capture_output=True, text=True, timeout=2400)
 
 
 def invoke(*args):

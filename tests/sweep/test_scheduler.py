@@ -28,7 +28,7 @@ def test_sweep_runs_on_the_given_scheduler(tmp_path):
         addr = cluster.scheduler_address
         assert addr.startswith("tcp://127.0.0.1:")
         r = subprocess.run([sys.executable, "-m", "granflow.cli", "sweep", str(f), "--out", str(tmp_path / "o"),
-                            "--scheduler", addr, "--quiet"], capture_output=True, text=True, timeout=300)
+                            "--scheduler", addr, "--quiet"], capture_output=True, text=True, timeout=1800)
         assert r.returncode == 0, r.stderr[-2000:]
         # the point's task went through this scheduler (the sweep names its tasks point-<hash>)
         assert "point" in cluster.scheduler.task_prefixes

@@ -59,7 +59,7 @@ DENSE = 4  # nu >= nu_c reached a closure: no state of the model (not retried)
 CAP_NOT_CONVERGED = 5  # the dense cap's fixed point did not converge in its pass budget
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
 def _harm(a, b):
     s = a + b
     if s <= 0.0:
@@ -67,7 +67,7 @@ def _harm(a, b):
     return 2.0 * a * b / s
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
 def _limited_slope(up, down, kind):
     """Limited slope of a cell from its upwind and downwind one-sided differences (the
     downwind one points to the face being reconstructed): kind 0 van Leer (harmonic), 1 MC
@@ -87,7 +87,7 @@ def _limited_slope(up, down, kind):
     return sg * max(min(2.0 * aa, bb), min(aa, 2.0 * bb))
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
 def _x_limiter(kind):
     """The density limiter of the x faces: superbee (solver.density_limiter's default, chosen
     for the z front of a landing layer) is replaced by van Leer along x, where superbee made
@@ -96,7 +96,7 @@ def _x_limiter(kind):
     return LIM_VAN_LEER if kind == LIM_SUPERBEE else kind
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
 def _muscl(rm2, rm1, rp1, rp2, vel, has_m2, has_p2, kind, wall_upwind):
     """Face value between cells m1 and p1 by limited upwind reconstruction (second order on
     smooth fields, monotone at fronts: no odd-even stripes); ``kind``: the limiter
@@ -120,13 +120,13 @@ def _muscl(rm2, rm1, rp1, rp2, vel, has_m2, has_p2, kind, wall_upwind):
     return rp1 - 0.5 * _limited_slope(b, a, kind)
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
 def _vl(a, b):
     """van Leer limited slope of two one-sided differences."""
     return 2.0 * a * b / (a + b) if a * b > 0.0 else 0.0
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
 def _wrap(j, n):
     """j % n for j in [-n, 2n) (the periodic neighbours of a node, two at most either
     side): compares instead of an integer division per cell. j is made int64 first: a
@@ -140,7 +140,7 @@ def _wrap(j, n):
     return jj
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
 def _xface_flux(rho, u, f, k, nx, xw, kind, wall_upwind):
     """Mass flux through x-face f of row k with the MUSCL (upwind-biased, van Leer) face
     density of the mass update, as z_momentum weights the z-advection of w (``rh``):
@@ -156,7 +156,7 @@ def _xface_flux(rho, u, f, k, nx, xw, kind, wall_upwind):
                   rho[_wrap(f + 1, nx), k], u[fc, k], True, True, kind, wall_upwind) * u[fc, k]
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
 def _xslope(q, j, k, n, periodic):
     """van Leer slope along x of q[:, k] at node j of n nodes (periodic, or one-sided at
     the two ends as the z slopes at the walls)."""
@@ -170,7 +170,7 @@ def _xslope(q, j, k, n, periodic):
     return _vl(q[j, k] - q[j - 1, k], q[j + 1, k] - q[j, k])
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
 def _zslope(q, i, k, n):
     """van Leer slope along z of q[i, :] at node k of n nodes (one-sided at the ends)."""
     if k <= 0:
