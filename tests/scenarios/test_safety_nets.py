@@ -29,7 +29,8 @@ def _check_clean(ds, nu_c=0.82, fringe_nu=0.01):
 def test_default_runs_use_no_net_that_moves_matter(runs, key):
     ds = runs[key]
     _check_clean(ds)
-    assert ds.attrs["limiter_total"] > 0 or key[1] == "old"  # the counter is live
+    # at the defaults (dt_max 2e-4 s) the positivity limiter may not act at all (measured: 0 in
+    # the new-wall runs); its counter is shown live by test_limiter_counter_is_live
     assert ds.attrs["empty_cell_total"] > 0  # vacuum above the layer is counted
 
 
@@ -96,3 +97,17 @@ def test_estimate_counts_substeps():
 
 def test_default_run_records_substeps_per_step(runs):
     assert runs[("vibrated", "new")].attrs["substeps_per_step"] == 3
+
+
+def test_limiter_counter_is_live():
+    """The former numerics (nz 161, euler, van Leer, two-cell wall face) make the positivity
+    limiter act in the vibrated new-wall run (5 660 activations over the default run,
+    docs/continuum.md): its counter must see them."""
+    from granflow.config import load_config
+    from granflow.scenarios.runner import run
+    ds, _ = run(load_config("vibrated", ["grid.nz=161", "solver.time_scheme=euler",
+                                         "solver.density_limiter=van_leer",
+                                         "solver.wall_face_density=mean", "vibration.cycles=3",
+                                         "vibration.periodic_tolerance=1"]))
+    assert ds.attrs["limiter_total"] > 0
+    assert 0.0 < ds.attrs["limiter_nu_max"] < 0.05
