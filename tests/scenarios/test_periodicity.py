@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from granflow.errors import SolverError
-from granflow.scenarios.observers import Periodicity, RunContext, cycle_change
+from granflow.scenarios.observers import Periodicity, RunContext, cycle_change, mass_change
 
 PER = 20  # frames per cycle
 
@@ -198,7 +198,7 @@ def test_refused_period_names_the_lag_that_is_not_steady():
     change still falls by 1 - 0.9^2 = 19 % per period: the error says so instead of 'above
     tolerance'."""
     with pytest.raises(SolverError, match=r"from 2 cycle\(s\) back is .*\(within vibration"
-                                          r"\.periodic_tolerance.*from 1 cycle\(s\) back moved"):
+                                          r"\.periodic_tolerance.*from 1 cycle\(s\) back was .* at the same place of the last 3 periods"):
         _drive(lambda c, ph: base(ph) + 0.05 * (-0.9) ** c, cycles=24)
 
 
@@ -226,3 +226,89 @@ def test_steady_drift_within_tolerance_per_cycle_is_not_periodic():
     reported period 1 at cycle 3)."""
     with pytest.raises(SolverError, match="not periodic after 40 cycles"):
         _drive(lambda c, ph: base(ph) + 0.0045 * c, cycles=40)
+
+
+def test_mass_change_by_hand():
+    # one cell of mass moves up by one cell: all of the mass is past z_0 in one, none in the other
+    nu = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
+    assert mass_change(nu, 2, 1.0, 1) == pytest.approx(1.0)
+    # half the mass, a quarter moved by one cell: M = (0.5, 1, 1, 1) against (0.5, 0.75, 1, 1)
+    nu = np.array([[0.5, 0.25, 0.25, 0.0], [0.5, 0.5, 0.0, 0.0]])
+    assert mass_change(nu, 2, 1.0, 1) == pytest.approx(0.25)
+    # a sharp front moved by a tenth of a cell: nu changes by 10 % of its range there, the mass
+    # by 0.05 / 3.05 (front of nu = 0.5: 0.05 of 3.05 moved)
+    a = np.array([0.5] * 6 + [0.05, 0.0, 0.0, 0.0])
+    b = np.array([0.5] * 6 + [0.0, 0.0, 0.0, 0.0])
+    b[5] = 0.5
+    nu = np.stack([b + np.r_[np.zeros(6), 0.0, 0.0, 0.0, 0.0], a])
+    assert cycle_change(nu, 2, 1.0, 1) == pytest.approx(0.1)
+    assert mass_change(nu, 2, 1.0, 1) == pytest.approx(0.05 / 3.05)
+
+
+def _jittering_front(c, ph, nz=40, jitter=0.05):
+    """nu = 0.5 below a free surface at 30 cells (+ a drift with the phase) that shifts by up
+    to ``jitter`` cell from cycle to cycle (pseudo-random, repeatable); the front cell
+    holds the fraction of a cell below the surface."""
+    h = 30.0 + 2.0 * math.sin(2 * math.pi * ph) + jitter * math.sin(12.9898 * c * c + 78.233 * c)
+    k = np.arange(nz)
+    return 0.5 * np.clip(h - k, 0.0, 1.0)
+
+
+def _drive_profile(profile, cycles, nz=40, tol=0.01, patience=None):
+    """Like ``_drive``, with nu(frame) = profile(cycle, phase) over nz cells."""
+    n_frames = cycles * PER + 1
+    nu = np.zeros((n_frames, nz))
+    rec = SimpleNamespace(nu=nu, n=0)
+    setup = SimpleNamespace(period=1.0, output_dt=1.0 / PER, t_start=0.0, min_cycles=3,
+                            periodic_tolerance=tol)
+    if patience is not None:
+        setup.patience_cycles = patience
+    ctx = RunContext(None, setup, np.arange(n_frames) / PER, None, 1.0)
+    obs = Periodicity(rec)
+    ctx.frame = 1
+    obs.start(ctx)
+    for j in range(n_frames):
+        c, ph = divmod(j, PER)
+        nu[j] = profile(c, ph / PER)
+        rec.n = j + 1
+        if j > 0:
+            obs.handle(None, j)
+            if ctx.stop:
+                return obs, j
+    return obs, n_frames - 1
+
+
+def test_a_front_that_jitters_by_a_fraction_of_a_cell_is_periodic_by_mass():
+    """The surface shifts by up to 0.05 cell: nu there changes by up to 0.1 cell x 0.5 over a
+    range of 0.5, 10 % (never within 1 %), the mass by at most 0.05 / 15 = 0.33 %. The run is
+    reported periodic by the mass measure, at the latest at the end of the feed, with the nu
+    change it kept."""
+    obs, j = _drive_profile(_jittering_front, cycles=30, patience=10)
+    r = obs.result
+    assert r["period_cycles"] == 1 and r["periodic_measure"] == "mass"
+    assert 10 <= r["cycles_used"] <= 30
+    assert r["periodicity_change"] <= 0.0034 and r["periodicity_change_nu"] > 0.01
+
+
+def test_a_front_that_moves_a_whole_cell_is_not_periodic_by_mass_either():
+    """Jitter of 1.5 cells: the mass moved, up to 1.5 x 0.5 / 15 = 5 %, is not a fraction of a
+    cell's worth: still the error."""
+    with pytest.raises(SolverError, match="not periodic after"):
+        _drive_profile(lambda c, ph: _jittering_front(c, ph, jitter=1.5), cycles=30, patience=10)
+
+
+def test_the_default_measure_is_nu():
+    obs, j = _drive(lambda c, ph: base(ph) + 0.1 * 0.5 ** c, cycles=40)
+    assert obs.result["periodic_measure"] == "nu" and "periodicity_change_nu" not in obs.result
+
+
+def test_slowly_decaying_alternation_is_not_taken_for_period_two():
+    """An alternation decaying by r = 0.96 per cycle: the lag-1 change at cycle end n is
+    within 10 % of itself one period (2 cycles) back (1 - r^2 = 7.8 %), but not two periods
+    back (1 - r^4 = 15 %). The lag-2 change (0.05 r^(n-2) (1 - r^2) over the range ~0.72:
+    <= 0.55 %) and the lag-4 span (<= 1.05 %) are within tolerance from cycle ~6: a
+    steadiness check over one period only reports period 2 there; over two it waits for
+    period 1 (lag-1 change 2 x 0.05 x 0.96^c / 0.72 within 1 % from c ~ 66)."""
+    obs, j = _drive(lambda c, ph: base(ph) + 0.05 * (-0.96) ** c, cycles=120)
+    assert obs.result["period_cycles"] == 1
+    assert obs.result["cycles_used"] >= 60

@@ -687,6 +687,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     nf = nz + 1
     rlim = int(par[P_RLIM])  # density face limiter (solver.density_limiter)
     wallup = par[P_WALLUP] > 0.0  # donor value at wall-adjacent faces (solver.wall_face_density)
+    rho_v = par[P_NUV] * 4.0 / PI  # nu_vacuum as a density
     # columns in parallel, each with its own work arrays; counters and max |dw/dt| per
     # column, combined serially afterwards
     cnt = np.zeros((nx, 3))  # inertia floor, rest faces, friction cap
@@ -802,9 +803,15 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
                     cnt[i, 1] += 1.0
                 tx[k] = 0.0
             w_n[i, k] = tx[k]
-            acc = abs(tx[k] - w[i, k]) / dt
-            if acc > amx[i]:
-                amx[i] = acc
+            # the acceleration limit of the step counts the faces with mass (nu >= nu_vacuum
+            # on either side), as the CFL limit does: the vacuum fringe's faces are not
+            # the layer's motion
+            rfa = rho[i, k - 1] if k >= 1 else 0.0
+            rfb = rho[i, k] if k < nz else 0.0
+            if rfa >= rho_v or rfb >= rho_v:
+                acc = abs(tx[k] - w[i, k]) / dt
+                if acc > amx[i]:
+                    amx[i] = acc
     amax = 0.0
     for i in range(nx):
         info[INFO_INERTIA_FLOOR] += cnt[i, 0]

@@ -392,6 +392,29 @@ def cycle_change(nu: np.ndarray, n: int, per: float, lag: int) -> float:
     return float(np.abs(nu[j] - lagged).max() / rng)
 
 
+def mass_change(nu: np.ndarray, n: int, per: float, lag: int) -> float:
+    """max |M(z, t) - M(z, t - lag T)| over the last cycle (frames n - per .. n-1) and z,
+    relative to the column's mass; M(z, t) = the mass below z (cumulative sum of nu over the
+    cells, uniform cells). The fraction of the layer's mass that has moved past some height
+    (the Kolmogorov-Smirnov distance of the two mass distributions): a sharp front that
+    shifts by a fraction of a cell changes nu there by a large part of its range, but moves
+    little mass. ``per`` as in ``cycle_change``."""
+    m = int(round(per))
+    j = np.arange(n - m, n)
+    x = j - lag * per
+    lo = np.floor(x).astype(int)
+    fr = (x - lo)[:, None]
+    lagged = (1.0 - fr) * nu[lo] + fr * nu[np.minimum(lo + 1, n - 1)]
+    now = np.cumsum(nu[j].reshape(m, -1), axis=1)
+    then = np.cumsum(lagged.reshape(m, -1), axis=1)
+    total = max(float(now[:, -1].mean()), 1e-300)
+    return float(np.abs(now - then).max() / total)
+
+
+#: the measures of the cycle-to-cycle change (``Periodicity.measure``)
+CHANGE_MEASURES = {"nu": cycle_change, "mass": mass_change}
+
+
 class Periodicity(BaseObserver):
     """Ends a vibrated run at the first periodic cycle at or after ``setup.min_cycles``.
 
@@ -404,13 +427,24 @@ class Periodicity(BaseObserver):
       are three copies of one period), the last copy also within tolerance of the first
       (lag 2k: a slow drift of up to the tolerance per period, which adds up, is not taken
       for periodic; ``span_change``), while the change at every shorter lag j < k stays
-      put: within 10 % of its value k cycles earlier (same place in the period). A decaying
-      alternation, which converges to a shorter period, is so not taken for period k.
+      put: within 10 % of its value k and 2k cycles earlier (same place in the period,
+      ``steady``). A decaying alternation, which converges to a shorter period, is so not
+      taken for period k.
 
     Patience: a run not periodic after ``setup.patience_cycles`` goes on (up to
     ``setup.t_max``) only while it converges (``converging``: the change at some lag falls over
     two successive windows and the slower of the two rates brings it within tolerance by
     ``t_max``); otherwise it stops there with the error.
+
+    The measure of the change is ``cycle_change`` (max |delta nu| over the range of nu). A run
+    that is not periodic by that measure when patience runs out (not converging) or at
+    ``setup.t_max`` is checked once more by ``mass_change`` (the fraction of the mass that
+    moved), with the same tolerance and rules: a state whose phases repeat but whose sharp
+    fronts (the free surface against vacuum) shift by a fraction of a cell from cycle to cycle
+    keeps a nu change of a few per cent for ever (measured: N = 102, Gamma = 3, f = 5 Hz, new
+    wall: 2-5 %, at the free surface, while take-off and landing repeat to 2e-4 cycle and the
+    mass change is 0.1-0.4 %). Such a run is reported periodic with ``periodic_measure`` =
+    "mass" (else "nu") and its nu change (``periodicity_change_nu``).
 
     Not periodic by ``setup.t_max``: SolverError (one line). ``result`` holds cycles_used,
     period_cycles (1..max_period, or 0 when fewer than 2 cycles were run),
@@ -428,7 +462,8 @@ class Periodicity(BaseObserver):
         self.rec = recorder
         self.result: dict = {}
         self._done = 0
-        self._cache: dict[tuple[int, int], float] = {}
+        self._cache: dict[tuple[str, int, int], float] = {}
+        self.measure = "nu"  # the measure of the change (CHANGE_MEASURES)
         self._converging: dict = {}
 
     def start(self, run: RunContext) -> None:
@@ -445,9 +480,10 @@ class Periodicity(BaseObserver):
 
     def change(self, c: int, lag: int) -> float:
         """The change of the cycle ending at cycle end ``c`` against the one ``lag`` back."""
-        key = (c, lag)
+        key = (self.measure, c, lag)
         if key not in self._cache:
-            self._cache[key] = cycle_change(self.rec.nu, self._frames_at(c), self.per, lag) \
+            f = CHANGE_MEASURES[self.measure]
+            self._cache[key] = f(self.rec.nu, self._frames_at(c), self.per, lag) \
                 if c > lag else math.inf
         return self._cache[key]
 
@@ -472,10 +508,19 @@ class Periodicity(BaseObserver):
         """The smallest period k <= max_period the cycles up to cycle end ``n`` show, else 0."""
         for k in range(1, self.max_period + 1):
             if self.lag_change(n, k) <= tol and self.span_change(n, k) <= tol and all(
-                    abs(self.change(n, j) - self.change(n - k, j)) <= self.STEADY * self.change(n, j)
-                    for j in range(1, k)):
+                    self.steady(n, j, k) for j in range(1, k)):
                 return k
         return 0
+
+    def steady(self, n: int, j: int, k: int) -> bool:
+        """True if the lag-j change at cycle end ``n`` is within ``STEADY`` of itself at the
+        same place of each of the ``CONFIRM`` periods (of k cycles) before: a steady period-k
+        alternation. One period back is not enough: a decaying alternation with cycle-to-cycle
+        noise matches itself one period back now and then (the default new-wall run, lag-1
+        change 1.57 % and 1.63 % two cycles apart while it decays, 2.20 % before)."""
+        c = self.change(n, j)
+        return all(abs(c - self.change(n - i * k, j)) <= self.STEADY * c
+                   for i in range(1, self.CONFIRM + 1))
 
     def converging(self, n: int, tol: float, last_cycle: int) -> tuple[int, float] | None:
         """(lag j, projected cycle end) if the run is converging at cycle end ``n``, else None.
@@ -501,19 +546,42 @@ class Periodicity(BaseObserver):
                 best = (j, end)
         return best
 
+    def _report_period(self, cycles: int, k: int) -> None:
+        """Period k found at cycle end ``cycles`` by the current measure: into ``result``."""
+        self.result.update(period_cycles=k, period_first_cycle=cycles - k,
+                           periodicity_change_period=self.lag_change(cycles, k),
+                           periodic_measure=self.measure)
+
+    def _periodic_by_mass(self, cycles: int, tol: float) -> bool:
+        """The second look (class docstring): periodic by ``mass_change``? Then the result
+        carries the mass measure's changes and the nu change at lag 1
+        (``periodicity_change_nu``); else the measure goes back to nu (for the error)."""
+        nu1 = self.change(cycles, 1)
+        self.measure = "mass"
+        k = self.period(cycles, tol)
+        if not k:
+            self.measure = "nu"
+            return False
+        self.result.update(periodicity_change=self.change(cycles, 1),
+                           periodicity_change_2=self.change(cycles, 2),
+                           periodicity_change_nu=nu1)
+        self._report_period(cycles, k)
+        return True
+
     def _not_periodic(self, cycles: int, tol: float, why: str) -> SolverError:
         lags = range(1, self.max_period + 1)
         best = min(lags, key=lambda j: self.lag_change(cycles, j))
         lb = self.lag_change(cycles, best)
         if lb <= tol:  # within tolerance, refused: a shorter lag still changes from period to period
-            short = [j for j in range(1, best) if abs(self.change(cycles, j) - self.change(cycles - best, j))
-                     > self.STEADY * self.change(cycles, j)]
+            short = [j for j in range(1, best) if not self.steady(cycles, j, best)]
             j = short[0] if short else 1
             what = (f"the change of nu from {best} cycle(s) back is {100 * lb:.3g} % of its range "
                     f"(within vibration.periodic_tolerance = {100 * tol:g} %), but the change from "
-                    f"{j} cycle(s) back moved from {100 * self.change(cycles - best, j):.3g} % to "
-                    f"{100 * self.change(cycles, j):.3g} % over that period (not steady: a decaying "
-                    f"alternation, or noise)")
+                    f"{j} cycle(s) back was " + ", ".join(
+                        f"{100 * self.change(cycles - i * best, j):.3g} %"
+                        for i in range(self.CONFIRM, -1, -1)) +
+                    f" at the same place of the last {self.CONFIRM + 1} periods (not steady: "
+                    f"a decaying alternation, or noise)")
         else:
             what = (f"the change of nu from {best} cycle(s) back over the last {self.CONFIRM * best} "
                     f"cycle ends is {100 * lb:.3g} % of its range at best (lag 1: "
@@ -541,10 +609,12 @@ class Periodicity(BaseObserver):
                        "periodicity_change_2": self.change(cycles, 2), **self._converging}
         k = self.period(cycles, tol)
         if k:
-            self.result.update(period_cycles=k, period_first_cycle=cycles - k,
-                               periodicity_change_period=self.lag_change(cycles, k))
+            self._report_period(cycles, k)
             run.stop = True
         elif last:
+            if self._periodic_by_mass(cycles, tol):
+                run.stop = True
+                return
             raise self._not_periodic(cycles, tol, "")
         else:
             patience = int(getattr(s, "patience_cycles", 0) or 0)
@@ -552,6 +622,9 @@ class Periodicity(BaseObserver):
                 last_cycle = int(math.floor((run.times[-1] - s.t_start) / s.period + 1e-6))
                 conv = self.converging(cycles, tol, last_cycle)
                 if conv is None:
+                    if self._periodic_by_mass(cycles, tol):
+                        run.stop = True
+                        return
                     raise self._not_periodic(
                         cycles, tol, f" and not converging (vibration.patience_cycles = {patience}: "
                         f"no lag whose change falls steadily enough to be within tolerance by "

@@ -121,7 +121,7 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
         ds.attrs["net_warnings"] = "; ".join(budget.warnings)
     if periodic is not None:
         res = periodic.result
-        ds.attrs.update({k: v for k, v in res.items() if np.isfinite(v)})
+        ds.attrs.update({k: v for k, v in res.items() if isinstance(v, str) or np.isfinite(v)})
         if res.get("period_cycles", 0) >= 1 and "period_first_cycle" in res:
             # each cycle of the period, in order (cycles period_first_cycle .. + k - 1): the last
             # copy, or the one before it when a flight of the last copy has not landed by the
