@@ -55,14 +55,20 @@ def test_vibrated_old_never_leaves_and_shows_tension(runs):
 @pytest.mark.parametrize("bc", ["new", "old"])
 def test_momentum_balance_wall_force_vs_centre_of_mass(runs, sc, bc):
     """a_b (wall force) equals a_b_cm (centre of mass) while only the reference wall
-    touches; 5 ms smoothing; measured rms 0.003 g (free fall), 0.065 g (vibrated, the
-    residue of sampling the drive impulses at 840 Hz)."""
+    touches; 5 ms smoothing; measured rms 0.003 g (free fall), 0.063 g (vibrated, the
+    residue of sampling the drive impulses at 840 Hz). Vibrated: after the transient
+    (``analysis.transient_min_cycles`` = 4 cycles). In the first cycle the drive's impulse
+    blows the old-wall layer's top into a gas that strikes the lid within ~3 ms, and the
+    frames next to that strike differ by up to 2.8 g after smoothing (rms 0.12 g over the
+    run with them, 0.063 g without; new wall 0.072 / 0.063)."""
     ds = runs[sc, bc]
     t = ds.time.values
     a, b = smooth(ds, "a_b"), smooth(ds, "a_b_cm")
     other = ds.force_bottom.values if sc == "freefall" else ds.force_top.values
     idx = np.arange(t.size)
     sel = (idx > 5) & (idx < t.size - 5) & (tophat(np.abs(other), t[1] - t[0], 10e-3) < 1e-6)
+    if sc == "vibrated":
+        sel &= t >= ds.attrs["config__analysis__transient_min_cycles"] / ds.attrs["frequency"]
     assert sel.sum() > 100
     rms = np.sqrt(np.mean((a - b)[sel] ** 2))
     assert rms < (0.01 if sc == "freefall" else 0.1)

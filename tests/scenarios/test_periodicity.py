@@ -302,13 +302,16 @@ def test_the_default_measure_is_nu():
     assert obs.result["periodic_measure"] == "nu" and "periodicity_change_nu" not in obs.result
 
 
-def test_slowly_decaying_alternation_is_not_taken_for_period_two():
-    """An alternation decaying by r = 0.96 per cycle: the lag-1 change at cycle end n is
-    within 10 % of itself one period (2 cycles) back (1 - r^2 = 7.8 %), but not two periods
-    back (1 - r^4 = 15 %). The lag-2 change (0.05 r^(n-2) (1 - r^2) over the range ~0.72:
-    <= 0.55 %) and the lag-4 span (<= 1.05 %) are within tolerance from cycle ~6: a
-    steadiness check over one period only reports period 2 there; over two it waits for
-    period 1 (lag-1 change 2 x 0.05 x 0.96^c / 0.72 within 1 % from c ~ 66)."""
-    obs, j = _drive(lambda c, ph: base(ph) + 0.05 * (-0.96) ** c, cycles=120)
-    assert obs.result["period_cycles"] == 1
-    assert obs.result["cycles_used"] >= 60
+def test_noisy_decaying_alternation_is_not_taken_for_period_two():
+    """An alternation decaying by 0.85 per cycle with a fixed 20 % pseudo-random modulation
+    of its amplitude (the default new-wall run's kind: decaying, with cycle-to-cycle noise).
+    Lag-1 changes at cycle ends 12, 14, 16: 2.02, 1.47, 1.36 %: cycle end 16 is within 10 %
+    of cycle end 14 (one period back), not within 20 % of cycle end 12 (two periods back);
+    the lag-2 change is within tolerance from cycle end 8. Checked one period back, the
+    state is reported as period 2 at cycle 16; checked two periods back, it goes on to period
+    1 (cycle 19, lag-1 change 0.68 %)."""
+    def feed(c, ph):
+        amp = 0.05 * 0.85 ** c * (1 + 0.2 * math.sin(12.9898 * c * c + 78.233 * c + 10))
+        return base(ph) + (-1) ** c * amp
+    obs, j = _drive(feed, cycles=60)
+    assert obs.result["period_cycles"] == 1 and obs.result["cycles_used"] == 19

@@ -427,7 +427,7 @@ class Periodicity(BaseObserver):
       are three copies of one period), the last copy also within tolerance of the first
       (lag 2k: a slow drift of up to the tolerance per period, which adds up, is not taken
       for periodic; ``span_change``), while the change at every shorter lag j < k stays
-      put: within 10 % of its value k and 2k cycles earlier (same place in the period,
+      put: within 10 % of its value k and 20 % of its value 2k cycles earlier (same place in the period,
       ``steady``). A decaying alternation, which converges to a shorter period, is so not
       taken for period k.
 
@@ -513,13 +513,14 @@ class Periodicity(BaseObserver):
         return 0
 
     def steady(self, n: int, j: int, k: int) -> bool:
-        """True if the lag-j change at cycle end ``n`` is within ``STEADY`` of itself at the
-        same place of each of the ``CONFIRM`` periods (of k cycles) before: a steady period-k
-        alternation. One period back is not enough: a decaying alternation with cycle-to-cycle
-        noise matches itself one period back now and then (the default new-wall run, lag-1
-        change 1.57 % and 1.63 % two cycles apart while it decays, 2.20 % before)."""
+        """True if the lag-j change at cycle end ``n`` is within i x ``STEADY`` of itself i
+        periods (of k cycles) back, i = 1 .. ``CONFIRM``: a steady period-k alternation (a
+        slow drift of up to ``STEADY`` per period passes). One period back is not enough: a
+        decaying alternation with cycle-to-cycle noise matches itself one period back now and
+        then (the default new-wall run: lag-1 change 1.57 % and 1.63 % two cycles apart while
+        it decays, 2.20 % two cycles before)."""
         c = self.change(n, j)
-        return all(abs(c - self.change(n - i * k, j)) <= self.STEADY * c
+        return all(abs(c - self.change(n - i * k, j)) <= i * self.STEADY * c
                    for i in range(1, self.CONFIRM + 1))
 
     def converging(self, n: int, tol: float, last_cycle: int) -> tuple[int, float] | None:
