@@ -1343,9 +1343,34 @@ _SUM_SLOTS = (INFO_LIMITER, INFO_FLOOR_COUNT, INFO_FLOOR_ENERGY, INFO_CAP, INFO_
 _MAX_SLOTS = (INFO_AMAX, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_CAP_PASSES)
 
 
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _euler_substep(parallel, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                   rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+    """One Euler sub-step of ``extrap_step``: ``imex_step_parallel`` or ``imex_step``."""
+    if parallel:
+        return imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                                  rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+    return imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                     rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _extrap_scratch(rho, u, w, T, side):
+    """The sub-step outputs of ``extrap_step`` (c: the full step, h: the first half step):
+    rho, u, w, T like the inputs, the wall outputs (nx), an info vector and a copy of
+    ``side`` each."""
+    nx = rho.shape[0]
+    return (np.empty_like(rho), np.empty_like(u), np.empty_like(w), np.empty_like(T),
+            np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.zeros(INFO_SIZE),
+            side.copy(),
+            np.empty_like(rho), np.empty_like(u), np.empty_like(w), np.empty_like(T),
+            np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.zeros(INFO_SIZE),
+            side.copy())
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
-                rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+                rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side, parallel):
     """Second-order step: Richardson extrapolation of the IMEX Euler step ``imex_step``
     (the linearly implicit Euler extrapolation of Deuflhard's LIMEX, order 2 with one
     level): y^{n+1} = 2 Phi_{dt/2}(Phi_{dt/2}(y^n)) - Phi_dt(y^n).
@@ -1359,89 +1384,25 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
     model has (rho >= 0, T >= T_floor, nu <= nu_max, and a cavitation wall's released
     velocity still points out of the fluid). Otherwise the two half-step result is kept
     (first order in that step), counted as INFO_ORDER_FALLBACK. The wall forces are
-    extrapolated the same way (mean of the half steps when falling back).
+    extrapolated the same way (mean of the half steps when falling back). ``parallel``: the
+    sub-steps are ``imex_step_parallel`` (numba's threads; the combination is elementwise,
+    so any thread count gives the same bits), else ``imex_step``.
     """
-    nx, nz = rho.shape
-    rho_c = np.empty_like(rho)
-    u_c = np.empty_like(u)
-    w_c = np.empty_like(w)
-    T_c = np.empty_like(T)
-    rho_h = np.empty_like(rho)
-    u_h = np.empty_like(u)
-    w_h = np.empty_like(w)
-    T_h = np.empty_like(T)
-    Sb_c = np.empty(nx)
-    St_c = np.empty(nx)
-    cb_c = np.empty(nx)
-    ct_c = np.empty(nx)
-    Sb_h = np.empty(nx)
-    St_h = np.empty(nx)
-    cb_h = np.empty(nx)
-    ct_h = np.empty(nx)
-    info_c = np.zeros(INFO_SIZE)
-    info_h = np.zeros(INFO_SIZE)
-    side_c = side.copy()
-    side_h = side.copy()
-    status = imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                       rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c)
+    (rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
+     rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h) = _extrap_scratch(rho, u, w, T, side)
+    status = _euler_substep(parallel, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                            rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c)
     if status != OK:
         info[:] = info_c
         return status
     h = 0.5 * dt
-    status = imex_step(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
-                       rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h)
+    status = _euler_substep(parallel, rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
+                            rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h)
     if status != OK:
         info[:] = info_h
         return status
-    status = imex_step(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
-                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
-    if status != OK:
-        return status
-    return _extrap_combine(rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
-                           Sb_h, St_h, cb_h, ct_h, info_h, side_h, par,
-                           rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
-
-
-@njit(cache=True, fastmath=FASTMATH)
-def extrap_step_parallel(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
-                         rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
-    """``extrap_step`` with its three Euler sub-steps on numba's threads
-    (``imex_step_parallel``); the combination is elementwise, so any thread count gives
-    the same bits."""
-    nx, nz = rho.shape
-    rho_c = np.empty_like(rho)
-    u_c = np.empty_like(u)
-    w_c = np.empty_like(w)
-    T_c = np.empty_like(T)
-    rho_h = np.empty_like(rho)
-    u_h = np.empty_like(u)
-    w_h = np.empty_like(w)
-    T_h = np.empty_like(T)
-    Sb_c = np.empty(nx)
-    St_c = np.empty(nx)
-    cb_c = np.empty(nx)
-    ct_c = np.empty(nx)
-    Sb_h = np.empty(nx)
-    St_h = np.empty(nx)
-    cb_h = np.empty(nx)
-    ct_h = np.empty(nx)
-    info_c = np.zeros(INFO_SIZE)
-    info_h = np.zeros(INFO_SIZE)
-    side_c = side.copy()
-    side_h = side.copy()
-    status = imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                                rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c)
-    if status != OK:
-        info[:] = info_c
-        return status
-    h = 0.5 * dt
-    status = imex_step_parallel(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
-                                rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h)
-    if status != OK:
-        info[:] = info_h
-        return status
-    status = imex_step_parallel(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
-                                rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+    status = _euler_substep(parallel, rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
+                            rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
     if status != OK:
         return status
     return _extrap_combine(rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
