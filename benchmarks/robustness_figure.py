@@ -48,6 +48,8 @@ def collect(d: Path) -> list[dict]:
                            warnings=a.get("net_warnings", ""), cycles=int(a.get("cycles_used", 0)),
                            period=int(a.get("period_cycles", 0)),
                            extended=int(a.get("converging_from_cycle", 0)),
+                           measure=str(a.get("periodic_measure", "nu")),
+                           nu_change=float(a.get("periodicity_change_nu", np.nan)),
                            takeoff_k=np.atleast_1d(a.get("period_takeoff_phase",
                                                          ds.takeoff_phase.values[-per:])).copy(),
                            landing_k=np.atleast_1d(a.get("period_landing_phase",
@@ -83,7 +85,13 @@ def main() -> None:
     print(f"budget warnings: {sum(1 for r in done if r['warnings'])}")
     ld = [r for r in done if r["limiter_dense"]]
     print(f"positivity limiter at nu >= 0.01: {len(ld)} points, densest cell "
-          f"{max(r['limiter_nu'] for r in done):.3f}")
+          f"{max(r['limiter_nu'] for r in done):.3f}"
+          + "".join(f"; (N={r['N']}, G={r['gamma']:g}, f={r['f']:g}, {r['bc']}): {r['limiter_dense']} "
+                    f"activations, densest {r['limiter_nu']:.3f}" for r in ld))
+    bym = [r for r in done if r["measure"] == "mass"]
+    print(f"periodic by the mass measure (the nu change stayed above tolerance): {len(bym)} points "
+          + ", ".join(f"(N={r['N']}, G={r['gamma']:g}, f={r['f']:g}, {r['bc']}: nu change "
+                      f"{100 * r['nu_change']:.2f} %)" for r in bym))
     periods = sorted({r["period"] for r in done})
     print(f"cycles used: {min(r['cycles'] for r in done)}-{max(r['cycles'] for r in done)}; periods: "
           + ", ".join(f"{k}: {sum(1 for r in done if r['period'] == k)} points" for k in periods))

@@ -202,8 +202,9 @@ def periodicity_lines(a) -> list[str]:
     if a.get("periodic_measure", "nu") == "mass":  # the second look (observers.Periodicity)
         what = (f"change of the mass distribution from {k} cycle{'s' if k > 1 else ''} back "
                 f"{100 * lag_k:.2f} % of the mass (tolerance {100 * tol:g} %; the change of nu "
-                f"stayed at {100 * a.get('periodicity_change_nu', float('nan')):.2f} % of its "
-                f"range: sharp fronts shifting by a fraction of a cell)")
+                f"from {k} cycle{'s' if k > 1 else ''} back stayed at "
+                f"{100 * a.get('periodicity_change_nu', float('nan')):.2f} % of its range, as "
+                f"at sharp fronts that shift by a fraction of a cell)")
     else:
         what = (f"change of nu from {k} cycle{'s' if k > 1 else ''} back {100 * lag_k:.2f} % of "
                 f"its range (tolerance {100 * tol:g} %)")

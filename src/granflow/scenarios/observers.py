@@ -444,7 +444,7 @@ class Periodicity(BaseObserver):
     keeps a nu change of a few per cent for ever (measured: N = 102, Gamma = 3, f = 5 Hz, new
     wall: 2-5 %, at the free surface, while take-off and landing repeat to 2e-4 cycle and the
     mass change is 0.1-0.4 %). Such a run is reported periodic with ``periodic_measure`` =
-    "mass" (else "nu") and its nu change (``periodicity_change_nu``).
+    "mass" (else "nu") and its nu change at the period's lag (``periodicity_change_nu``).
 
     Not periodic by ``setup.t_max``: SolverError (one line). ``result`` holds cycles_used,
     period_cycles (1..max_period, or 0 when fewer than 2 cycles were run),
@@ -555,18 +555,20 @@ class Periodicity(BaseObserver):
 
     def _periodic_by_mass(self, cycles: int, tol: float) -> bool:
         """The second look (class docstring): periodic by ``mass_change``? Then the result
-        carries the mass measure's changes and the nu change at lag 1
-        (``periodicity_change_nu``); else the measure goes back to nu (for the error)."""
-        nu1 = self.change(cycles, 1)
+        carries the mass measure's changes and the nu change at the period's lag k, the
+        largest over the 2k cycle ends checked (``periodicity_change_nu``); else the measure
+        goes back to nu (for the error)."""
         self.measure = "mass"
         k = self.period(cycles, tol)
         if not k:
             self.measure = "nu"
             return False
         self.result.update(periodicity_change=self.change(cycles, 1),
-                           periodicity_change_2=self.change(cycles, 2),
-                           periodicity_change_nu=nu1)
+                           periodicity_change_2=self.change(cycles, 2))
         self._report_period(cycles, k)
+        self.measure = "nu"  # the nu change at the period's lag, over the same cycle ends
+        self.result["periodicity_change_nu"] = self.lag_change(cycles, k)
+        self.measure = "mass"
         return True
 
     def _not_periodic(self, cycles: int, tol: float, why: str) -> SolverError:
