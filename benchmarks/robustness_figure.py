@@ -32,6 +32,21 @@ warnings.filterwarnings("ignore", "Mean of empty slice")  # a cycle without flig
 MOVING = ("cap", "negative_density", "T_rhs_clip", "T_floor")
 
 
+def copy_spread(takeoff: np.ndarray, landing: np.ndarray, k: int) -> tuple[float, float]:
+    """Largest spread (max - min) of the take-off and of the landing phase [cycle] over the
+    last three copies of a period-k state, each cycle of the period with its own copies."""
+    out = []
+    for arr in (takeoff, landing):
+        n, m = len(arr), 0.0
+        for j in range(k):
+            v = arr[max(n - 3 * k, 0) + j:n:k]
+            v = v[np.isfinite(v)]
+            if v.size > 1:
+                m = max(m, float(v.max() - v.min()))
+        out.append(m)
+    return out[0], out[1]
+
+
 def collect(d: Path) -> list[dict]:
     rows = []
     index = json.loads((d / "index.json").read_text())
@@ -54,6 +69,7 @@ def collect(d: Path) -> list[dict]:
                                                          ds.takeoff_phase.values[-per:])).copy(),
                            landing_k=np.atleast_1d(a.get("period_landing_phase",
                                                          ds.landing_phase.values[-per:])).copy())
+                row["spread"] = copy_spread(ds.takeoff_phase.values, ds.landing_phase.values, per)
                 row["takeoff"] = float(np.nanmean(row["takeoff_k"])) if np.isfinite(row["takeoff_k"]).any() else np.nan
                 row["landing"] = float(np.nanmean(row["landing_k"])) if np.isfinite(row["landing_k"]).any() else np.nan
         else:
@@ -92,6 +108,14 @@ def main() -> None:
     print(f"periodic by the mass measure (the nu change stayed above tolerance): {len(bym)} points "
           + ", ".join(f"(N={r['N']}, G={r['gamma']:g}, f={r['f']:g}, {r['bc']}: nu change "
                       f"{100 * r['nu_change']:.2f} %)" for r in bym))
+    for meas in ("nu", "mass"):
+        rs = [r for r in done if r["measure"] == meas]
+        if rs:
+            w = max(rs, key=lambda r: r["spread"][1])
+            print(f"phase spread over the last three copies of the period, {meas} measure "
+                  f"({len(rs)} points): take-off <= {max(r['spread'][0] for r in rs):.4f}, "
+                  f"landing <= {max(r['spread'][1] for r in rs):.4f} cycle (largest: N={w['N']}, "
+                  f"G={w['gamma']:g}, f={w['f']:g}, {w['bc']}, period {w['period']})")
     periods = sorted({r["period"] for r in done})
     print(f"cycles used: {min(r['cycles'] for r in done)}-{max(r['cycles'] for r in done)}; periods: "
           + ", ".join(f"{k}: {sum(1 for r in done if r['period'] == k)} points" for k in periods))
