@@ -57,8 +57,10 @@ def phases(bc: str, n: int, gamma: float, nz: int, fac: float) -> dict:
     c0 = time.process_time()
     ds, cost = run(cfg)
     per = max(int(ds.attrs.get("period_cycles", 1)), 1)
-    to = ds.takeoff_phase.values[-per:].astype(float)
-    la = ds.landing_phase.values[-per:].astype(float)
+    # the runner's reported copy of the period (the one before the last when a flight of the
+    # last copy had not landed by the end of the run: runner.period_copy)
+    to = np.atleast_1d(ds.attrs.get("period_takeoff_phase", ds.takeoff_phase.values[-per:])).astype(float)
+    la = np.atleast_1d(ds.attrs.get("period_landing_phase", ds.landing_phase.values[-per:])).astype(float)
     order = np.argsort(la)  # cycles of the period sorted by landing (see module doc)
     cyc = int(ds.attrs.get("cycles_used", 0))
     return {"to": to[order], "la": la[order], "cycles": cyc, "period": per,
