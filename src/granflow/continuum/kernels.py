@@ -234,7 +234,7 @@ def thomas(a, b, c, d, x, n):
 INFO_STATUS = 0        # status code of the step (OK, BAD_DENSITY, ...)
 INFO_COLUMN = 1        # column i of the first failing cell (on failure)
 INFO_CELL = 2          # cell k of the first failing cell / face (on failure)
-INFO_AMAX = 3          # max |dw/dt| over the z-faces [g]
+INFO_AMAX = 3          # max |dw/dt| over the z-faces with mass (with x-motion: all) [g]
 INFO_LIMITER = 4       # positivity-limiter activations (cells)
 INFO_FLOOR_COUNT = 5   # temperature-floor activations (cells)
 INFO_FLOOR_ENERGY = 6  # energy added by the temperature floor [m g sigma] per unit depth
@@ -296,9 +296,11 @@ NETS = (
 )
 
 
-# The phase functions are inlined into imex_step by numba (inline="always"): compiled as
-# separate calls the step is about 8 % slower (their array arguments may alias, so LLVM
-# keeps reloads). Each can still be called on its own (tests, diagnostics).
+# The phase functions are inlined by numba (inline="always") into the two parts of a step,
+# ``prepare_*`` (closures, gradients) and ``advance_*`` (the rest), each compiled once per
+# build (serial, parallel) and called by imex_step and extrap_step: compiled as separate
+# calls the phases are about 8 % slower (their array arguments may alias, so LLVM keeps
+# reloads). Each can still be called on its own (tests, diagnostics).
 
 # ------------------------------------------------------------------------- 1. closures
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -598,6 +600,26 @@ def rest_empty_x_faces(rho, u_n, par, info):
                 u_n[i, k] = 0.0
 
 
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _has_x_motion(u):
+    """True if any x-face velocity of the step's input is nonzero (nx > 1 with x-motion).
+
+    Such a state takes the acceleration limit over every z-face, the dilute fringe's too,
+    as before 2026-12-18; a state without x-motion (a column, an x-uniform state) takes it
+    over the faces with mass. The explicit x-momentum of the fringe is unstable at the
+    larger steps the faces-with-mass rule allows: old side walls, nx = 8, blew up at
+    t = 0.032 s (u ~ 1e6 sqrt(g sigma) in one step at nu ~ 5e-8, next to the left wall);
+    the fringe's large z accelerations were what kept its step small."""
+    nx, nz = u.shape
+    if nx == 1:
+        return False
+    for i in range(nx):
+        for k in range(nz):
+            if u[i, k] != 0.0:
+                return True
+    return False
+
+
 # ------------------------------------------------------------------------- 3. w momentum
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
@@ -675,7 +697,8 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     Work arrays a_..x_ have size nz+1. Faces with no mass on either side are set to
     rest. Between side walls (``x_walls`` first) the x-shear and the x mass flux vanish at
     the walls, and the walls' Jenkins friction mu_w p_w acts on w of the wall columns in
-    the rows in contact (``side``). Returns max |w_n - w| / dt over the faces [g].
+    the rows in contact (``side``). Returns max |w_n - w| / dt [g] over the faces with mass
+    (nu >= nu_vacuum on either side) and over every face.
     """
     nx, nz = rho.shape
     dx = par[P_DX]
@@ -691,7 +714,8 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     # columns in parallel, each with its own work arrays; counters and max |dw/dt| per
     # column, combined serially afterwards
     cnt = np.zeros((nx, 3))  # inertia floor, rest faces, friction cap
-    amx = np.zeros(nx)
+    amx = np.zeros(nx)  # over the faces with mass
+    amx_all = np.zeros(nx)  # over every face
     # work rows, one per column (allocated once per step, not per column)
     wk = np.empty((11, nx, nf))
     sws = np.zeros((nx, nf))
@@ -808,18 +832,22 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             # the layer's motion
             rfa = rho[i, k - 1] if k >= 1 else 0.0
             rfb = rho[i, k] if k < nz else 0.0
-            if rfa >= rho_v or rfb >= rho_v:
-                acc = abs(tx[k] - w[i, k]) / dt
-                if acc > amx[i]:
-                    amx[i] = acc
+            acc = abs(tx[k] - w[i, k]) / dt
+            if acc > amx_all[i]:
+                amx_all[i] = acc
+            if (rfa >= rho_v or rfb >= rho_v) and acc > amx[i]:
+                amx[i] = acc
     amax = 0.0
+    amax_all = 0.0
     for i in range(nx):
         info[INFO_INERTIA_FLOOR] += cnt[i, 0]
         info[INFO_REST] += cnt[i, 1]
         info[INFO_FRICTION_CAP] += cnt[i, 2]
         if amx[i] > amax:
             amax = amx[i]
-    return amax
+        if amx_all[i] > amax_all:
+            amax_all = amx_all[i]
+    return amax, amax_all
 
 
 # ------------------------------------------------------------------------- 4. mass
@@ -1213,32 +1241,31 @@ def wall_totals(S_bot, S_top, con_bot, con_top, dx, info, side, dz):
 
 # ------------------------------------------------------------------------- the step
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
-    """Advance (rho, u, w, T) by dt [t0] into (rho_n, u_n, w_n, T_n).
-
-    gx, gz: body force per unit mass [g]. mode_bot/top: WALL_NO_PENETRATION or
-    WALL_CAVITATION. Outputs per column i: S_bot/S_top = normal force of each wall on the
-    fluid along its inward normal, per unit wall length [m g / sigma]; con_bot/top = 1 in
-    contact, 0 released. info (float64[INFO_SIZE]) receives the slots INFO_* (status and
-    failing cell, max |dw/dt|, limiter / floor / cap activations, floor energy, the next
-    stable dt, wall force totals and contact fractions). side (4, nz): per row the side
-    walls' forces and contact (rows SIDE_*; x_boundary "walls", par[P_XWALL] >= 0; left
-    as given, zeros, when x is periodic). Returns the status code.
-
-    Phases: closure_fields, velocity_gradients, z_momentum (with wall_projection),
-    x_momentum (friction where in contact), mass_update, energy_update, check_velocity, step_limit, wall_totals.
-    """
-    nx, nz = rho.shape
-    nf = nz + 1
+def _prepare(rho, u, w, T, par, info, cl, grads_c, grads_f):
+    """Phase 1 of ``_step``, the part that depends on the state at n only: the counters of
+    info zeroed, the closures at cells from (rho, T)^n into cl (nx, nz, 8), the velocity
+    gradients of step n into grads_c (dudx, dwdz: nx, nz) and grads_f (mu_c, dudz_c,
+    dwdx_c: nx, nz+1). Two sub-steps from the same state share it (``extrap_step``).
+    Returns the status (DENSE: a cell at nu >= nu_c, written to info)."""
     for q in range(INFO_EMPTY, INFO_SIZE):  # counters accumulate over the phases
         info[q] = 0.0
-    # 1. closures at cells from (rho, T)^n, gradients of step n
-    cl = np.empty((nx, nz, 8))
     status, n_empty = closure_fields(rho, T, par, cl, info)
     if status != OK:
         return status
     info[INFO_EMPTY] = n_empty
+    velocity_gradients(u, w, cl[:, :, 4], par, grads_c[0], grads_c[1], grads_f[0], grads_f[1],
+                       grads_f[2])
+    return OK
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _advance(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+             rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+             cl, grads_c, grads_f):
+    """Phases 2-6 of ``_step`` over dt [t0] from the state at n and its ``_prepare``
+    (cl, grads_c, grads_f: read only here). info: as ``_prepare`` left it."""
+    nx, nz = rho.shape
+    nf = nz + 1
     p = cl[:, :, 0]
     pj = cl[:, :, 1]
     c2 = cl[:, :, 2]
@@ -1246,15 +1273,14 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     mu = cl[:, :, 4]
     kap = cl[:, :, 5]
     gamT = cl[:, :, 6]
-    # the step's cell and face arrays in two blocks (few allocations per step)
-    cells = np.zeros((4, nx, nz))  # dudx, dwdz, Fx (zeros), sc (ones)
-    faces = np.zeros((5, nx, nf))  # mu_c, dudz_c, dwdx_c, Rh, Fz (zeros)
-    dudx = cells[0]
-    dwdz = cells[1]
-    mu_c = faces[0]
-    dudz_c = faces[1]
-    dwdx_c = faces[2]
-    velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c)
+    dudx = grads_c[0]
+    dwdz = grads_c[1]
+    mu_c = grads_f[0]
+    dudz_c = grads_f[1]
+    dwdx_c = grads_f[2]
+    # the step's own cell and face arrays in two blocks (few allocations per step)
+    cells = np.zeros((2, nx, nz))  # Fx (zeros), sc (ones)
+    faces = np.zeros((2, nx, nf))  # Rh, Fz (zeros)
     # side walls (x_boundary "walls"): contact per row, wall faces of u_n
     x_walls(rho, u, dt, gx, par, p, pj, lam, mu, dudx, dwdz, side, u_n, info)
     # tridiagonal work arrays shared by the implicit solves
@@ -1265,18 +1291,20 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     d_ = tri[3]
     x_ = tri[4]
     # 2. w and the walls (first: the contact state of this step decides the friction)
-    Rh = faces[3]
-    amax = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
+    Rh = faces[0]
+    amax, amax_all = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                       mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
                       a_, b_, c_, d_, x_, info, side)
     # 3. u (wall friction only where in contact)
     x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                con_bot, con_top, u_n, a_, b_, c_, d_, x_, info)
     rest_empty_x_faces(rho, u_n, par, info)  # vacuum x-faces at rest (as z_momentum's)
+    if _has_x_motion(u):  # the acceleration limit over every z-face (docs/continuum.md)
+        amax = amax_all
     # 4. mass
-    Fz = faces[4]
-    Fx = cells[2]
-    sc = cells[3]
+    Fz = faces[1]
+    Fx = cells[0]
+    sc = cells[1]
     sc[:] = 1.0
     status, lim_count, cap_count = mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc,
                                                rho_n, info)
@@ -1304,21 +1332,109 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-              rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
-    """One step on one thread (the phases' prange loops run as plain loops): ``_step``."""
-    return _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+def prepare_serial(rho, u, w, T, par, info, cl, grads_c, grads_f):
+    """``_prepare`` on one thread."""
+    return _prepare(rho, u, w, T, par, info, cl, grads_c, grads_f)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
+def prepare_parallel(rho, u, w, T, par, info, cl, grads_c, grads_f):
+    """``_prepare`` with the column loops on numba's threads."""
+    return _prepare(rho, u, w, T, par, info, cl, grads_c, grads_f)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def advance_serial(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                   rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                   cl, grads_c, grads_f):
+    """``_advance`` on one thread (the phases' prange loops run as plain loops)."""
+    return _advance(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                    rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                    cl, grads_c, grads_f)
+
+
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def advance_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                     rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                     cl, grads_c, grads_f):
+    """``_advance`` with the phases' column (row) loops on numba's threads
+    (``numba.set_num_threads``). No floating-point reduction crosses columns: per-column
+    partial results are combined serially, so any thread count gives the same bits."""
+    return _advance(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                    rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                    cl, grads_c, grads_f)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _scratch_prepare(rho):
+    """The arrays of a ``_prepare``: closures (nx, nz, 8), cell and face gradients."""
+    nx, nz = rho.shape
+    return np.empty((nx, nz, 8)), np.zeros((2, nx, nz)), np.zeros((3, nx, nz + 1))
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _prepare_sub(parallel, rho, u, w, T, par, info, cl, grads_c, grads_f):
+    if parallel:
+        return prepare_parallel(rho, u, w, T, par, info, cl, grads_c, grads_f)
+    return prepare_serial(rho, u, w, T, par, info, cl, grads_c, grads_f)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _advance_sub(parallel, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                 cl, grads_c, grads_f):
+    if parallel:
+        return advance_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                                rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info,
+                                side, cl, grads_c, grads_f)
+    return advance_serial(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                          cl, grads_c, grads_f)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _step(parallel, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+    """Advance (rho, u, w, T) by dt [t0] into (rho_n, u_n, w_n, T_n): ``_prepare`` and
+    ``_advance``, each a call of its serial or parallel build (``parallel``; the big body is
+    compiled once per build, for imex_step and extrap_step alike).
+
+    gx, gz: body force per unit mass [g]. mode_bot/top: WALL_NO_PENETRATION or
+    WALL_CAVITATION. Outputs per column i: S_bot/S_top = normal force of each wall on the
+    fluid along its inward normal, per unit wall length [m g / sigma]; con_bot/top = 1 in
+    contact, 0 released. info (float64[INFO_SIZE]) receives the slots INFO_* (status and
+    failing cell, max |dw/dt|, limiter / floor / cap activations, floor energy, the next
+    stable dt, wall force totals and contact fractions). side (4, nz): per row the side
+    walls' forces and contact (rows SIDE_*; x_boundary "walls", par[P_XWALL] >= 0; left
+    as given, zeros, when x is periodic). Returns the status code.
+
+    Phases: closure_fields, velocity_gradients, z_momentum (with wall_projection),
+    x_momentum (friction where in contact), mass_update, energy_update, check_velocity, step_limit, wall_totals.
+    """
+    cl, grads_c, grads_f = _scratch_prepare(rho)
+    status = _prepare_sub(parallel, rho, u, w, T, par, info, cl, grads_c, grads_f)
+    if status != OK:
+        return status
+    return _advance_sub(parallel, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                        rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                        cl, grads_c, grads_f)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+              rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+    """One step on one thread (the phases' prange loops run as plain loops): ``_step``."""
+    return _step(False, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+
+
+@njit(cache=True, fastmath=FASTMATH)
 def imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                        rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
     """The same step with the phases' column (row) loops on numba's threads
-    (``numba.set_num_threads``). No floating-point reduction crosses columns: per-column
-    partial results are combined serially, so any thread count gives the same bits."""
-    return _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+    (``prepare_parallel``, ``advance_parallel``)."""
+    return _step(True, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -1341,17 +1457,6 @@ _SUM_SLOTS = (INFO_LIMITER, INFO_FLOOR_COUNT, INFO_FLOOR_ENERGY, INFO_CAP, INFO_
               INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
               INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U)
 _MAX_SLOTS = (INFO_AMAX, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_CAP_PASSES)
-
-
-@njit(cache=True, inline="always", fastmath=FASTMATH)
-def _euler_substep(parallel, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                   rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
-    """One Euler sub-step of ``extrap_step``: ``imex_step_parallel`` or ``imex_step``."""
-    if parallel:
-        return imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                                  rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
-    return imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                     rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -1390,19 +1495,28 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
     """
     (rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
      rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h) = _extrap_scratch(rho, u, w, T, side)
-    status = _euler_substep(parallel, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                            rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c)
+    # the coarse step and the first half step start from the same state: one _prepare
+    cl, grads_c, grads_f = _scratch_prepare(rho)
+    status = _prepare_sub(parallel, rho, u, w, T, par, info_c, cl, grads_c, grads_f)
+    if status != OK:
+        info[:] = info_c
+        return status
+    info_h[:] = info_c
+    status = _advance_sub(parallel, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                          rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
+                          cl, grads_c, grads_f)
     if status != OK:
         info[:] = info_c
         return status
     h = 0.5 * dt
-    status = _euler_substep(parallel, rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
-                            rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h)
+    status = _advance_sub(parallel, rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
+                          rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h,
+                          cl, grads_c, grads_f)
     if status != OK:
         info[:] = info_h
         return status
-    status = _euler_substep(parallel, rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
-                            rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+    status = _step(parallel, rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
+                         rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
     if status != OK:
         return status
     return _extrap_combine(rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
