@@ -74,8 +74,7 @@ def main() -> None:
     def kernel() -> None:
         if a.scheme == "extrap2":
             extrap_step(*args_in, dt, gx, gz, gh[0], gh[1], par, md_b, md_t, b.rho, b.u, b.w, b.T,
-                        r.S_bot, r.S_top, r.contact_bot, r.contact_top, info, r.side,
-                        args_in[0].shape[0] > 1)
+                        r.S_bot, r.S_top, r.contact_bot, r.contact_top, info, r.side)
         else:
             k = imex_step_parallel if solver.threads > 1 else imex_step
             k(*args_in, dt, gx, gz, par, md_b, md_t, b.rho, b.u, b.w, b.T,

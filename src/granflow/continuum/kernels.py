@@ -296,11 +296,9 @@ NETS = (
 )
 
 
-# The phase functions are inlined by numba (inline="always") into the two parts of a step,
-# ``prepare_*`` (closures, gradients) and ``advance_*`` (the rest), each compiled once per
-# build (serial, parallel) and called by imex_step and extrap_step: compiled as separate
-# calls the phases are about 8 % slower (their array arguments may alias, so LLVM keeps
-# reloads). Each can still be called on its own (tests, diagnostics).
+# The phase functions are inlined into imex_step by numba (inline="always"): compiled as
+# separate calls the step is about 8 % slower (their array arguments may alias, so LLVM
+# keeps reloads). Each can still be called on its own (tests, diagnostics).
 
 # ------------------------------------------------------------------------- 1. closures
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -1241,31 +1239,32 @@ def wall_totals(S_bot, S_top, con_bot, con_top, dx, info, side, dz):
 
 # ------------------------------------------------------------------------- the step
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def _prepare(rho, u, w, T, par, info, cl, grads_c, grads_f):
-    """Phase 1 of ``_step``, the part that depends on the state at n only: the counters of
-    info zeroed, the closures at cells from (rho, T)^n into cl (nx, nz, 8), the velocity
-    gradients of step n into grads_c (dudx, dwdz: nx, nz) and grads_f (mu_c, dudz_c,
-    dwdx_c: nx, nz+1). Two sub-steps from the same state share it (``extrap_step``).
-    Returns the status (DENSE: a cell at nu >= nu_c, written to info)."""
+def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+    """Advance (rho, u, w, T) by dt [t0] into (rho_n, u_n, w_n, T_n).
+
+    gx, gz: body force per unit mass [g]. mode_bot/top: WALL_NO_PENETRATION or
+    WALL_CAVITATION. Outputs per column i: S_bot/S_top = normal force of each wall on the
+    fluid along its inward normal, per unit wall length [m g / sigma]; con_bot/top = 1 in
+    contact, 0 released. info (float64[INFO_SIZE]) receives the slots INFO_* (status and
+    failing cell, max |dw/dt|, limiter / floor / cap activations, floor energy, the next
+    stable dt, wall force totals and contact fractions). side (4, nz): per row the side
+    walls' forces and contact (rows SIDE_*; x_boundary "walls", par[P_XWALL] >= 0; left
+    as given, zeros, when x is periodic). Returns the status code.
+
+    Phases: closure_fields, velocity_gradients, z_momentum (with wall_projection),
+    x_momentum (friction where in contact), mass_update, energy_update, check_velocity, step_limit, wall_totals.
+    """
+    nx, nz = rho.shape
+    nf = nz + 1
     for q in range(INFO_EMPTY, INFO_SIZE):  # counters accumulate over the phases
         info[q] = 0.0
+    # 1. closures at cells from (rho, T)^n, gradients of step n
+    cl = np.empty((nx, nz, 8))
     status, n_empty = closure_fields(rho, T, par, cl, info)
     if status != OK:
         return status
     info[INFO_EMPTY] = n_empty
-    velocity_gradients(u, w, cl[:, :, 4], par, grads_c[0], grads_c[1], grads_f[0], grads_f[1],
-                       grads_f[2])
-    return OK
-
-
-@njit(cache=True, inline="always", fastmath=FASTMATH)
-def _advance(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-             rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-             cl, grads_c, grads_f):
-    """Phases 2-6 of ``_step`` over dt [t0] from the state at n and its ``_prepare``
-    (cl, grads_c, grads_f: read only here). info: as ``_prepare`` left it."""
-    nx, nz = rho.shape
-    nf = nz + 1
     p = cl[:, :, 0]
     pj = cl[:, :, 1]
     c2 = cl[:, :, 2]
@@ -1273,14 +1272,15 @@ def _advance(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     mu = cl[:, :, 4]
     kap = cl[:, :, 5]
     gamT = cl[:, :, 6]
-    dudx = grads_c[0]
-    dwdz = grads_c[1]
-    mu_c = grads_f[0]
-    dudz_c = grads_f[1]
-    dwdx_c = grads_f[2]
-    # the step's own cell and face arrays in two blocks (few allocations per step)
-    cells = np.zeros((2, nx, nz))  # Fx (zeros), sc (ones)
-    faces = np.zeros((2, nx, nf))  # Rh, Fz (zeros)
+    # the step's cell and face arrays in two blocks (few allocations per step)
+    cells = np.zeros((4, nx, nz))  # dudx, dwdz, Fx (zeros), sc (ones)
+    faces = np.zeros((5, nx, nf))  # mu_c, dudz_c, dwdx_c, Rh, Fz (zeros)
+    dudx = cells[0]
+    dwdz = cells[1]
+    mu_c = faces[0]
+    dudz_c = faces[1]
+    dwdx_c = faces[2]
+    velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c)
     # side walls (x_boundary "walls"): contact per row, wall faces of u_n
     x_walls(rho, u, dt, gx, par, p, pj, lam, mu, dudx, dwdz, side, u_n, info)
     # tridiagonal work arrays shared by the implicit solves
@@ -1291,7 +1291,7 @@ def _advance(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     d_ = tri[3]
     x_ = tri[4]
     # 2. w and the walls (first: the contact state of this step decides the friction)
-    Rh = faces[0]
+    Rh = faces[3]
     amax, amax_all = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                       mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
                       a_, b_, c_, d_, x_, info, side)
@@ -1302,9 +1302,9 @@ def _advance(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     if _has_x_motion(u):  # the acceleration limit over every z-face (docs/continuum.md)
         amax = amax_all
     # 4. mass
-    Fz = faces[1]
-    Fx = cells[0]
-    sc = cells[1]
+    Fz = faces[4]
+    Fx = cells[2]
+    sc = cells[3]
     sc[:] = 1.0
     status, lim_count, cap_count = mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc,
                                                rho_n, info)
@@ -1332,109 +1332,21 @@ def _advance(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def prepare_serial(rho, u, w, T, par, info, cl, grads_c, grads_f):
-    """``_prepare`` on one thread."""
-    return _prepare(rho, u, w, T, par, info, cl, grads_c, grads_f)
-
-
-@njit(cache=True, parallel=True, fastmath=FASTMATH)
-def prepare_parallel(rho, u, w, T, par, info, cl, grads_c, grads_f):
-    """``_prepare`` with the column loops on numba's threads."""
-    return _prepare(rho, u, w, T, par, info, cl, grads_c, grads_f)
-
-
-@njit(cache=True, fastmath=FASTMATH)
-def advance_serial(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                   rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                   cl, grads_c, grads_f):
-    """``_advance`` on one thread (the phases' prange loops run as plain loops)."""
-    return _advance(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                    rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                    cl, grads_c, grads_f)
-
-
-@njit(cache=True, parallel=True, fastmath=FASTMATH)
-def advance_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                     rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                     cl, grads_c, grads_f):
-    """``_advance`` with the phases' column (row) loops on numba's threads
-    (``numba.set_num_threads``). No floating-point reduction crosses columns: per-column
-    partial results are combined serially, so any thread count gives the same bits."""
-    return _advance(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                    rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                    cl, grads_c, grads_f)
-
-
-@njit(cache=True, inline="always", fastmath=FASTMATH)
-def _scratch_prepare(rho):
-    """The arrays of a ``_prepare``: closures (nx, nz, 8), cell and face gradients."""
-    nx, nz = rho.shape
-    return np.empty((nx, nz, 8)), np.zeros((2, nx, nz)), np.zeros((3, nx, nz + 1))
-
-
-@njit(cache=True, inline="always", fastmath=FASTMATH)
-def _prepare_sub(parallel, rho, u, w, T, par, info, cl, grads_c, grads_f):
-    if parallel:
-        return prepare_parallel(rho, u, w, T, par, info, cl, grads_c, grads_f)
-    return prepare_serial(rho, u, w, T, par, info, cl, grads_c, grads_f)
-
-
-@njit(cache=True, inline="always", fastmath=FASTMATH)
-def _advance_sub(parallel, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                 cl, grads_c, grads_f):
-    if parallel:
-        return advance_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                                rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info,
-                                side, cl, grads_c, grads_f)
-    return advance_serial(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                          cl, grads_c, grads_f)
-
-
-@njit(cache=True, inline="always", fastmath=FASTMATH)
-def _step(parallel, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
-    """Advance (rho, u, w, T) by dt [t0] into (rho_n, u_n, w_n, T_n): ``_prepare`` and
-    ``_advance``, each a call of its serial or parallel build (``parallel``; the big body is
-    compiled once per build, for imex_step and extrap_step alike).
-
-    gx, gz: body force per unit mass [g]. mode_bot/top: WALL_NO_PENETRATION or
-    WALL_CAVITATION. Outputs per column i: S_bot/S_top = normal force of each wall on the
-    fluid along its inward normal, per unit wall length [m g / sigma]; con_bot/top = 1 in
-    contact, 0 released. info (float64[INFO_SIZE]) receives the slots INFO_* (status and
-    failing cell, max |dw/dt|, limiter / floor / cap activations, floor energy, the next
-    stable dt, wall force totals and contact fractions). side (4, nz): per row the side
-    walls' forces and contact (rows SIDE_*; x_boundary "walls", par[P_XWALL] >= 0; left
-    as given, zeros, when x is periodic). Returns the status code.
-
-    Phases: closure_fields, velocity_gradients, z_momentum (with wall_projection),
-    x_momentum (friction where in contact), mass_update, energy_update, check_velocity, step_limit, wall_totals.
-    """
-    cl, grads_c, grads_f = _scratch_prepare(rho)
-    status = _prepare_sub(parallel, rho, u, w, T, par, info, cl, grads_c, grads_f)
-    if status != OK:
-        return status
-    return _advance_sub(parallel, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                        rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                        cl, grads_c, grads_f)
-
-
-@njit(cache=True, fastmath=FASTMATH)
 def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
               rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
     """One step on one thread (the phases' prange loops run as plain loops): ``_step``."""
-    return _step(False, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+    return _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
 def imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                        rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
     """The same step with the phases' column (row) loops on numba's threads
-    (``prepare_parallel``, ``advance_parallel``)."""
-    return _step(True, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+    (``numba.set_num_threads``). No floating-point reduction crosses columns: per-column
+    partial results are combined serially, so any thread count gives the same bits."""
+    return _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -1475,7 +1387,7 @@ def _extrap_scratch(rho, u, w, T, side):
 
 @njit(cache=True, fastmath=FASTMATH)
 def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
-                rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side, parallel):
+                rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
     """Second-order step: Richardson extrapolation of the IMEX Euler step ``imex_step``
     (the linearly implicit Euler extrapolation of Deuflhard's LIMEX, order 2 with one
     level): y^{n+1} = 2 Phi_{dt/2}(Phi_{dt/2}(y^n)) - Phi_dt(y^n).
@@ -1489,34 +1401,54 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
     model has (rho >= 0, T >= T_floor, nu <= nu_max, and a cavitation wall's released
     velocity still points out of the fluid). Otherwise the two half-step result is kept
     (first order in that step), counted as INFO_ORDER_FALLBACK. The wall forces are
-    extrapolated the same way (mean of the half steps when falling back). ``parallel``: the
-    sub-steps are ``imex_step_parallel`` (numba's threads; the combination is elementwise,
-    so any thread count gives the same bits), else ``imex_step``.
+    extrapolated the same way (mean of the half steps when falling back). Its sub-steps are
+    ``imex_step``; ``extrap_step_parallel`` is the same with ``imex_step_parallel``.
     """
     (rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
      rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h) = _extrap_scratch(rho, u, w, T, side)
-    # the coarse step and the first half step start from the same state: one _prepare
-    cl, grads_c, grads_f = _scratch_prepare(rho)
-    status = _prepare_sub(parallel, rho, u, w, T, par, info_c, cl, grads_c, grads_f)
-    if status != OK:
-        info[:] = info_c
-        return status
-    info_h[:] = info_c
-    status = _advance_sub(parallel, rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                          rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
-                          cl, grads_c, grads_f)
+    status = imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                       rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c)
     if status != OK:
         info[:] = info_c
         return status
     h = 0.5 * dt
-    status = _advance_sub(parallel, rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
-                          rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h,
-                          cl, grads_c, grads_f)
+    status = imex_step(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
+                       rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h)
     if status != OK:
         info[:] = info_h
         return status
-    status = _step(parallel, rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
-                         rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+    status = imex_step(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
+                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+    if status != OK:
+        return status
+    return _extrap_combine(rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
+                           Sb_h, St_h, cb_h, ct_h, info_h, side_h, par,
+                           rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def extrap_step_parallel(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
+                         rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+    """``extrap_step`` with its sub-steps on numba's threads (``imex_step_parallel``); the
+    combination is elementwise, so any thread count gives the same bits. Two functions, not
+    one with a flag: with a flag the one-column default run also compiled the parallel
+    build (cold compile of the default run ~60 s -> ~140 s).
+    """
+    (rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
+     rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h) = _extrap_scratch(rho, u, w, T, side)
+    status = imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                                rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c)
+    if status != OK:
+        info[:] = info_c
+        return status
+    h = 0.5 * dt
+    status = imex_step_parallel(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
+                                rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h)
+    if status != OK:
+        info[:] = info_h
+        return status
+    status = imex_step_parallel(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
+                                rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
     if status != OK:
         return status
     return _extrap_combine(rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,

@@ -23,7 +23,7 @@ from .kernels import (
     INFO_FLOOR_ENERGY, INFO_FORCE_BOT, INFO_FORCE_TOP, INFO_FRAC_BOT, INFO_FRAC_TOP,
     INFO_CAP_PASSES, INFO_LIMITER, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_NU_MAX, INFO_SIZE, NETS, OK, DENSE, CAP_NOT_CONVERGED,
     INFO_FORCE_LEFT, INFO_FORCE_RIGHT, INFO_FRAC_LEFT, INFO_FRAC_RIGHT, extrap_step,
-    imex_step,
+    extrap_step_parallel, imex_step,
     INFO_EMPTY, INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
     INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U, LIMITERS,
     imex_step_parallel, stable_dt,
@@ -327,10 +327,10 @@ class ContinuumSolver:
             numba.set_num_threads(self.threads)
         if self.num.time_scheme == "extrap2":
             gxh, gzh = (gx, gz) if g_half is None else g_half
-            return extrap_step(rho, u, w, T, dt, gx, gz, gxh, gzh,
-                               par, self.bottom.mode, self.top.mode, b.rho, b.u, b.w, b.T,
-                               r.S_bot, r.S_top, r.contact_bot, r.contact_top, info, r.side,
-                               parallel)
+            ex = extrap_step_parallel if parallel else extrap_step
+            return ex(rho, u, w, T, dt, gx, gz, gxh, gzh,
+                      par, self.bottom.mode, self.top.mode, b.rho, b.u, b.w, b.T,
+                      r.S_bot, r.S_top, r.contact_bot, r.contact_top, info, r.side)
         step = imex_step_parallel if parallel else imex_step
         return step(rho, u, w, T, dt, gx, gz, par, self.bottom.mode, self.top.mode,
                     b.rho, b.u, b.w, b.T, r.S_bot, r.S_top, r.contact_bot, r.contact_top, info,
