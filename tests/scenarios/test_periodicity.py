@@ -16,11 +16,12 @@ from granflow.scenarios.observers import Periodicity, RunContext, cycle_change, 
 PER = 20  # frames per cycle
 
 
-def _drive(profile, cycles, min_cycles=3, tol=0.01, max_period=None, patience=None):
-    """Feed a Periodicity observer frame by frame with nu(frame) = profile(cycle, phase);
-    returns (observer, frames handled)."""
+def _drive(profile, cycles, min_cycles=3, tol=0.01, max_period=None, patience=None, nz=None):
+    """Feed a Periodicity observer frame by frame with nu(frame) = profile(cycle, phase)
+    times the fixed shape (1, 0.8, 0.5, 0.1), or, with ``nz``, profile(cycle, phase) itself
+    (an array of nz cells); returns (observer, frames handled)."""
     n_frames = cycles * PER + 1
-    nu = np.zeros((n_frames, 4))
+    nu = np.zeros((n_frames, nz or 4))
     rec = SimpleNamespace(nu=nu, n=0)
     setup = SimpleNamespace(period=1.0, output_dt=1.0 / PER, t_start=0.0, min_cycles=min_cycles,
                             periodic_tolerance=tol)
@@ -32,9 +33,10 @@ def _drive(profile, cycles, min_cycles=3, tol=0.01, max_period=None, patience=No
     obs = Periodicity(rec)
     ctx.frame = 1
     obs.start(ctx)
+    shape = 1.0 if nz else np.array([1.0, 0.8, 0.5, 0.1])
     for j in range(n_frames):
         c, ph = divmod(j, PER)
-        nu[j] = profile(c, ph / PER) * np.array([1.0, 0.8, 0.5, 0.1])
+        nu[j] = profile(c, ph / PER) * shape
         rec.n = j + 1
         if j > 0:
             obs.handle(None, j)
@@ -254,36 +256,12 @@ def _jittering_front(c, ph, nz=40, jitter=0.05):
     return 0.5 * np.clip(h - k, 0.0, 1.0)
 
 
-def _drive_profile(profile, cycles, nz=40, tol=0.01, patience=None):
-    """Like ``_drive``, with nu(frame) = profile(cycle, phase) over nz cells."""
-    n_frames = cycles * PER + 1
-    nu = np.zeros((n_frames, nz))
-    rec = SimpleNamespace(nu=nu, n=0)
-    setup = SimpleNamespace(period=1.0, output_dt=1.0 / PER, t_start=0.0, min_cycles=3,
-                            periodic_tolerance=tol)
-    if patience is not None:
-        setup.patience_cycles = patience
-    ctx = RunContext(None, setup, np.arange(n_frames) / PER, None, 1.0)
-    obs = Periodicity(rec)
-    ctx.frame = 1
-    obs.start(ctx)
-    for j in range(n_frames):
-        c, ph = divmod(j, PER)
-        nu[j] = profile(c, ph / PER)
-        rec.n = j + 1
-        if j > 0:
-            obs.handle(None, j)
-            if ctx.stop:
-                return obs, j
-    return obs, n_frames - 1
-
-
 def test_a_front_that_jitters_by_a_fraction_of_a_cell_is_periodic_by_mass():
     """The surface shifts by up to 0.05 cell: nu there changes by up to 0.1 cell x 0.5 over a
     range of 0.5, 10 % (never within 1 %), the mass by at most 0.05 / 15 = 0.33 %. The run is
     reported periodic by the mass measure, at the latest at the end of the feed, with the nu
     change it kept."""
-    obs, j = _drive_profile(_jittering_front, cycles=30, patience=10)
+    obs, j = _drive(_jittering_front, cycles=30, patience=10, nz=40)
     r = obs.result
     assert r["period_cycles"] == 1 and r["periodic_measure"] == "mass"
     assert 10 <= r["cycles_used"] <= 30
@@ -294,7 +272,7 @@ def test_a_front_that_moves_a_whole_cell_is_not_periodic_by_mass_either():
     """Jitter of 1.5 cells: the mass moved, up to 1.5 x 0.5 / 15 = 5 %, is not a fraction of a
     cell's worth: still the error."""
     with pytest.raises(SolverError, match="not periodic after"):
-        _drive_profile(lambda c, ph: _jittering_front(c, ph, jitter=1.5), cycles=30, patience=10)
+        _drive(lambda c, ph: _jittering_front(c, ph, jitter=1.5), cycles=30, patience=10, nz=40)
 
 
 def test_the_default_measure_is_nu():

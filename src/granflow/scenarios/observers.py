@@ -378,18 +378,25 @@ class NetBudget(BaseObserver):
                                      f"cell-steps), past solver.{group}_budget_warn = {lim[0]:g}")
 
 
-def cycle_change(nu: np.ndarray, n: int, per: float, lag: int) -> float:
-    """max |nu(t) - nu(t - lag T)| over the last cycle (frames n - per .. n-1) and z, relative
-    to the range of nu over the run so far; ``per`` = frames per cycle (may be fractional:
-    the lagged profile is interpolated linearly between frames)."""
+def _last_cycle_and_lagged(nu: np.ndarray, n: int, per: float, lag: int) -> tuple[np.ndarray, np.ndarray]:
+    """The last cycle of ``nu`` (frames n - per .. n-1) and the same phases ``lag`` cycles
+    back; ``per`` = frames per cycle (may be fractional: the lagged profile is interpolated
+    linearly between frames)."""
     m = int(round(per))
     j = np.arange(n - m, n)
     x = j - lag * per
     lo = np.floor(x).astype(int)
     fr = (x - lo)[:, None]
-    lagged = (1.0 - fr) * nu[lo] + fr * nu[np.minimum(lo + 1, n - 1)]
+    return nu[j], (1.0 - fr) * nu[lo] + fr * nu[np.minimum(lo + 1, n - 1)]
+
+
+def cycle_change(nu: np.ndarray, n: int, per: float, lag: int) -> float:
+    """max |nu(t) - nu(t - lag T)| over the last cycle (frames n - per .. n-1) and z, relative
+    to the range of nu over the run so far; ``per`` = frames per cycle (may be fractional:
+    the lagged profile is interpolated linearly between frames)."""
+    now, lagged = _last_cycle_and_lagged(nu, n, per, lag)
     rng = max(float(nu[:n].max() - nu[:n].min()), 1e-12)
-    return float(np.abs(nu[j] - lagged).max() / rng)
+    return float(np.abs(now - lagged).max() / rng)
 
 
 def mass_change(nu: np.ndarray, n: int, per: float, lag: int) -> float:
@@ -399,16 +406,12 @@ def mass_change(nu: np.ndarray, n: int, per: float, lag: int) -> float:
     (the Kolmogorov-Smirnov distance of the two mass distributions): a sharp front that
     shifts by a fraction of a cell changes nu there by a large part of its range, but moves
     little mass. ``per`` as in ``cycle_change``."""
-    m = int(round(per))
-    j = np.arange(n - m, n)
-    x = j - lag * per
-    lo = np.floor(x).astype(int)
-    fr = (x - lo)[:, None]
-    lagged = (1.0 - fr) * nu[lo] + fr * nu[np.minimum(lo + 1, n - 1)]
-    now = np.cumsum(nu[j].reshape(m, -1), axis=1)
-    then = np.cumsum(lagged.reshape(m, -1), axis=1)
-    total = max(float(now[:, -1].mean()), 1e-300)
-    return float(np.abs(now - then).max() / total)
+    now, lagged = _last_cycle_and_lagged(nu, n, per, lag)
+    m = now.shape[0]
+    M_now = np.cumsum(now.reshape(m, -1), axis=1)
+    M_then = np.cumsum(lagged.reshape(m, -1), axis=1)
+    total = max(float(M_now[:, -1].mean()), 1e-300)
+    return float(np.abs(M_now - M_then).max() / total)
 
 
 #: the measures of the cycle-to-cycle change (``Periodicity.measure``)
