@@ -199,15 +199,14 @@ def periodicity_lines(a) -> list[str]:
         return []
     lag_k = a["periodicity_change"] if k == 1 else a.get("periodicity_change_period", float("nan"))
     tol = a.get("config__vibration__periodic_tolerance", float("nan"))
+    back = f"from {k} cycle{'s' if k > 1 else ''} back"
     if a.get("periodic_measure", "nu") == "mass":  # the second look (observers.Periodicity)
-        what = (f"change of the mass distribution from {k} cycle{'s' if k > 1 else ''} back "
-                f"{100 * lag_k:.2f} % of the mass (tolerance {100 * tol:g} %; the change of nu "
-                f"from {k} cycle{'s' if k > 1 else ''} back stayed at "
+        what = (f"change of the mass distribution {back} {100 * lag_k:.2f} % of the mass "
+                f"(tolerance {100 * tol:g} %; the change of nu {back} stayed at "
                 f"{100 * a.get('periodicity_change_nu', float('nan')):.2f} % of its range, as "
                 f"at sharp fronts that shift by a fraction of a cell)")
     else:
-        what = (f"change of nu from {k} cycle{'s' if k > 1 else ''} back {100 * lag_k:.2f} % of "
-                f"its range (tolerance {100 * tol:g} %)")
+        what = f"change of nu {back} {100 * lag_k:.2f} % of its range (tolerance {100 * tol:g} %)"
     lines = [f"period {k} after {int(a['cycles_used'])} cycles: {what}"
              + (f", from the cycle before {100 * a['periodicity_change']:.1f} %" if k > 1 else "")]
     if k > 1 and "period_takeoff_phase" in a:

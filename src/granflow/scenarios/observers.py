@@ -466,7 +466,6 @@ class Periodicity(BaseObserver):
         self.result: dict = {}
         self._done = 0
         self._cache: dict[tuple[str, int, int], float] = {}
-        self.measure = "nu"  # the measure of the change (CHANGE_MEASURES)
         self._converging: dict = {}
 
     def start(self, run: RunContext) -> None:
@@ -481,49 +480,50 @@ class Periodicity(BaseObserver):
         """Frames recorded when cycle ``c`` ends (frame 0 is the initial state)."""
         return int(math.ceil(c * self.per - 1e-6)) + 1
 
-    def change(self, c: int, lag: int) -> float:
-        """The change of the cycle ending at cycle end ``c`` against the one ``lag`` back."""
-        key = (self.measure, c, lag)
+    def change(self, c: int, lag: int, measure: str = "nu") -> float:
+        """The change of the cycle ending at cycle end ``c`` against the one ``lag`` back, by
+        ``measure`` (a key of CHANGE_MEASURES)."""
+        key = (measure, c, lag)
         if key not in self._cache:
-            f = CHANGE_MEASURES[self.measure]
+            f = CHANGE_MEASURES[measure]
             self._cache[key] = f(self.rec.nu, self._frames_at(c), self.per, lag) \
                 if c > lag else math.inf
         return self._cache[key]
 
-    def lag_change(self, n: int, k: int) -> float:
+    def lag_change(self, n: int, k: int, measure: str = "nu") -> float:
         """The largest lag-k change over the ``CONFIRM * k`` cycle ends up to ``n`` (what
         must be within tolerance for period k; inf if the run is too short to tell)."""
         seen = self.CONFIRM * k
         if n - seen + 1 <= k:  # the earliest of those cycle ends needs k cycles before it
             return math.inf
-        return max(self.change(n - i, k) for i in range(seen))
+        return max(self.change(n - i, k, measure) for i in range(seen))
 
-    def span_change(self, n: int, k: int) -> float:
+    def span_change(self, n: int, k: int, measure: str = "nu") -> float:
         """The largest change of the last k cycles (each cycle of the last copy of a period-k
         state) against the cycles (CONFIRM * k) back: the first of the CONFIRM + 1 copies the
         period-k check claims (inf if the run is too short)."""
         lag = self.CONFIRM * k
         if n - k + 1 <= lag:
             return math.inf
-        return max(self.change(n - i, lag) for i in range(k))
+        return max(self.change(n - i, lag, measure) for i in range(k))
 
-    def period(self, n: int, tol: float) -> int:
+    def period(self, n: int, tol: float, measure: str = "nu") -> int:
         """The smallest period k <= max_period the cycles up to cycle end ``n`` show, else 0."""
         for k in range(1, self.max_period + 1):
-            if self.lag_change(n, k) <= tol and self.span_change(n, k) <= tol and all(
-                    self.steady(n, j, k) for j in range(1, k)):
+            if self.lag_change(n, k, measure) <= tol and self.span_change(n, k, measure) <= tol \
+                    and all(self.steady(n, j, k, measure) for j in range(1, k)):
                 return k
         return 0
 
-    def steady(self, n: int, j: int, k: int) -> bool:
+    def steady(self, n: int, j: int, k: int, measure: str = "nu") -> bool:
         """True if the lag-j change at cycle end ``n`` is within i x ``STEADY`` of itself i
         periods (of k cycles) back, i = 1 .. ``CONFIRM``: a steady period-k alternation (a
         slow drift of up to ``STEADY`` per period passes). One period back is not enough: a
         decaying alternation with cycle-to-cycle noise matches itself one period back now and
         then (the default new-wall run: lag-1 change 1.57 % and 1.63 % two cycles apart while
         it decays, 2.20 % two cycles before)."""
-        c = self.change(n, j)
-        return all(abs(c - self.change(n - i * k, j)) <= i * self.STEADY * c
+        c = self.change(n, j, measure)
+        return all(abs(c - self.change(n - i * k, j, measure)) <= i * self.STEADY * c
                    for i in range(1, self.CONFIRM + 1))
 
     def converging(self, n: int, tol: float, last_cycle: int) -> tuple[int, float] | None:
@@ -550,28 +550,24 @@ class Periodicity(BaseObserver):
                 best = (j, end)
         return best
 
-    def _report_period(self, cycles: int, k: int) -> None:
-        """Period k found at cycle end ``cycles`` by the current measure: into ``result``."""
+    def _report_period(self, cycles: int, k: int, measure: str = "nu") -> None:
+        """Period k found at cycle end ``cycles`` by ``measure``: into ``result``."""
         self.result.update(period_cycles=k, period_first_cycle=cycles - k,
-                           periodicity_change_period=self.lag_change(cycles, k),
-                           periodic_measure=self.measure)
+                           periodicity_change_period=self.lag_change(cycles, k, measure),
+                           periodic_measure=measure)
 
     def _periodic_by_mass(self, cycles: int, tol: float) -> bool:
         """The second look (class docstring): periodic by ``mass_change``? Then the result
         carries the mass measure's changes and the nu change at the period's lag k, the
-        largest over the 2k cycle ends checked (``periodicity_change_nu``); else the measure
-        goes back to nu (for the error)."""
-        self.measure = "mass"
-        k = self.period(cycles, tol)
+        largest over the 2k cycle ends checked (``periodicity_change_nu``); else the result
+        is left as it was (for the error)."""
+        k = self.period(cycles, tol, "mass")
         if not k:
-            self.measure = "nu"
             return False
-        self.result.update(periodicity_change=self.change(cycles, 1),
-                           periodicity_change_2=self.change(cycles, 2))
-        self._report_period(cycles, k)
-        self.measure = "nu"  # the nu change at the period's lag, over the same cycle ends
-        self.result["periodicity_change_nu"] = self.lag_change(cycles, k)
-        self.measure = "mass"
+        self.result.update(periodicity_change=self.change(cycles, 1, "mass"),
+                           periodicity_change_2=self.change(cycles, 2, "mass"),
+                           periodicity_change_nu=self.lag_change(cycles, k))
+        self._report_period(cycles, k, "mass")
         return True
 
     def _not_periodic(self, cycles: int, tol: float, why: str) -> SolverError:
