@@ -156,6 +156,34 @@ def _xface_flux(rho, u, f, k, nx, xw, kind, wall_upwind):
                   rho[_wrap(f + 1, nx), k], u[fc, k], True, True, kind, wall_upwind) * u[fc, k]
 
 
+@njit(cache=True, fastmath=FASTMATH)
+def _x_upwind(fr, fl, q, q_right, q_left, dx, dt, m):
+    """First-order upwind x-advection F dq/dx of a node of mass m [m/sigma^2] (a face's
+    inertia, a cell's density). fr, fl: the mass fluxes [m/(sigma t0)] through the node's
+    right and left cell faces (or their means); q, q_right, q_left: the node's and its
+    neighbours' values. Returns (adv, xin, xdiag, implicit):
+
+    - explicit (adv = the upwind term at step n, xin = xdiag = 0) where its inflow
+      Courant number dt (|min(fr, 0)| + max(fl, 0)) / (m dx) is <= 1, the range where the
+      explicit update is a convex combination of the node and its upwind neighbours;
+    - point-implicit above (adv = 0; the caller adds xdiag to the diagonal and xin to the
+      right-hand side: xdiag q' - xin = (|min(fr, 0)| (q' - q_right) + max(fl, 0)
+      (q' - q_left)) / dx), again a convex combination, for any step; ``implicit`` True
+      (counted as x_upwind_implicit, group "fringe").
+
+    The second case is a near-vacuum node next to a dense column: there the explicit form
+    gave |w| ~ 3e3 (tests/continuum/test_step_limit.py) and u ~ 1e6 in a side-wall run, which
+    is why the step limit counted every fringe face in x-resolved runs until 2026-12-22.
+    The point-implicit form's effective speed is F / (1 + C): first order in dt, used only
+    where the explicit one is unstable (docs/continuum.md, "Wide cells").
+    """
+    a_r = -min(fr, 0.0) / dx
+    a_l = max(fl, 0.0) / dx
+    if dt * (a_r + a_l) <= m:
+        return (min(fr, 0.0) * (q_right - q) + max(fl, 0.0) * (q - q_left)) / dx, 0.0, 0.0, False
+    return 0.0, a_r * q_right + a_l * q_left, a_r + a_l, True
+
+
 @njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
 def _xslope(q, j, k, n, periodic):
     """van Leer slope along x of q[:, k] at node j of n nodes (periodic, or one-sided at
@@ -263,7 +291,9 @@ INFO_FORCE_RIGHT = 27   # total right side-wall force [m g]
 INFO_FRAC_LEFT = 28     # fraction of rows in contact with the left side wall [1] (0: periodic)
 INFO_FRAC_RIGHT = 29    # fraction of rows in contact with the right side wall [1]
 INFO_MUSCL_DROP_U = 30  # u-faces whose deferred MUSCL correction was dropped (Courant > 1)
-INFO_SIZE = 31
+INFO_MUSCL_DROP_W = 31  # w-faces whose deferred x-MUSCL correction was dropped (Courant > 1)
+INFO_X_UPWIND_IMPLICIT = 32  # u-, w-faces and T cells whose x-upwind advection was point-implicit
+INFO_SIZE = 33
 
 # rows of the side-wall array ``side`` (4, nz) that imex_step fills
 SIDE_S_LEFT, SIDE_S_RIGHT, SIDE_CON_LEFT, SIDE_CON_RIGHT = 0, 1, 2, 3
@@ -286,6 +316,8 @@ NETS = (
     ("limiter", INFO_LIMITER, "fringe"),
     ("muscl_drop", INFO_MUSCL_DROP, "fringe"),
     ("muscl_drop_u", INFO_MUSCL_DROP_U, "fringe"),
+    ("muscl_drop_w", INFO_MUSCL_DROP_W, "fringe"),
+    ("x_upwind_implicit", INFO_X_UPWIND_IMPLICIT, "fringe"),
     ("limiter_dense", INFO_LIMITER_DENSE, "fringe"),
     ("cap", INFO_CAP, "net"),
     ("negative_density", INFO_NEG_DENSITY, "net"),
@@ -415,7 +447,7 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 Pxx[i, k] = p[i, k] + pj[i, k] - (lam[i, k] + mu[i, k]) * dudx[i, k] \
                     - (lam[i, k] - mu[i, k]) * dwdz[i, k]
         # faces in parallel, each with its own work arrays and counters (summed serially)
-        cnt = np.zeros((nxu, 3))  # inertia floor, friction cap, MUSCL correction dropped
+        cnt = np.zeros((nxu, 4))  # inertia floor, friction cap, MUSCL dropped, implicit upwind
         # tridiagonal work rows, one per face (allocated once per step, not per face)
         wa = np.empty((nxu, nz))
         wb = np.empty((nxu, nz))
@@ -450,7 +482,11 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 uu = u[i, k]
                 fr_ = 0.5 * (_xface_flux(rho, u, ip, k, nx, xw, rlim, wallup) + _xface_flux(rho, u, i, k, nx, xw, rlim, wallup))
                 fl_ = 0.5 * (_xface_flux(rho, u, i, k, nx, xw, rlim, wallup) + _xface_flux(rho, u, i - 1, k, nx, xw, rlim, wallup))
-                advx = (min(fr_, 0.0) * (u[ip, k] - uu) + max(fl_, 0.0) * (uu - u[i - 1 if xw else im, k])) / dx
+                # first-order upwind x-advection (point-implicit where the explicit form
+                # is unstable, ``_x_upwind``)
+                advx, xin, xdiag, imp = _x_upwind(fr_, fl_, uu, u[ip, k], u[i - 1 if xw else im, k], dx, dt, rf)
+                if imp:
+                    cnt[i, 3] += 1.0
                 ft_ = 0.0
                 fb_ = 0.0
                 if k + 1 < nz:
@@ -499,8 +535,8 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                     cnt[i, 2] += 1.0
                 ta[k] = -mb / (dz * dz) - ab
                 tc[k] = -mt / (dz * dz) - at
-                tb[k] = rf / dt + (mb + mt) / (dz * dz) + at + ab
-                td[k] = rf / dt * uu + force - advx
+                tb[k] = rf / dt + (mb + mt) / (dz * dz) + at + ab + xdiag
+                td[k] = rf / dt * uu + force - advx + xin
                 # wall friction (Jenkins, flat wall): |traction| = mu_w p_w opposing slip
                 if muw > 0.0 and (k == 0 or k == nz - 1):
                     con = con_bot if k == 0 else con_top
@@ -518,6 +554,7 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
             info[INFO_INERTIA_FLOOR] += cnt[i, 0]
             info[INFO_FRICTION_CAP] += cnt[i, 1]
             info[INFO_MUSCL_DROP_U] += cnt[i, 2]
+            info[INFO_X_UPWIND_IMPLICIT] += cnt[i, 3]
     else:
         for k in range(nz):
             u_n[0, k] = 0.0
@@ -596,26 +633,6 @@ def rest_empty_x_faces(rho, u_n, par, info):
                 if u_n[i, k] != 0.0:
                     info[INFO_REST] += 1.0
                 u_n[i, k] = 0.0
-
-
-@njit(cache=True, inline="always", fastmath=FASTMATH)
-def _has_x_motion(u):
-    """True if any x-face velocity of the step's input is nonzero (nx > 1 with x-motion).
-
-    Such a state takes the acceleration limit over every z-face, the dilute fringe's too,
-    as before 2026-12-18; a state without x-motion (a column, an x-uniform state) takes it
-    over the faces with mass. The explicit x-momentum of the fringe is unstable at the
-    larger steps the faces-with-mass rule allows: old side walls, nx = 8, blew up at
-    t = 0.032 s (u ~ 1e6 sqrt(g sigma) in one step at nu ~ 5e-8, next to the left wall);
-    the fringe's large z accelerations were what kept its step small."""
-    nx, nz = u.shape
-    if nx == 1:
-        return False
-    for i in range(nx):
-        for k in range(nz):
-            if u[i, k] != 0.0:
-                return True
-    return False
 
 
 # ------------------------------------------------------------------------- 3. w momentum
@@ -711,9 +728,8 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     rho_v = par[P_NUV] * 4.0 / PI  # nu_vacuum as a density
     # columns in parallel, each with its own work arrays; counters and max |dw/dt| per
     # column, combined serially afterwards
-    cnt = np.zeros((nx, 3))  # inertia floor, rest faces, friction cap
+    cnt = np.zeros((nx, 5))  # inertia floor, rest faces, friction cap, x MUSCL dropped, implicit upwind
     amx = np.zeros(nx)  # over the faces with mass
-    amx_all = np.zeros(nx)  # over every face
     # work rows, one per column (allocated once per step, not per column)
     wk = np.empty((11, nx, nf))
     sws = np.zeros((nx, nf))
@@ -754,6 +770,8 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             ww = w[i, k]
             force = rf * gz
             advx = 0.0
+            xin = 0.0
+            xdiag = 0.0
             if has_x:
                 # -d/dx P_xz at face level k: corners (i, k) left and (ip, k) right
                 # (zero at side-wall corners: mu_c = 0 at i = 0, the right one not stored)
@@ -768,11 +786,21 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
                 if not (xw and i == 0):
                     fl_ = 0.25 * ((rho[im, k - 1] + rho[i, k - 1]) * u[i, k - 1]
                                   + (rho[im, k] + rho[i, k]) * u[i, k])
-                advx = (min(fr_, 0.0) * (w[ip, k] - ww) + max(fl_, 0.0) * (ww - w[im, k])) / dx
-                # deferred MUSCL correction in x (as in z below): second order
+                # first-order upwind x-advection (point-implicit where the explicit form
+                # is unstable, ``_x_upwind``)
+                advx, xin, xdiag, imp = _x_upwind(fr_, fl_, ww, w[ip, k], w[im, k], dx, dt, rf)
+                if imp:
+                    cnt[i, 4] += 1.0
+                # deferred MUSCL correction in x (as in z below): second order; explicit,
+                # so dropped where a corner mass flux moves more than the face's own mass
+                # in the step (Courant number > 1; counted as muscl_drop_w, "fringe")
                 cax = 0.5 * _xslope(w, i, k, nx, not xw) if fr_ > 0.0 else -0.5 * _xslope(w, i + 1, k, nx, not xw)
                 cbx = 0.5 * _xslope(w, i - 1, k, nx, not xw) if fl_ > 0.0 else -0.5 * _xslope(w, i, k, nx, not xw)
-                advx += (fr_ * cax - fl_ * cbx) / dx
+                corr = (fr_ * cax - fl_ * cbx) / dx
+                if dt * max(abs(fr_), abs(fl_)) <= rf * dx:
+                    advx += corr
+                elif corr != 0.0:
+                    cnt[i, 3] += 1.0
                 # side-wall friction (Jenkins): |traction| = mu_w p_w against the slip w,
                 # in the rows in contact (half of each cell next to the face), capped (stick)
                 if muw > 0.0 and xw and (i == 0 or right_wall):
@@ -799,8 +827,8 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             ld = dt * c2[i, k - 1] * rh[k - 1] + eta[k - 1]  # Pi_{k-1} on w'_{k-1}
             ta[k] = -ld / (dz * dz) - ab
             tc[k] = -ku / (dz * dz) - at
-            tb[k] = rf / dt + (kd + lu) / (dz * dz) + at + ab
-            td[k] = rf / dt * ww + force - advx - (Pe[k] - Pe[k - 1]) / dz
+            tb[k] = rf / dt + (kd + lu) / (dz * dz) + at + ab + xdiag
+            td[k] = rf / dt * ww + force - advx + xin - (Pe[k] - Pe[k - 1]) / dz
         # wall rows, free (zero wall stress)
         r0 = rho[i, 0] if rho[i, 0] > rfl else rfl
         if rho[i, 0] <= rfl:
@@ -831,21 +859,18 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             rfa = rho[i, k - 1] if k >= 1 else 0.0
             rfb = rho[i, k] if k < nz else 0.0
             acc = abs(tx[k] - w[i, k]) / dt
-            if acc > amx_all[i]:
-                amx_all[i] = acc
             if (rfa >= rho_v or rfb >= rho_v) and acc > amx[i]:
                 amx[i] = acc
     amax = 0.0
-    amax_all = 0.0
     for i in range(nx):
         info[INFO_INERTIA_FLOOR] += cnt[i, 0]
         info[INFO_REST] += cnt[i, 1]
         info[INFO_FRICTION_CAP] += cnt[i, 2]
+        info[INFO_MUSCL_DROP_W] += cnt[i, 3]
+        info[INFO_X_UPWIND_IMPLICIT] += cnt[i, 4]
         if amx[i] > amax:
             amax = amx[i]
-        if amx_all[i] > amax_all:
-            amax_all = amx_all[i]
-    return amax, amax_all
+    return amax
 
 
 # ------------------------------------------------------------------------- 4. mass
@@ -1003,7 +1028,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     floor_energy = 0.0
     # columns in parallel with their own work arrays; per-column counters, the floor's
     # energy and the first failing cell, combined serially afterwards
-    cnt = np.zeros((nx, 5))  # T rhs clip, MUSCL drop, MUSCL nu max, floor count, floor energy
+    cnt = np.zeros((nx, 6))  # T rhs clip, MUSCL drop, MUSCL nu max, floor count, floor energy, implicit upwind
     bad = np.full(nx, -1, dtype=np.int64)
     why = np.zeros(nx, dtype=np.int64)
     # work rows, one per column (allocated once per step, not per column)
@@ -1049,10 +1074,12 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             # advection with the step's own (limited) mass fluxes, upwind: implicit in z
             # (M-matrix, keeps T > 0), explicit in x (donor cell)
             rhs = rn / dt * TT + phi
-            if has_x:
-                fxr = Fx[ip, k]
-                fxl = Fx[i, k]
-                rhs -= (min(fxr, 0.0) * (T[ip, k] - TT) + max(fxl, 0.0) * (TT - T[im, k])) / dx
+            xdiag = 0.0
+            if has_x:  # first-order upwind x-advection (``_x_upwind``)
+                adv, xin, xdiag, imp = _x_upwind(Fx[ip, k], Fx[i, k], TT, T[ip, k], T[im, k], dx, dt, rn)
+                rhs += xin - adv
+                if imp:
+                    cnt[i, 5] += 1.0
                 if rhs < 0.0:
                     rhs = 0.0
                     cnt[i, 0] += 1.0
@@ -1080,7 +1107,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 cnt[i, 1] += 1.0
                 if 0.25 * PI * rho_n[i, k] > cnt[i, 2]:
                     cnt[i, 2] = 0.25 * PI * rho_n[i, k]
-            diag = rn / dt + gamT[i, k]
+            diag = rn / dt + gamT[i, k] + xdiag
             if div < 0.0:
                 rhs += -p[i, k] * div
             else:
@@ -1130,6 +1157,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             info[INFO_CELL] = bad[i]
             return why[i], floor_count, floor_energy
         info[INFO_T_RHS_CLIP] += cnt[i, 0]
+        info[INFO_X_UPWIND_IMPLICIT] += cnt[i, 5]
         info[INFO_MUSCL_DROP] += cnt[i, 1]
         if cnt[i, 2] > info[INFO_MUSCL_NU]:
             info[INFO_MUSCL_NU] = cnt[i, 2]
@@ -1292,15 +1320,13 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     x_ = tri[4]
     # 2. w and the walls (first: the contact state of this step decides the friction)
     Rh = faces[3]
-    amax, amax_all = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
+    amax = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                       mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
                       a_, b_, c_, d_, x_, info, side)
     # 3. u (wall friction only where in contact)
     x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                con_bot, con_top, u_n, a_, b_, c_, d_, x_, info)
     rest_empty_x_faces(rho, u_n, par, info)  # vacuum x-faces at rest (as z_momentum's)
-    if _has_x_motion(u):  # the acceleration limit over every z-face (docs/continuum.md)
-        amax = amax_all
     # 4. mass
     Fz = faces[4]
     Fx = cells[2]
@@ -1367,7 +1393,8 @@ def stable_dt(rho, u, w, T, par):
 # counters summed over the sub-steps of ``extrap_step`` (the others: max or final)
 _SUM_SLOTS = (INFO_LIMITER, INFO_FLOOR_COUNT, INFO_FLOOR_ENERGY, INFO_CAP, INFO_EMPTY,
               INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
-              INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U)
+              INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U,
+              INFO_MUSCL_DROP_W, INFO_X_UPWIND_IMPLICIT)
 _MAX_SLOTS = (INFO_AMAX, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_CAP_PASSES)
 
 

@@ -25,7 +25,8 @@ from .kernels import (
     INFO_FORCE_LEFT, INFO_FORCE_RIGHT, INFO_FRAC_LEFT, INFO_FRAC_RIGHT, extrap_step,
     extrap_step_parallel, imex_step,
     INFO_EMPTY, INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
-    INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U, LIMITERS,
+    INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U, INFO_MUSCL_DROP_W,
+    INFO_X_UPWIND_IMPLICIT, LIMITERS,
     imex_step_parallel, stable_dt,
 )
 from .walls import JenkinsWall, NormalCondition
@@ -156,7 +157,8 @@ def resolve_threads(threads: int) -> int:
 # the others are extrema, flags, totals over the width or per-step values
 _COUNT_SLOTS = np.array([INFO_LIMITER, INFO_FLOOR_COUNT, INFO_CAP, INFO_EMPTY,
                          INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
-                         INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U])
+                         INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U,
+                         INFO_MUSCL_DROP_W, INFO_X_UPWIND_IMPLICIT])
 
 @njit(cache=True)
 def _x_uniform_fields(rho, u, w, T):
