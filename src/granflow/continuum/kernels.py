@@ -156,7 +156,7 @@ def _xface_flux(rho, u, f, k, nx, xw, kind, wall_upwind):
                   rho[_wrap(f + 1, nx), k], u[fc, k], True, True, kind, wall_upwind) * u[fc, k]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, inline="always", fastmath=FASTMATH)  # small: inlined at its 3 call sites
 def _x_upwind(fr, fl, q, q_right, q_left, dx, dt, m):
     """First-order upwind x-advection F dq/dx of a node of mass m [m/sigma^2] (a face's
     inertia, a cell's density). fr, fl: the mass fluxes [m/(sigma t0)] through the node's
