@@ -24,6 +24,15 @@ def quick_run(tmp_path_factory):
     """One ``granflow reproduce --quick`` into a fresh folder (shared by the end-to-end and browser tests)."""
     pytest.importorskip("lammps")
     out = tmp_path_factory.mktemp("reproduce") / "quick"
+    # Compile the continuum kernels into numba's cache first, so that this run and the
+    # tests' reruns all take the cached build: a process that compiles the kernels itself
+    # computes different round-off than one that loads them (main on 2026-12-22, `granflow
+    # run vibrated --bc old`, 3 cycles: rho differs by 1.8e-5 and the step count by 12;
+    # docs/testing.md, "Compiled versus cached kernels"), and the rerun test compares to 1e-9.
+    warm = subprocess.run(GRANFLOW + ["run", "freefall", "--bc", "old", "--quiet",
+                                      "--out", str(out.parent / "warm-up.nc")],
+                          capture_output=True, text=True, timeout=2400)
+    assert warm.returncode == 0, warm.stderr[-3000:]
     r = run_reproduce(out, "--quick")
     assert r.returncode == 0, r.stderr[-3000:]
     return out, r
