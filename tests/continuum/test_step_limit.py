@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from granflow.continuum.grid import State
-from granflow.continuum.kernels import INFO_AMAX, INFO_X_POINT_IMPLICIT, OK
+from granflow.continuum.kernels import INFO_AMAX, INFO_X_UPWIND_IMPLICIT, OK
 
 from .conftest import make_solver
 
@@ -60,7 +60,7 @@ def _stream_into_vacuum():
 
 def test_x_advection_into_near_vacuum_stays_within_its_upwind_values():
     """First-order upwind x-advection is point-implicit where its explicit form is unstable
-    (inflow Courant number > 1, kernels._x_point_implicit): the new value of a node fed from upwind
+    (inflow Courant number > 1, kernels._x_upwind): the new value of a node fed from upwind
     then lies between its own and its upwind neighbours' old values for any step. The explicit upwind form gave w' = C (w_up - w) ~ 4e3 here (and u ~ 1e6 in
     the fringe of a side-wall run, which is why the step limit counted every face there
     until 2026-12-22). Worked by hand: both nodes start at 0 and their upwind value is 1,
@@ -74,25 +74,4 @@ def test_x_advection_into_near_vacuum_stays_within_its_upwind_values():
     # and the inflow does reach them (not set to rest, not dropped): C / (1 + C) > 0.99
     assert w2.min() > 0.99 and u3.min() > 0.99
     # counted (u-face 3, column 2's w-faces and T cells; group "fringe")
-    assert s._info[INFO_X_POINT_IMPLICIT] >= 1 + 8 + 9
-
-
-def test_x_conduction_of_a_hot_dilute_gas_keeps_the_maximum_principle():
-    """x-conduction below nu_vacuum (where the x-diffusive step limit does not look) is
-    point-implicit in the cell's own T where the explicit form is unstable
-    (kernels._x_point_implicit). An elastic gas at rest, nu = 1e-4 everywhere, T = 100 and
-    50 in alternate columns (16 columns, dx = 1.09 sigma), no gravity, one step of 0.1 t0:
-    kappa ~ 2.5 sqrt(T) rho per t0 there (the low-density cutoff chi = nu^2 / (nu0^2 + nu^2)), so
-    dt (k_r + k_l) / (rho dx^2) is ~3 and the explicit update would give T ~ 100 - 3 x 50 < 0 in the hot columns. Worked
-    by hand for the point-implicit one: every new T is a convex combination of the old ones,
-    so it must lie in [50, 100]."""
-    s = make_solver(nx=16, nz=4, height=4.0, bc="old", elastic=True)
-    s.num.x_uniform_fast_path = False
-    nu = np.full((16, 4), 1e-4)
-    T = np.where((np.arange(16) % 2 == 0)[:, None], 100.0, 50.0) * np.ones((16, 4))
-    st = State(nu * 4.0 / np.pi, np.zeros((17 if s.grid.x_walls else 16, 4)), np.zeros((16, 5)), T)
-    assert s.try_step(st, 0.1, 0.0, 0.0) == OK
-    Tn = s._buf.T
-    assert Tn.min() >= 50.0 - 1e-9 and Tn.max() <= 100.0 + 1e-9, (Tn.min(), Tn.max())
-    assert Tn.max() - Tn.min() < 50.0 - 1.0  # and it does conduct
-    assert s._info[INFO_X_POINT_IMPLICIT] >= 16 * 4
+    assert s._info[INFO_X_UPWIND_IMPLICIT] >= 1 + 8 + 9

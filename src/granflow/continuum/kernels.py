@@ -157,38 +157,31 @@ def _xface_flux(rho, u, f, k, nx, xw, kind, wall_upwind):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)  # small: inlined at its 3 call sites
-def _x_point_implicit(fr, fl, q, q_right, q_left, dx, dt, m, cdiff):
-    """The x-terms of a node of mass m [m/sigma^2] (a face's inertia, a cell's density)
-    that its row's z-system does not hold: the first-order upwind x-advection F dq/dx and
-    the node's own part of the x-diffusion, explicit where that is stable, point-implicit
-    where not. fr, fl: the mass fluxes [m/(sigma t0)] through the node's right and left
-    cell faces (or their means); q, q_right, q_left: the node's and its neighbours'
-    values; cdiff [m/(sigma^2 t0)]: the x-diffusion's coefficient of q itself (for T the
-    two face conductivities over dx^2; for u the two cells' lambda + mu over dx^2; for w
-    the two corner viscosities over dx^2), whose explicit term the caller keeps.
-    Returns (adv, xin, xdiag, implicit):
+def _x_upwind(fr, fl, q, q_right, q_left, dx, dt, m):
+    """First-order upwind x-advection F dq/dx of a node of mass m [m/sigma^2] (a face's
+    inertia, a cell's density). fr, fl: the mass fluxes [m/(sigma t0)] through the node's
+    right and left cell faces (or their means); q, q_right, q_left: the node's and its
+    neighbours' values. Returns (adv, xin, xdiag, implicit):
 
-    - explicit (adv = the upwind term at step n, xin = xdiag = 0) where
-      dt (|min(fr, 0)| / dx + max(fl, 0) / dx + cdiff) <= m, the range where the explicit
-      update is a convex combination of the node and its neighbours;
+    - explicit (adv = the upwind term at step n, xin = xdiag = 0) where its inflow
+      Courant number dt (|min(fr, 0)| + max(fl, 0)) / (m dx) is <= 1, the range where the
+      explicit update is a convex combination of the node and its upwind neighbours;
     - point-implicit above (adv = 0; the caller adds xdiag to the diagonal and xin to the
-      right-hand side: the node's own value at the new time in both terms, its neighbours'
-      at the old one), again a convex combination, for any step; ``implicit`` True
-      (counted as x_point_implicit, group "fringe").
+      right-hand side: xdiag q' - xin = (|min(fr, 0)| (q' - q_right) + max(fl, 0)
+      (q' - q_left)) / dx), again a convex combination, for any step; ``implicit`` True
+      (counted as x_upwind_implicit, group "fringe").
 
-    The second case is a near-vacuum node next to a dense column (advection Courant numbers
-    10^3-10^4: |w| ~ 3e3 in tests/continuum/test_step_limit.py, u ~ 1e6 in a side-wall run,
-    which is why the step limit counted every fringe face in x-resolved runs until
-    2026-12-22), or a hot dilute cell below nu_vacuum, where the x-diffusive step limit does
-    not look (negative T in the waves study's new-wall run). The point-implicit form's
-    error is O(dt |F| / (m dx)) (advection speed F / (1 + C)), which is why it is used only
+    The second case is a near-vacuum node next to a dense column: there the explicit form
+    gave |w| ~ 3e3 (tests/continuum/test_step_limit.py) and u ~ 1e6 in a side-wall run, which
+    is why the step limit counted every fringe face in x-resolved runs until 2026-12-22.
+    The point-implicit form's effective speed is F / (1 + C): first order in dt, used only
     where the explicit one is unstable (docs/continuum.md, "Wide cells").
     """
     a_r = -min(fr, 0.0) / dx
     a_l = max(fl, 0.0) / dx
-    if dt * (a_r + a_l + cdiff) <= m:
+    if dt * (a_r + a_l) <= m:
         return (min(fr, 0.0) * (q_right - q) + max(fl, 0.0) * (q - q_left)) / dx, 0.0, 0.0, False
-    return 0.0, a_r * q_right + a_l * q_left + cdiff * q, a_r + a_l + cdiff, True
+    return 0.0, a_r * q_right + a_l * q_left, a_r + a_l, True
 
 
 @njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
@@ -299,7 +292,7 @@ INFO_FRAC_LEFT = 28     # fraction of rows in contact with the left side wall [1
 INFO_FRAC_RIGHT = 29    # fraction of rows in contact with the right side wall [1]
 INFO_MUSCL_DROP_U = 30  # u-faces whose deferred MUSCL correction was dropped (Courant > 1)
 INFO_MUSCL_DROP_W = 31  # w-faces whose deferred x-MUSCL correction was dropped (Courant > 1)
-INFO_X_POINT_IMPLICIT = 32  # u-, w-faces and T cells whose x-advection and x-diffusion were point-implicit
+INFO_X_UPWIND_IMPLICIT = 32  # u-, w-faces and T cells whose x-upwind advection was point-implicit
 INFO_SIZE = 33
 
 # rows of the side-wall array ``side`` (4, nz) that imex_step fills
@@ -324,7 +317,7 @@ NETS = (
     ("muscl_drop", INFO_MUSCL_DROP, "fringe"),
     ("muscl_drop_u", INFO_MUSCL_DROP_U, "fringe"),
     ("muscl_drop_w", INFO_MUSCL_DROP_W, "fringe"),
-    ("x_point_implicit", INFO_X_POINT_IMPLICIT, "fringe"),
+    ("x_upwind_implicit", INFO_X_UPWIND_IMPLICIT, "fringe"),
     ("limiter_dense", INFO_LIMITER_DENSE, "fringe"),
     ("cap", INFO_CAP, "net"),
     ("negative_density", INFO_NEG_DENSITY, "net"),
@@ -489,11 +482,9 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 uu = u[i, k]
                 fr_ = 0.5 * (_xface_flux(rho, u, ip, k, nx, xw, rlim, wallup) + _xface_flux(rho, u, i, k, nx, xw, rlim, wallup))
                 fl_ = 0.5 * (_xface_flux(rho, u, i, k, nx, xw, rlim, wallup) + _xface_flux(rho, u, i - 1, k, nx, xw, rlim, wallup))
-                # first-order upwind x-advection and the face's own part of the x-viscous
-                # term (point-implicit where the explicit form is unstable)
-                cdiff = (lam[im, k] + mu[im, k] + lam[i, k] + mu[i, k]) / (dx * dx)
-                advx, xin, xdiag, imp = _x_point_implicit(fr_, fl_, uu, u[ip, k], u[i - 1 if xw else im, k],
-                                                          dx, dt, rf, cdiff)
+                # first-order upwind x-advection (point-implicit where the explicit form
+                # is unstable, ``_x_upwind``)
+                advx, xin, xdiag, imp = _x_upwind(fr_, fl_, uu, u[ip, k], u[i - 1 if xw else im, k], dx, dt, rf)
                 if imp:
                     cnt[i, 3] += 1.0
                 ft_ = 0.0
@@ -563,7 +554,7 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
             info[INFO_INERTIA_FLOOR] += cnt[i, 0]
             info[INFO_FRICTION_CAP] += cnt[i, 1]
             info[INFO_MUSCL_DROP_U] += cnt[i, 2]
-            info[INFO_X_POINT_IMPLICIT] += cnt[i, 3]
+            info[INFO_X_UPWIND_IMPLICIT] += cnt[i, 3]
     else:
         for k in range(nz):
             u_n[0, k] = 0.0
@@ -795,10 +786,9 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
                 if not (xw and i == 0):
                     fl_ = 0.25 * ((rho[im, k - 1] + rho[i, k - 1]) * u[i, k - 1]
                                   + (rho[im, k] + rho[i, k]) * u[i, k])
-                # first-order upwind x-advection and the face's own part of the x-shear
-                # (point-implicit where the explicit form is unstable)
-                cdiff = ((0.0 if right_wall else mu_c[ip, k]) + mu_c[i, k]) / (dx * dx)
-                advx, xin, xdiag, imp = _x_point_implicit(fr_, fl_, ww, w[ip, k], w[im, k], dx, dt, rf, cdiff)
+                # first-order upwind x-advection (point-implicit where the explicit form
+                # is unstable, ``_x_upwind``)
+                advx, xin, xdiag, imp = _x_upwind(fr_, fl_, ww, w[ip, k], w[im, k], dx, dt, rf)
                 if imp:
                     cnt[i, 4] += 1.0
                 # deferred MUSCL correction in x (as in z below): second order; explicit,
@@ -877,7 +867,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
         info[INFO_REST] += cnt[i, 1]
         info[INFO_FRICTION_CAP] += cnt[i, 2]
         info[INFO_MUSCL_DROP_W] += cnt[i, 3]
-        info[INFO_X_POINT_IMPLICIT] += cnt[i, 4]
+        info[INFO_X_UPWIND_IMPLICIT] += cnt[i, 4]
         if amx[i] > amax:
             amax = amx[i]
     return amax
@@ -1085,13 +1075,8 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             # (M-matrix, keeps T > 0), explicit in x (donor cell)
             rhs = rn / dt * TT + phi
             xdiag = 0.0
-            kr = 0.0
-            kl = 0.0
-            if has_x:  # x-advection and the cell's own part of x-conduction (``_x_point_implicit``)
-                kr = 0.0 if right_wall else _harm(kap[i, k], kap[ip, k])
-                kl = 0.0 if left_wall else _harm(kap[im, k], kap[i, k])
-                adv, xin, xdiag, imp = _x_point_implicit(Fx[ip, k], Fx[i, k], TT, T[ip, k], T[im, k], dx, dt,
-                                                         rn, (kr + kl) / (dx * dx))
+            if has_x:  # first-order upwind x-advection (``_x_upwind``)
+                adv, xin, xdiag, imp = _x_upwind(Fx[ip, k], Fx[i, k], TT, T[ip, k], T[im, k], dx, dt, rn)
                 rhs += xin - adv
                 if imp:
                     cnt[i, 5] += 1.0
@@ -1127,8 +1112,10 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 rhs += -p[i, k] * div
             else:
                 diag += p[i, k] / TT * div if TT > 0.0 else 0.0
-            # x conduction (its own-cell part implicit where ``_x_point_implicit`` says so)
+            # explicit x conduction
             if has_x:
+                kr = 0.0 if right_wall else _harm(kap[i, k], kap[ip, k])
+                kl = 0.0 if left_wall else _harm(kap[im, k], kap[i, k])
                 rhs += (kr * (T[ip, k] - TT) - kl * (TT - T[im, k])) / (dx * dx)
             # implicit z conduction (harmonic face conductivities, no flux through walls)
             kt = _harm(kap[i, k], kap[i, k + 1]) if k + 1 < nz else 0.0
@@ -1170,7 +1157,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             info[INFO_CELL] = bad[i]
             return why[i], floor_count, floor_energy
         info[INFO_T_RHS_CLIP] += cnt[i, 0]
-        info[INFO_X_POINT_IMPLICIT] += cnt[i, 5]
+        info[INFO_X_UPWIND_IMPLICIT] += cnt[i, 5]
         info[INFO_MUSCL_DROP] += cnt[i, 1]
         if cnt[i, 2] > info[INFO_MUSCL_NU]:
             info[INFO_MUSCL_NU] = cnt[i, 2]
@@ -1407,7 +1394,7 @@ def stable_dt(rho, u, w, T, par):
 _SUM_SLOTS = (INFO_LIMITER, INFO_FLOOR_COUNT, INFO_FLOOR_ENERGY, INFO_CAP, INFO_EMPTY,
               INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
               INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U,
-              INFO_MUSCL_DROP_W, INFO_X_POINT_IMPLICIT)
+              INFO_MUSCL_DROP_W, INFO_X_UPWIND_IMPLICIT)
 _MAX_SLOTS = (INFO_AMAX, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_CAP_PASSES)
 
 

@@ -50,7 +50,7 @@ _NET_LONG = {
     "muscl_drop": "cells whose T MUSCL correction was dropped",
     "muscl_drop_u": "u-faces whose MUSCL correction was dropped (mass-flux Courant number > 1)",
     "muscl_drop_w": "w-faces whose x-MUSCL correction was dropped (mass-flux Courant number > 1)",
-    "x_point_implicit": "u-, w-faces and T cells whose x-advection and own x-diffusion were point-implicit (explicit form unstable)",
+    "x_upwind_implicit": "u-, w-faces and T cells whose x-upwind advection was point-implicit (inflow Courant number > 1)",
     "limiter_dense": "positivity-limiter activations in cells with nu >= 0.01",
     "cap": "dense-cap (nu <= solver.nu_max) activations (cells, summed over passes)",
     "negative_density": "round-off negative densities set to 0",
