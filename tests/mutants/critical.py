@@ -139,7 +139,7 @@ def _copy_source(dest: Path) -> Path:
     return src
 
 
-def _pytest(src: Path, tests, timeout: float = 300.0) -> tuple[int, str]:
+def _pytest(src: Path, tests, timeout: float = 120.0) -> tuple[int, str]:
     env = dict(os.environ, PYTHONPATH=str(src))
     cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", "--no-header",
            "-o", "addopts=", *tests]
