@@ -5,7 +5,6 @@ rest or to anything, is not the layer's motion: in the default vibrated run such
 |a|max ~ 100-1 300 g while the layer's own accelerations were a few g, and the step
 alternated between the limit and 1.25x growth (1 201 steps per cycle; 705 without them)."""
 import numpy as np
-import pytest
 
 from granflow.continuum.grid import State
 from granflow.continuum.kernels import INFO_AMAX, INFO_X_UPWIND_IMPLICIT, OK
@@ -61,9 +60,10 @@ def _stream_into_vacuum():
 def test_x_advection_into_near_vacuum_stays_within_its_upwind_values():
     """First-order upwind x-advection is point-implicit where its explicit form is unstable
     (inflow Courant number > 1, kernels._x_upwind): the new value of a node fed from upwind
-    then lies between its own and its upwind neighbours' old values for any step. The explicit upwind form gave w' = C (w_up - w) ~ 4e3 here (and u ~ 1e6 in
-    the fringe of a side-wall run, which is why the step limit counted every face there
-    until 2026-12-22). Worked by hand: both nodes start at 0 and their upwind value is 1,
+    then lies between its own and its upwind neighbours' old values for any step. The
+    explicit upwind form gave w' = C (w_up - w) ~ 4e3 here (and u ~ 1e6 in the fringe of
+    a side-wall run, which is why the step limit counted every face there until
+    2026-12-22). Worked by hand: both nodes start at 0 and their upwind value is 1,
     so they must end in [0, 1]; at C ~ 4e3 the point-implicit value is C / (1 + C) ~ 1."""
     s, st = _stream_into_vacuum()
     assert s.try_step(st, 1e-3, 0.0, 0.0) == OK

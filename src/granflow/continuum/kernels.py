@@ -422,7 +422,8 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                con_bot, con_top, u_n, a_, b_, c_, d_, x_, info):
     """x-momentum: u^n [sqrt(g sigma)] -> u_n over dt [t0] under body force gx [g].
 
-    Explicit x-stresses (P_xx at cells, shear at corners) and x-advection; implicit
+    Explicit x-stresses (P_xx at cells, shear at corners) and x-advection (its first-order
+    part point-implicit where unstable, ``_x_upwind``); implicit
     z-viscous term and z-advection (one tridiagonal system per column, work arrays
     a_..x_ of size >= nz); Jenkins wall friction mu_w p_w opposing slip in the wall
     cells, only where the wall is in contact in this step (con_bot / con_top from
@@ -704,7 +705,8 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
                a_, b_, c_, d_, x_, info, side):
     """z-momentum: w^n [sqrt(g sigma)] -> w_n over dt [t0] under body force gz [g].
 
-    Explicit forces (gravity, shear, x-advection, explicit part of P_zz); implicit
+    Explicit forces (gravity, shear, x-advection - point-implicit where unstable,
+    ``_x_upwind`` - explicit part of P_zz); implicit
     (lambda+mu) normal viscous stress, z-advection and linearised pressure
     p^{n+1} = p^n + c^2 (rho^{n+1} - rho^n); the wall rows by ``wall_projection``.
     Also fills Rh (nx, nz+1): the upwind-biased face densities [m/sigma^2] of the mass
@@ -1010,7 +1012,8 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     collisional cooling gamma_T, expansion cooling, z-advection with the step's limited
     mass fluxes Fz, and the Jenkins wall energy loss C (1-e_w) sqrt(T) p_w while in
     contact (con_* > 0.5). Explicit: viscous heating at n+1, compression heating, x-
-    conduction and x-advection with Fx (with a deferred MUSCL correction in x and z).
+    conduction and x-advection with Fx (first-order part point-implicit where unstable,
+    ``_x_upwind``; a deferred MUSCL correction in x and z).
     Between side walls: no x-conduction through them, and their Jenkins energy loss in the
     rows in contact (``side``). Values below T_floor are raised to it.
     On a negative or non-finite T writes status, i, k to info.
@@ -1072,7 +1075,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 sh += 0.25 * s_ * s_
             phi = lam[i, k] * div * div + mu[i, k] * ((exx - ezz) * (exx - ezz) + sh)
             # advection with the step's own (limited) mass fluxes, upwind: implicit in z
-            # (M-matrix, keeps T > 0), explicit in x (donor cell)
+            # (M-matrix, keeps T > 0), in x explicit donor cell, point-implicit where unstable
             rhs = rn / dt * TT + phi
             xdiag = 0.0
             if has_x:  # first-order upwind x-advection (``_x_upwind``)
