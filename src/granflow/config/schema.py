@@ -125,6 +125,11 @@ class Solver(_Section):
         True, description="step a state that is the same in every column (x periodic, u = 0, no "
         "x force, mu_w = 0) on one column and copy it: the same result to round-off, nx times "
         "cheaper (docs/continuum.md)", json_schema_extra={"unit": "choice"})
+    x_implicit: bool = Field(
+        True, description="with nx > 1: the x-pressure increment, the x-normal viscous stress, "
+        "the x-shear of w and the x-conduction implicit (a tridiagonal per row after the column "
+        "solves), so no x-acoustic or x-diffusive step limit; false: explicit, as before "
+        "2026-12-22 (docs/continuum.md)", json_schema_extra={"unit": "choice"})
     threads: int = q(1, "1", "numba threads of the continuum kernels (0: all cores; 1: the serial "
                      "kernel); results are bit-identical for any count", ge=0, le=1024)
     net_budget_warn: float = q(1e-5, "1", "safety nets that move mass/energy/momentum: warn past this "

@@ -32,7 +32,10 @@ P_NUV, P_CFL = 17, 18
 P_XWALL = 19
 # density face limiter (kernels.LIM_*), donor value at wall-adjacent faces (1) or mean (0)
 P_RLIM, P_WALLUP = 20, 21
-N_PARAMS = 22
+# x stepping: 1 = x-pressure, x-viscous stress and x-conduction implicit (a tridiagonal
+# per row after the column solves), 0 = explicit with the x-acoustic / x-diffusive limits
+P_XIMP = 22
+N_PARAMS = 23
 
 # fast-math without 'nnan'/'ninf', so NaN checks survive
 FASTMATH = {"contract", "arcp", "reassoc", "nsz", "afn"}

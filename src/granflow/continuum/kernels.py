@@ -38,7 +38,7 @@ from numba import njit, prange
 
 from .closures import (
     FASTMATH, P_CFL, P_CW, P_DX, P_DZ, P_EW, P_MUW, P_NUC, P_NUMAX, P_NUV, P_RHOFLOOR, P_TFLOOR,
-    P_XWALL, P_RLIM, P_WALLUP, cell_closures,
+    P_XWALL, P_RLIM, P_WALLUP, P_XIMP, cell_closures,
 )
 
 PI = math.pi
@@ -257,6 +257,52 @@ def thomas(a, b, c, d, x, n):
         x[k] = d[k] - c[k] * x[k + 1]
 
 
+@njit(cache=True, fastmath=FASTMATH)
+def thomas_cyclic(a, b, c, d, x, n, cp, z):
+    """Solve a cyclic tridiagonal system of size n >= 2 into x: row k is
+    a[k] x[k-1] + b[k] x[k] + c[k] x[k+1] = d[k] with x[-1] = x[n-1] and x[n] = x[0]
+    (a[0] and c[n-1] are the corner couplings; for n = 2 they add to c[0] and a[1]).
+
+    Sherman-Morrison on the Thomas algorithm, both right-hand sides in one sweep. d is
+    overwritten; cp, z are work arrays of size >= n. A zero right-hand side gives x = 0
+    exactly (the x-uniform states of the implicit x-solves stay bit-identical).
+    """
+    alpha = c[n - 1]  # A[n-1, 0]
+    beta = a[0]       # A[0, n-1]
+    gam = -b[0]
+    m = b[0] - gam
+    cp[0] = c[0] / m
+    d[0] = d[0] / m
+    z[0] = gam / m
+    for k in range(1, n):
+        bk = b[k]
+        uk = 0.0
+        if k == n - 1:
+            bk -= alpha * beta / gam
+            uk = alpha
+        m = bk - a[k] * cp[k - 1]
+        cp[k] = c[k] / m
+        d[k] = (d[k] - a[k] * d[k - 1]) / m
+        z[k] = (uk - a[k] * z[k - 1]) / m
+    x[n - 1] = d[n - 1]
+    for k in range(n - 2, -1, -1):
+        x[k] = d[k] - cp[k] * x[k + 1]
+        z[k] = z[k] - cp[k] * z[k + 1]
+    fact = (x[0] + beta * x[n - 1] / gam) / (1.0 + z[0] + beta * z[n - 1] / gam)
+    for k in range(n):
+        x[k] -= fact * z[k]
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _solve_row(ta, tb, tc, td, tx, n, periodic, cp, zz):
+    """The tridiagonal system of one row: cyclic when x is periodic (``thomas_cyclic``),
+    else plain (``thomas``: a[0] and c[n-1] ignored)."""
+    if periodic:
+        thomas_cyclic(ta, tb, tc, td, tx, n, cp, zz)
+    else:
+        thomas(ta, tb, tc, td, tx, n)
+
+
 # ------------------------------------------------------------------------- info vector
 # Slots of the float64 ``info`` vector that ``imex_step`` fills (size INFO_SIZE).
 INFO_STATUS = 0        # status code of the step (OK, BAD_DENSITY, ...)
@@ -442,10 +488,12 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
     nxu = u.shape[0]  # nx, or nx + 1 between side walls
     if has_x:
         # explicit P_xx at cells
+        # (with par[P_XIMP] the (lambda + mu) du/dx part is implicit: ``x_implicit_u``)
+        vis = 0.0 if par[P_XIMP] > 0.0 else 1.0
         Pxx = np.empty((nx, nz))
         for i in prange(nx):
             for k in range(nz):
-                Pxx[i, k] = p[i, k] + pj[i, k] - (lam[i, k] + mu[i, k]) * dudx[i, k] \
+                Pxx[i, k] = p[i, k] + pj[i, k] - vis * (lam[i, k] + mu[i, k]) * dudx[i, k] \
                     - (lam[i, k] - mu[i, k]) * dwdz[i, k]
         # faces in parallel, each with its own work arrays and counters (summed serially)
         cnt = np.zeros((nxu, 4))  # inertia floor, friction cap, MUSCL dropped, implicit upwind
@@ -636,6 +684,143 @@ def rest_empty_x_faces(rho, u_n, par, info):
                 u_n[i, k] = 0.0
 
 
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def x_implicit_u(rho, u, dt, par, c2, lam, mu, u_n, side):
+    """Implicit x-pressure increment and x-normal viscous stress of u (par[P_XIMP] = 1,
+    nx > 1), a tridiagonal system per row after the column solves of ``x_momentum``
+    (splitting, first order in dt as the step): with u* = u_n on entry [sqrt(g sigma)],
+
+        rf (u' - u*) / dt = -d/dx [ -c^2 dt d(rho_f u')/dx - (lambda + mu) du'/dx ],
+
+    the x-part of the linearised pressure p^{n+1} = p^n + c^2 (rho^{n+1} - rho^n) of
+    ``z_momentum`` (rho_f: the mass update's MUSCL face density with the signs of u^n,
+    zero through a side wall) and the x-normal viscous stress (which ``x_momentum`` then
+    leaves out of its explicit P_xx). Solved in delta form for u' - u*: an x-uniform u*
+    gives a zero right-hand side and so the same bits (the x-uniform fast path). Periodic
+    x: one cyclic system of nx faces; side walls: the nx - 1 interior faces, the wall
+    faces as ``x_walls`` set them; in the rows in contact the side-wall force (``side``)
+    then takes the wall cell's implicit P_xx (the residual of the free wall row with the
+    new velocity of the next face, as ``wall_projection`` gives the floor's). No
+    x-acoustic or x-diffusive step limit is then needed.
+    """
+    nx, nz = rho.shape
+    if nx == 1 or par[P_XIMP] <= 0.0:
+        return
+    dx = par[P_DX]
+    rfl = par[P_RHOFLOOR]
+    xw = par[P_XWALL] >= 0.0
+    nxu = u_n.shape[0]
+    rlim = _x_limiter(int(par[P_RLIM]))
+    wallup = par[P_WALLUP] > 0.0
+    n = nx - 1 if xw else nx  # unknowns
+    o = 1 if xw else 0  # the face of unknown 0
+    idx2 = 1.0 / (dx * dx)
+    wk = np.empty((8, nz, nxu))
+    for k in prange(nz):
+        rh = wk[0, k]
+        ta = wk[1, k]
+        tb = wk[2, k]
+        tc = wk[3, k]
+        td = wk[4, k]
+        tx = wk[5, k]
+        cp = wk[6, k]
+        zz = wk[7, k]
+        for f in range(nxu):
+            if xw:
+                if f == 0 or f == nx:
+                    rh[f] = 0.0
+                else:
+                    rh[f] = _muscl(rho[f - 2, k] if f >= 2 else 0.0, rho[f - 1, k], rho[f, k],
+                                   rho[f + 1, k] if f + 1 < nx else 0.0, u[f, k], f >= 2,
+                                   f + 1 < nx, rlim, wallup)
+            else:
+                rh[f] = _muscl(rho[_wrap(f - 2, nx), k], rho[_wrap(f - 1, nx), k], rho[f, k],
+                               rho[_wrap(f + 1, nx), k], u[f, k], True, True, rlim, wallup)
+        for j in range(n):
+            f = j + o
+            fm = f - 1 if xw else _wrap(f - 1, nx)  # previous face = the cell left of f
+            fp = f + 1 if xw else _wrap(f + 1, nx)  # next face
+            im = fm
+            ic = f
+            rf = 0.5 * (rho[im, k] + rho[ic, k])
+            if rf < rfl:
+                rf = rfl
+            ec = lam[ic, k] + mu[ic, k]
+            em = lam[im, k] + mu[im, k]
+            ac = dt * c2[ic, k]
+            am = dt * c2[im, k]
+            ku = ac * rh[fp] + ec
+            kd = ac * rh[f] + ec
+            lu = am * rh[f] + em
+            ld = am * rh[fm] + em
+            ta[j] = -ld * idx2
+            tc[j] = -ku * idx2
+            tb[j] = rf / dt + (kd + lu) * idx2
+            us = u_n[f, k]
+            usp = u_n[fp, k]
+            usm = u_n[fm, k]
+            td[j] = ((ac * (rh[fp] * usp - rh[f] * us) + ec * (usp - us))
+                     - (am * (rh[f] * us - rh[fm] * usm) + em * (us - usm))) * idx2
+        _solve_row(ta, tb, tc, td, tx, n, not xw, cp, zz)
+        for j in range(n):
+            u_n[j + o, k] += tx[j]
+        if xw:
+            # the wall rows' force with the implicit P_xx of the wall cell: x_walls took
+            # Q = P_xx with eta u^n of the next face; now (eta + c^2 dt rho_f) u' of it
+            for s in range(2):
+                if side[SIDE_CON_LEFT + s, k] > 0.5:
+                    c = 0 if s == 0 else nx - 1
+                    fn = 1 if s == 0 else nx - 1
+                    sgn = -1.0 if s == 0 else 1.0
+                    eta = lam[c, k] + mu[c, k]
+                    side[SIDE_S_LEFT + s, k] += sgn * ((eta + dt * c2[c, k] * rh[fn]) * u_n[fn, k]
+                                                       - eta * u[fn, k]) / dx
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def x_implicit_w(rho, dt, par, mu_c, w_n):
+    """Implicit x-shear viscous term d/dx(mu dw/dx) of w (par[P_XIMP] = 1, nx > 1), a
+    tridiagonal system per interior z-face row after the column solves of ``z_momentum``
+    (which then leaves it out of its explicit x-shear): rf (w' - w*) / dt =
+    d/dx(mu_c dw'/dx), corner viscosities mu_c (zero at the side walls), in delta form
+    (x-uniform w* unchanged to the bit). Faces with no mass on either side stay at rest;
+    the wall faces (k = 0, nz) keep the wall projection's values.
+    """
+    nx, nz = rho.shape
+    if nx == 1 or par[P_XIMP] <= 0.0:
+        return
+    dx = par[P_DX]
+    rfl = par[P_RHOFLOOR]
+    xw = par[P_XWALL] >= 0.0
+    idx2 = 1.0 / (dx * dx)
+    wk = np.empty((7, nz + 1, nx))
+    for k in prange(1, nz):
+        ta = wk[0, k]
+        tb = wk[1, k]
+        tc = wk[2, k]
+        td = wk[3, k]
+        tx = wk[4, k]
+        cp = wk[5, k]
+        zz = wk[6, k]
+        for i in range(nx):
+            ip = _wrap(i + 1, nx)
+            im = _wrap(i - 1, nx)
+            ml = mu_c[i, k]  # corner (i, k): zero at the left side wall
+            mr = 0.0 if (xw and i == nx - 1) else mu_c[ip, k]
+            rf = 0.5 * (rho[i, k - 1] + rho[i, k])
+            if rf < rfl:
+                rf = rfl
+            ta[i] = -ml * idx2
+            tc[i] = -mr * idx2
+            tb[i] = rf / dt + (ml + mr) * idx2
+            ws = w_n[i, k]
+            td[i] = (mr * (w_n[ip, k] - ws) - ml * (ws - w_n[im, k])) * idx2
+        _solve_row(ta, tb, tc, td, tx, nx, not xw, cp, zz)
+        for i in range(nx):
+            if rho[i, k - 1] + rho[i, k] >= 2.0 * rfl:
+                w_n[i, k] += tx[i]
+
+
 # ------------------------------------------------------------------------- 3. w momentum
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
@@ -728,6 +913,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     rlim = int(par[P_RLIM])  # density face limiter (solver.density_limiter)
     wallup = par[P_WALLUP] > 0.0  # donor value at wall-adjacent faces (solver.wall_face_density)
     rho_v = par[P_NUV] * 4.0 / PI  # nu_vacuum as a density
+    wvis = 0.0 if par[P_XIMP] > 0.0 else 1.0  # explicit x-shear of w (else ``x_implicit_w``)
     # columns in parallel, each with its own work arrays; counters and max |dw/dt| per
     # column, combined serially afterwards
     cnt = np.zeros((nx, 5))  # inertia floor, rest faces, friction cap, x MUSCL dropped, implicit upwind
@@ -777,8 +963,9 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
             if has_x:
                 # -d/dx P_xz at face level k: corners (i, k) left and (ip, k) right
                 # (zero at side-wall corners: mu_c = 0 at i = 0, the right one not stored)
-                sr = 0.0 if right_wall else -mu_c[ip, k] * (dudz_c[ip, k] + dwdx_c[ip, k])
-                sl = -mu_c[i, k] * (dudz_c[i, k] + dwdx_c[i, k])
+                # (with par[P_XIMP] the dw/dx part is implicit: ``x_implicit_w``)
+                sr = 0.0 if right_wall else -mu_c[ip, k] * (dudz_c[ip, k] + wvis * dwdx_c[ip, k])
+                sl = -mu_c[i, k] * (dudz_c[i, k] + wvis * dwdx_c[i, k])
                 force -= (sr - sl) / dx
                 fr_ = 0.0
                 fl_ = 0.0
@@ -1027,6 +1214,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     Cw = par[P_CW] * (1.0 - par[P_EW])
     has_x = nx > 1
     xw = par[P_XWALL] >= 0.0
+    ximp = has_x and par[P_XIMP] > 0.0  # x conduction implicit per row
     floor_count = 0.0
     floor_energy = 0.0
     # columns in parallel with their own work arrays; per-column counters, the floor's
@@ -1115,8 +1303,8 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 rhs += -p[i, k] * div
             else:
                 diag += p[i, k] / TT * div if TT > 0.0 else 0.0
-            # explicit x conduction
-            if has_x:
+            # explicit x conduction (implicit per row below with par[P_XIMP])
+            if has_x and not ximp:
                 kr = 0.0 if right_wall else _harm(kap[i, k], kap[ip, k])
                 kl = 0.0 if left_wall else _harm(kap[im, k], kap[i, k])
                 rhs += (kr * (T[ip, k] - TT) - kl * (TT - T[im, k])) / (dx * dx)
@@ -1139,7 +1327,39 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             td[k] = rhs
         thomas(ta, tb, tc, td, tx, nz)
         for k in range(nz):
-            t = tx[k]
+            T_n[i, k] = tx[k]
+    if ximp:
+        # implicit x conduction, a tridiagonal per row after the column solves (splitting):
+        # rn (T' - T*) / dt = d/dx(kappa_f dT'/dx), harmonic face conductivities (zero
+        # through side walls), in delta form (x-uniform T* unchanged to the bit); an
+        # M-matrix, so T' >= 0 where T* >= 0
+        wr = np.empty((7, nz, nx))
+        idx2 = 1.0 / (dx * dx)
+        for k in prange(nz):
+            ra = wr[0, k]
+            rb = wr[1, k]
+            rc = wr[2, k]
+            rd = wr[3, k]
+            rx = wr[4, k]
+            cp = wr[5, k]
+            zz = wr[6, k]
+            for i in range(nx):
+                ip = _wrap(i + 1, nx)
+                im = _wrap(i - 1, nx)
+                kr = 0.0 if (xw and i == nx - 1) else _harm(kap[i, k], kap[ip, k])
+                kl = 0.0 if (xw and i == 0) else _harm(kap[im, k], kap[i, k])
+                rn = rho_n[i, k] if rho_n[i, k] > rfl else rfl
+                ra[i] = -kl * idx2
+                rc[i] = -kr * idx2
+                rb[i] = rn / dt + (kl + kr) * idx2
+                ts = T_n[i, k]
+                rd[i] = (kr * (T_n[ip, k] - ts) - kl * (ts - T_n[im, k])) * idx2
+            _solve_row(ra, rb, rc, rd, rx, nx, not xw, cp, zz)
+            for i in range(nx):
+                T_n[i, k] += rx[i]
+    for i in prange(nx):
+        for k in range(nz):
+            t = T_n[i, k]
             if not (t == t) or abs(t) > 1e300:
                 bad[i] = k
                 why[i] = NOT_FINITE
@@ -1189,8 +1409,10 @@ def check_velocity(w_n, info):
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def step_limit(rho, u, w, c2, lam, mu, kap, par):
     """Stability limit of the next step [t0]: advective CFL on the z-faces with mass
-    (nu >= nu_vacuum on either side), and with nx > 1 the explicit x-acoustic (|u| + c)
-    and x-diffusive (max(lambda + 2 mu, kappa) at cells denser than nu_vacuum) limits.
+    (nu >= nu_vacuum on either side), and with nx > 1 the advective CFL on the x-faces with
+    mass (par[P_XIMP]: x-pressure and x-diffusion implicit) or else the explicit
+    x-acoustic (|u| + c) and x-diffusive (max(lambda + 2 mu, kappa) at cells denser than
+    nu_vacuum) limits.
 
     rho [m/sigma^2], u, w [sqrt(g sigma)]; c2 [g sigma] and the transport coefficients
     lam, mu, kap [m/t0] at cells. Courant number par[P_CFL]. 1e300 if nothing limits.
@@ -1199,6 +1421,8 @@ def step_limit(rho, u, w, c2, lam, mu, kap, par):
     dx = par[P_DX]
     dz = par[P_DZ]
     has_x = nx > 1
+    ximp = par[P_XIMP] > 0.0
+    xw = par[P_XWALL] >= 0.0
     nf = nz + 1
     cfl = par[P_CFL]
     rho_v = par[P_NUV] * 4.0 / PI
@@ -1213,7 +1437,19 @@ def step_limit(rho, u, w, c2, lam, mu, kap, par):
                 d = cfl * dz / v
                 if d < dl:
                     dl = d
-        if has_x:
+        if has_x and ximp:
+            # implicit x-pressure and x-diffusion: the advective CFL on the x-faces with
+            # mass, as in z (face i left of cell i; the right side wall face with the last)
+            im = _wrap(i - 1, nx)
+            for k in range(nz):
+                v = abs(u[i, k])
+                if xw and i == nx - 1:
+                    v = max(v, abs(u[nx, k]))
+                if v > 0.0 and (rho[i, k] >= rho_v or rho[im, k] >= rho_v):
+                    d = cfl * dx / v
+                    if d < dl:
+                        dl = d
+        elif has_x:
             for k in range(nz):
                 v = abs(u[i, k]) + math.sqrt(max(c2[i, k], 0.0))
                 if v > 0.0:
@@ -1326,9 +1562,11 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     amax = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                       mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
                       a_, b_, c_, d_, x_, info, side)
+    x_implicit_w(rho, dt, par, mu_c, w_n)  # x-shear of w, implicit per row (par[P_XIMP])
     # 3. u (wall friction only where in contact)
     x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                con_bot, con_top, u_n, a_, b_, c_, d_, x_, info)
+    x_implicit_u(rho, u, dt, par, c2, lam, mu, u_n, side)  # x-pressure, x-viscous (par[P_XIMP])
     rest_empty_x_faces(rho, u_n, par, info)  # vacuum x-faces at rest (as z_momentum's)
     # 4. mass
     Fz = faces[4]

@@ -65,6 +65,7 @@ class Numerics:
     density_limiter: str = "superbee"  # face density of the mass flux: kernels.LIMITERS
     wall_face_density: str = "upwind"  # at a wall-adjacent face: "upwind" (donor) | "mean"
     x_uniform_fast_path: bool = True  # step x-uniform states on one column (same result)
+    x_implicit: bool = True  # x-pressure, x-viscous, x-conduction implicit per row (docs/continuum.md)
 
 
 TIME_SCHEMES = ("euler", "extrap2")
@@ -112,6 +113,7 @@ def pack_params(grid: StaggeredGrid, model: Model, num: Numerics, side_mode: int
     par[C.P_XWALL] = float(side_mode) if grid.x_walls else -1.0
     par[C.P_RLIM] = float(LIMITERS[num.density_limiter])
     par[C.P_WALLUP] = 1.0 if num.wall_face_density == "upwind" else 0.0
+    par[C.P_XIMP] = 1.0 if num.x_implicit else 0.0
     return par
 
 

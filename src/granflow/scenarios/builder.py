@@ -35,7 +35,8 @@ def numerics_of(cfg: RunConfig) -> Numerics:
     return Numerics(cfl=s.cfl, accel_c=s.accel_c, dt_min=s.dt_min / t0, dt_max=s.dt_max / t0,
                     T_floor=s.T_floor, nu_max=s.nu_max, time_scheme=s.time_scheme,
                     threads=s.threads, x_uniform_fast_path=s.x_uniform_fast_path,
-                    density_limiter=s.density_limiter, wall_face_density=s.wall_face_density)
+                    density_limiter=s.density_limiter, wall_face_density=s.wall_face_density,
+                    x_implicit=s.x_implicit)
 
 
 def walls_of(cfg: RunConfig) -> tuple[NormalCondition, NormalCondition]:
