@@ -50,9 +50,15 @@ def test_x_momentum_is_advected_around_the_period():
 # A gas blob (nu = 0.05 + 0.25 exp(-((s - 6)/2)^2), T = 1, falling at -0.3 sin(pi s/L))
 # between two walls L = 10 sigma apart, 40 cells: once as the z column (nx = 1, floor and
 # lid), once along x between side walls (nz = 2 identical rows, gravity -x, floor and lid
-# "old", so w = 0). The x run is the z column transposed, but x is explicit (pressure,
-# stresses, advection) and z implicit: the two differ by the time discretisation only, so
-# at a fixed step the difference is O(dt). Measured (t = 1 t0, e_w = 1, mu_w = 0):
+# "old", so w = 0). The x run is the z column transposed, but the x-direction is split
+# from z (its pressure increment, viscous stress and conduction implicit in a solve per
+# row after the column solves, solver.x_implicit; its advection explicit) where z has all
+# of them in one implicit solve: the two differ by the time discretisation only, so at a
+# fixed step the difference is O(dt). Measured 2026-12-22 with the implicit x (the
+# default), relative to dt, at dt = 1e-3 and 5e-4 (t = 1 t0): max |nu_x - nu_z| old 0.016,
+# new 0.104; max |T| diff 0.199; floor impulse 0.0116; per-step force 0.022 (each the
+# same at both steps: O(dt)). With solver.x_implicit = false (everything in x explicit)
+# the figures were, at dt = 1e-3 / 5e-4 / 2.5e-4 / 1.25e-4 (t = 1 t0, e_w = 1, mu_w = 0):
 #   dt = 1e-3 / 5e-4 / 2.5e-4 / 1.25e-4:  max |nu_x - nu_z| old 6.2e-5 / 3.1e-5 / 1.5e-5 / 7.7e-6,
 #   new 1.5e-4 / 7.6e-5 / 3.8e-5 / 1.9e-5; max |T| diff 1.3e-3 / 6.6e-4 / 3.3e-4 / 1.6e-4;
 #   impulse of the floor force int S dt (0.280) 1.4e-4 / 7.1e-5 / 3.5e-5 / 1.8e-5;
@@ -81,12 +87,13 @@ def _blob():
     return 4.0 * nu / np.pi, -0.3 * np.sin(np.pi * sf / _L), np.ones(_N)
 
 
-def _run_transposable(bc, dt, along_x, t_end=1.0):
+def _run_transposable(bc, dt, along_x, t_end=1.0, x_implicit=True):
     """(nu, T, impulse int S_floor dt, per-step floor force, per-step contact (floor, lid),
     relative mass change) of the blob falling onto the floor (x = 0 when along_x)."""
     cond, old = normal_condition(bc), normal_condition("old")
     model = Model(wall=JenkinsWall(e_w=1.0, mu_w=0.0))
-    num = Numerics(dt_max=dt, dt_min=1e-3 * dt, density_limiter="van_leer")  # the same limiter along x and z
+    num = Numerics(dt_max=dt, dt_min=1e-3 * dt, density_limiter="van_leer",  # the same limiter along x and z
+                   x_implicit=x_implicit)
     rho, w, T = _blob()
     if along_x:
         s = ContinuumSolver(StaggeredGrid(_N, 2, _L, 1.0, x_walls=True), model, num, old, old,
@@ -120,16 +127,22 @@ def _run_transposable(bc, dt, along_x, t_end=1.0):
     return (np.pi / 4 * rho_, T_, imp, np.array(F), np.array(con), s.mass(st) / m0 - 1.0)
 
 
+# tolerances on (nu, T, impulse, force) relative to dt: implicit x (measured 0.104, 0.199,
+# 0.0116, 0.022) and explicit x (0.129, 1.32, 0.142, 1.13)
+_TOL = {True: (0.2, 0.4, 0.03, 0.05), False: (0.2, 2.0, 0.2, 1.5)}
+
+
+@pytest.mark.parametrize("x_implicit", [True, False], ids=["implicit_x", "explicit_x"])
 @pytest.mark.parametrize("bc", ["old", "new"])
-def test_gravity_along_x_between_side_walls_is_the_z_column_transposed(bc):
+def test_gravity_along_x_between_side_walls_is_the_z_column_transposed(bc, x_implicit):
     diffs = []
     for dt in (1e-3, 5e-4):
         nz_, Tz, iz, Fz, cz, mz = _run_transposable(bc, dt, along_x=False)
-        nx_, Tx, ix, Fx, cx, mx = _run_transposable(bc, dt, along_x=True)
+        nx_, Tx, ix, Fx, cx, mx = _run_transposable(bc, dt, along_x=True, x_implicit=x_implicit)
         assert abs(mz) <= 1e-12 and abs(mx) <= 1e-12
         d = np.array([np.abs(nz_ - nx_).max(), np.abs(Tz - Tx).max(), abs(iz - ix),
                       np.abs(Fz - Fx).max()])
-        assert np.all(d <= np.array([0.2, 2.0, 0.2, 1.5]) * dt), (dt, d)
+        assert np.all(d <= np.array(_TOL[x_implicit]) * dt), (dt, d)
         assert 0.27 < iz < 0.29  # the floor carries the blob: impulse ~ weight x time + momentum
         # the same contact history, up to one step at a switch
         assert (cz != cx).any(axis=1).sum() <= 2

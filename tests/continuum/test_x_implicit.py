@@ -1,0 +1,71 @@
+"""The implicit x-direction (solver.x_implicit, docs/continuum.md "Implicit x"): the cyclic
+tridiagonal solver of its rows, and a packed column along x between side walls stepped far
+above the explicit x-acoustic and x-diffusive limits."""
+import math
+
+import numpy as np
+import pytest
+
+from granflow.continuum import kernels as K
+from granflow.continuum.grid import StaggeredGrid, State
+from granflow.continuum.kernels import thomas_cyclic
+from granflow.continuum.solver import ContinuumSolver, Model, Numerics
+from granflow.continuum.walls import JenkinsWall, normal_condition
+
+from .test_static_column import hydrostatic_profile
+
+
+@pytest.mark.parametrize("n", [2, 3, 9])
+def test_cyclic_tridiagonal_solves_the_periodic_system(n):
+    rng = np.random.default_rng(n)
+    a, c = -rng.random(n), -rng.random(n)
+    b = 0.5 + np.abs(a) + np.abs(c) + rng.random(n)
+    d = rng.standard_normal(n)
+    A = np.zeros((n, n))  # the dense matrix, corners wrapped (for n = 2 they add)
+    for k in range(n):
+        A[k, k] += b[k]
+        A[k, (k - 1) % n] += a[k]
+        A[k, (k + 1) % n] += c[k]
+    x = np.empty(n)
+    thomas_cyclic(a.copy(), b.copy(), c.copy(), d.copy(), x, n, np.empty(n), np.empty(n))
+    np.testing.assert_allclose(x, np.linalg.solve(A, d), rtol=1e-12, atol=1e-14)
+    # a zero right-hand side gives zero exactly: x-uniform states keep their bits
+    thomas_cyclic(a.copy(), b.copy(), c.copy(), np.zeros(n), x, n, np.empty(n), np.empty(n))
+    assert np.all(x == 0.0)
+
+
+@pytest.mark.parametrize("bc", ["old", "new"])
+def test_packed_column_along_x_is_hydrostatic_far_above_the_explicit_step_limits(bc):
+    """An elastic column of mass 6 (T = 0.2: nu = 0.715 at the wall) under gravity along -x
+    between side walls relaxes to the hydrostatic profile of the equation of state (scipy
+    integration, independent of the kernels) at the step dt_max = 0.011 t0, 23 times the
+    explicit x-acoustic / x-diffusive limit of the final state (4.8e-4 t0). Measured
+    (nx = 81, 20 sigma, t = 100 t0): 9 107 steps, error 6.1e-4 of the peak density, max |u|
+    1.6e-3, both conditions; with solver.x_implicit = false the same run needs 205 866 steps
+    (error 6.1e-4). Dropping the implicit pressure increment or the implicit viscous term
+    makes the fixed large step unstable."""
+    n, H = 81, 20.0
+    model = Model(e0=1.0, wall=JenkinsWall(e_w=1.0, mu_w=0.0), nu_vacuum=1e-9)
+    old = normal_condition("old")
+    s = ContinuumSolver(StaggeredGrid(n, 2, H, 1.0, x_walls=True), model, Numerics(dt_max=0.011),
+                        old, old, side=normal_condition(bc))
+    col = State.uniform_layer(StaggeredGrid(1, n, 17.5, H), 6.0, nu_layer=0.6, T=0.2, bottom=True)
+    st = State(np.repeat(col.rho[0][:, None], 2, 1), np.zeros((n + 1, 2)), np.zeros((n, 3)),
+               np.repeat(col.T[0][:, None], 2, 1))
+    m0 = s.mass(st)
+    s.advance(st, 100.0, lambda t: (-1.0, 0.0))
+    assert abs(s.mass(st) / m0 - 1.0) < 1e-12
+    rho, T = st.rho[:, 0], st.T[:, 0]
+    dense = rho > 1e-3
+    Tm = float((rho * T).sum() / rho.sum())
+    assert T[dense].std() / Tm < 1e-3  # isothermal (measured 1.4e-5)
+    assert 0.70 < math.pi / 4 * rho.max() < 0.73  # packed at the wall (measured 0.715)
+    x = (np.arange(n) + 0.5) * H / n
+    ref = hydrostatic_profile(x, Tm, rho.sum() * H / n, s.par)
+    assert np.abs(rho - ref)[dense].max() / rho.max() < 3e-3
+    assert np.abs(st.u).max() < 1e-2  # at rest
+    # the steps were far above what the explicit x-direction allows in this state
+    explicit = s.par.copy()
+    explicit[K.P_XIMP] = 0.0
+    limit = K.stable_dt(st.rho, st.u, st.w, st.T, explicit)
+    assert 100.0 / s.steps > 10.0 * limit, (s.steps, limit)
