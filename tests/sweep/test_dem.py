@@ -13,7 +13,9 @@ from granflow.sweep import parse_sweep, run_sweep
 
 
 SWEEP = {"base": "vibrated", "engine": "dem", "repeats": 2,
-         "set": {"cell.n_balls": 34, "dem.settle_time": 0.05, "dem.cycles": 1},
+         # one cycle: none dropped as transient (the default drops 4, issue 12)
+         "set": {"cell.n_balls": 34, "dem.settle_time": 0.05, "dem.cycles": 1,
+                 "analysis.transient_min_cycles": 0},
          "grid": {"vibration.gamma": [2.5, 3.5]}}
 
 

@@ -685,7 +685,7 @@ def rest_empty_x_faces(rho, u_n, par, info):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def x_implicit_u(rho, u, dt, par, c2, lam, mu, u_n, side):
+def x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side):
     """Implicit x-pressure increment and x-normal viscous stress of u (par[P_XIMP] = 1,
     nx > 1), a tridiagonal system per row after the column solves of ``x_momentum``
     (splitting, first order in dt as the step): with u* = u_n on entry [sqrt(g sigma)],
@@ -715,6 +715,14 @@ def x_implicit_u(rho, u, dt, par, c2, lam, mu, u_n, side):
     n = nx - 1 if xw else nx  # unknowns
     o = 1 if xw else 0  # the face of unknown 0
     idx2 = 1.0 / (dx * dx)
+    dz = par[P_DZ]
+    # the density change the z-fluxes of this step make (w_n, Rh of z_momentum), as
+    # c^2 dt dF_z/dz per cell: a known part of the pressure increment, so the row sees the
+    # whole predicted compression of a cell, not its x part only
+    pz = np.empty((nx, nz))
+    for i in prange(nx):
+        for k in range(nz):
+            pz[i, k] = dt * c2[i, k] * (Rh[i, k + 1] * w_n[i, k + 1] - Rh[i, k] * w_n[i, k]) / dz
     wk = np.empty((8, nz, nxu))
     for k in prange(nz):
         rh = wk[0, k]
@@ -760,7 +768,8 @@ def x_implicit_u(rho, u, dt, par, c2, lam, mu, u_n, side):
             usp = u_n[fp, k]
             usm = u_n[fm, k]
             td[j] = ((ac * (rh[fp] * usp - rh[f] * us) + ec * (usp - us))
-                     - (am * (rh[f] * us - rh[fm] * usm) + em * (us - usm))) * idx2
+                     - (am * (rh[f] * us - rh[fm] * usm) + em * (us - usm))) * idx2 \
+                + (pz[ic, k] - pz[im, k]) / dx
         _solve_row(ta, tb, tc, td, tx, n, not xw, cp, zz)
         for j in range(n):
             u_n[j + o, k] += tx[j]
@@ -774,7 +783,7 @@ def x_implicit_u(rho, u, dt, par, c2, lam, mu, u_n, side):
                     sgn = -1.0 if s == 0 else 1.0
                     eta = lam[c, k] + mu[c, k]
                     side[SIDE_S_LEFT + s, k] += sgn * ((eta + dt * c2[c, k] * rh[fn]) * u_n[fn, k]
-                                                       - eta * u[fn, k]) / dx
+                                                       - eta * u[fn, k]) / dx - pz[c, k]
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -1566,7 +1575,7 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     # 3. u (wall friction only where in contact)
     x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                con_bot, con_top, u_n, a_, b_, c_, d_, x_, info)
-    x_implicit_u(rho, u, dt, par, c2, lam, mu, u_n, side)  # x-pressure, x-viscous (par[P_XIMP])
+    x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side)  # x-pressure, x-viscous (par[P_XIMP])
     rest_empty_x_faces(rho, u_n, par, info)  # vacuum x-faces at rest (as z_momentum's)
     # 4. mass
     Fz = faces[4]
