@@ -42,8 +42,9 @@ def test_packed_column_along_x_is_hydrostatic_far_above_the_explicit_step_limits
     explicit x-acoustic / x-diffusive limit of the final state (4.8e-4 t0). Measured
     (nx = 81, 20 sigma, t = 100 t0): 9 107 steps, error 6.1e-4 of the peak density, max |u|
     1.6e-3, both conditions; with solver.x_implicit = false the same run needs 205 866 steps
-    (error 6.1e-4). Dropping the implicit pressure increment or the implicit viscous term
-    makes the fixed large step unstable."""
+    (error 6.1e-4). Dropping the implicit viscous term fails it (planted mutant
+    x_viscous_dropped); dropping the pressure increment does not (at dx = 0.25 sigma the
+    implicit viscosity alone damps the grid's sound waves): the next test covers that."""
     n, H = 81, 20.0
     model = Model(e0=1.0, wall=JenkinsWall(e_w=1.0, mu_w=0.0), nu_vacuum=1e-9)
     old = normal_condition("old")
@@ -69,3 +70,30 @@ def test_packed_column_along_x_is_hydrostatic_far_above_the_explicit_step_limits
     explicit[K.P_XIMP] = 0.0
     limit = K.stable_dt(st.rho, st.u, st.w, st.T, explicit)
     assert 100.0 / s.steps > 10.0 * limit, (s.steps, limit)
+
+
+def test_sound_in_a_dense_gas_on_a_coarse_x_grid_is_damped_above_the_explicit_limit():
+    """A dense elastic gas (nu = 0.5 (1 + 0.01 cos(2 pi x/L)), T = 1, no gravity, x periodic,
+    32 columns over 64 sigma: dx = 2 sigma, where a cell's acoustic Reynolds number is
+    large) at the fixed step dt = 1 t0, 5 times the explicit x-acoustic limit (0.195 t0):
+    the implicit pressure increment makes the sound wave decay (backward-Euler damping;
+    measured: the density range falls to 9.5e-4 of its start in 200 steps, max |u| 1e-5),
+    mass exact. Without the increment (planted mutant x_pressure_increment_dropped) the
+    range grows 77-fold in 40 steps and the run breaks down."""
+    nx, L = 32, 64.0
+    old = normal_condition("old")
+    model = Model(e0=1.0, wall=JenkinsWall(e_w=1.0, mu_w=0.0))
+    s = ContinuumSolver(StaggeredGrid(nx, 2, L, 2.0), model, Numerics(dt_max=1.0, dt_min=1e-3), old, old)
+    x = (np.arange(nx) + 0.5) * L / nx
+    rho = 4 / math.pi * 0.5 * (1 + 0.01 * np.cos(2 * math.pi * x / L))
+    st = State(np.repeat(rho[:, None], 2, 1), np.zeros((nx, 2)), np.zeros((nx, 3)), np.ones((nx, 2)))
+    explicit = s.par.copy()
+    explicit[K.P_XIMP] = 0.0
+    assert K.stable_dt(st.rho, st.u, st.w, st.T, explicit) < 0.2  # the step is 5x above it
+    m0, a0 = s.mass(st), np.ptp(st.rho[:, 0])
+    s.dt_last = 1.0
+    for _ in range(200):
+        assert s.step(st, lambda t: (0.0, 0.0), dt_cap=1.0) == 1.0
+    assert np.ptp(st.rho[:, 0]) / a0 < 1e-2
+    assert np.abs(st.u).max() < 1e-3
+    assert abs(s.mass(st) / m0 - 1.0) < 1e-12

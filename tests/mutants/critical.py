@@ -130,7 +130,7 @@ PLANTED = (
     Mutant("x_pressure_increment_dropped", "continuum/kernels.py",
            "            ac = dt * c2[ic, k]\n            am = dt * c2[im, k]\n",
            "            ac = 0.0 * c2[ic, k]\n            am = 0.0 * c2[im, k]\n",
-           ("tests/continuum/test_x_implicit.py::test_packed_column_along_x_is_hydrostatic_far_above_the_explicit_step_limits",),
+           ("tests/continuum/test_x_implicit.py::test_sound_in_a_dense_gas_on_a_coarse_x_grid_is_damped_above_the_explicit_limit",),
            "the implicit x-pressure increment c^2 dt d(rho_f u')/dx left out of the row solve"),
     Mutant("x_viscous_dropped", "continuum/kernels.py",
            "            ec = lam[ic, k] + mu[ic, k]\n            em = lam[im, k] + mu[im, k]\n",
