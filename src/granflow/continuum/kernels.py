@@ -303,6 +303,29 @@ def _solve_row(ta, tb, tc, td, tx, n, periodic, cp, zz):
         thomas(ta, tb, tc, td, tx, n)
 
 
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _x_diffusion_row(q, k, dt, dx, periodic, wk):
+    """The implicit x-diffusion of row k of q (nodes 0..n-1 along x), in delta form:
+    m/dt d - d/dx(K dd/dx) = d/dx(K dq/dx), so q' = q + d. On entry wk (10, >= n) holds the
+    node inertia m in wk[7], the face coefficients left and right of each node (zero through
+    a side wall) in wk[8], wk[9]; d is returned in wk[4]. An x-uniform row gives d = 0 to
+    the bit."""
+    n = q.shape[0]
+    idx2 = 1.0 / (dx * dx)
+    m = wk[7]
+    kl = wk[8]
+    kr = wk[9]
+    for i in range(n):
+        ip = _wrap(i + 1, n)
+        im = _wrap(i - 1, n)
+        wk[0, i] = -kl[i] * idx2
+        wk[2, i] = -kr[i] * idx2
+        wk[1, i] = m[i] / dt + (kl[i] + kr[i]) * idx2
+        qs = q[i, k]
+        wk[3, i] = (kr[i] * (q[ip, k] - qs) - kl[i] * (qs - q[im, k])) * idx2
+    _solve_row(wk[0], wk[1], wk[2], wk[3], wk[4], n, periodic, wk[5], wk[6])
+
+
 # ------------------------------------------------------------------------- info vector
 # Slots of the float64 ``info`` vector that ``imex_step`` fills (size INFO_SIZE).
 INFO_STATUS = 0        # status code of the step (OK, BAD_DENSITY, ...)
@@ -801,33 +824,18 @@ def x_implicit_w(rho, dt, par, mu_c, w_n):
     dx = par[P_DX]
     rfl = par[P_RHOFLOOR]
     xw = par[P_XWALL] >= 0.0
-    idx2 = 1.0 / (dx * dx)
-    wk = np.empty((7, nz + 1, nx))
+    wk = np.empty((nz + 1, 10, nx))
     for k in prange(1, nz):
-        ta = wk[0, k]
-        tb = wk[1, k]
-        tc = wk[2, k]
-        td = wk[3, k]
-        tx = wk[4, k]
-        cp = wk[5, k]
-        zz = wk[6, k]
+        r = wk[k]
         for i in range(nx):
-            ip = _wrap(i + 1, nx)
-            im = _wrap(i - 1, nx)
-            ml = mu_c[i, k]  # corner (i, k): zero at the left side wall
-            mr = 0.0 if (xw and i == nx - 1) else mu_c[ip, k]
             rf = 0.5 * (rho[i, k - 1] + rho[i, k])
-            if rf < rfl:
-                rf = rfl
-            ta[i] = -ml * idx2
-            tc[i] = -mr * idx2
-            tb[i] = rf / dt + (ml + mr) * idx2
-            ws = w_n[i, k]
-            td[i] = (mr * (w_n[ip, k] - ws) - ml * (ws - w_n[im, k])) * idx2
-        _solve_row(ta, tb, tc, td, tx, nx, not xw, cp, zz)
+            r[7, i] = rf if rf > rfl else rfl
+            r[8, i] = mu_c[i, k]  # corner (i, k): zero at the left side wall
+            r[9, i] = 0.0 if (xw and i == nx - 1) else mu_c[_wrap(i + 1, nx), k]
+        _x_diffusion_row(w_n, k, dt, dx, not xw, r)
         for i in range(nx):
             if rho[i, k - 1] + rho[i, k] >= 2.0 * rfl:
-                w_n[i, k] += tx[i]
+                w_n[i, k] += r[4, i]
 
 
 # ------------------------------------------------------------------------- 3. w momentum
@@ -1342,30 +1350,16 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
         # rn (T' - T*) / dt = d/dx(kappa_f dT'/dx), harmonic face conductivities (zero
         # through side walls), in delta form (x-uniform T* unchanged to the bit); an
         # M-matrix, so T' >= 0 where T* >= 0
-        wr = np.empty((7, nz, nx))
-        idx2 = 1.0 / (dx * dx)
+        wr = np.empty((nz, 10, nx))
         for k in prange(nz):
-            ra = wr[0, k]
-            rb = wr[1, k]
-            rc = wr[2, k]
-            rd = wr[3, k]
-            rx = wr[4, k]
-            cp = wr[5, k]
-            zz = wr[6, k]
+            r = wr[k]
             for i in range(nx):
-                ip = _wrap(i + 1, nx)
-                im = _wrap(i - 1, nx)
-                kr = 0.0 if (xw and i == nx - 1) else _harm(kap[i, k], kap[ip, k])
-                kl = 0.0 if (xw and i == 0) else _harm(kap[im, k], kap[i, k])
-                rn = rho_n[i, k] if rho_n[i, k] > rfl else rfl
-                ra[i] = -kl * idx2
-                rc[i] = -kr * idx2
-                rb[i] = rn / dt + (kl + kr) * idx2
-                ts = T_n[i, k]
-                rd[i] = (kr * (T_n[ip, k] - ts) - kl * (ts - T_n[im, k])) * idx2
-            _solve_row(ra, rb, rc, rd, rx, nx, not xw, cp, zz)
+                r[7, i] = rho_n[i, k] if rho_n[i, k] > rfl else rfl
+                r[8, i] = 0.0 if (xw and i == 0) else _harm(kap[_wrap(i - 1, nx), k], kap[i, k])
+                r[9, i] = 0.0 if (xw and i == nx - 1) else _harm(kap[i, k], kap[_wrap(i + 1, nx), k])
+            _x_diffusion_row(T_n, k, dt, dx, not xw, r)
             for i in range(nx):
-                T_n[i, k] += rx[i]
+                T_n[i, k] += r[4, i]
     for i in prange(nx):
         for k in range(nz):
             t = T_n[i, k]
