@@ -738,14 +738,14 @@ def x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side):
     n = nx - 1 if xw else nx  # unknowns
     o = 1 if xw else 0  # the face of unknown 0
     idx2 = 1.0 / (dx * dx)
-    dz = par[P_DZ]
-    # the density change the z-fluxes of this step make (w_n, Rh of z_momentum), as
-    # c^2 dt dF_z/dz per cell: a known part of the pressure increment, so the row sees the
-    # whole predicted compression of a cell, not its x part only
-    pz = np.empty((nx, nz))
-    for i in prange(nx):
-        for k in range(nz):
-            pz[i, k] = dt * c2[i, k] * (Rh[i, k + 1] * w_n[i, k + 1] - Rh[i, k] * w_n[i, k]) / dz
+    dzi = 1.0 / par[P_DZ]
+    # the density change the z-fluxes of this step make (w_n, Rh of z_momentum), c^2 dt
+    # dF_z/dz per cell (pzc, pzm below): a known part of the pressure increment, so the row
+    # sees the whole predicted compression of a cell, not its x part only. Computed where
+    # used (a whole-grid array and parallel loop for it, or a per-row buffer, made the wide
+    # step 30-45 % slower, benchmarks/wide.py); the difference of two equal cells is taken
+    # as 0 explicitly, since fastmath's contraction (fma) made it 5e-19 and an x-uniform
+    # state no longer kept u = 0
     wk = np.empty((8, nz, nxu))
     for k in prange(nz):
         rh = wk[0, k]
@@ -790,9 +790,12 @@ def x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side):
             us = u_n[f, k]
             usp = u_n[fp, k]
             usm = u_n[fm, k]
+            pzc = ac * (Rh[ic, k + 1] * w_n[ic, k + 1] - Rh[ic, k] * w_n[ic, k]) * dzi
+            pzm = am * (Rh[im, k + 1] * w_n[im, k + 1] - Rh[im, k] * w_n[im, k]) * dzi
+            dpz = 0.0 if pzc == pzm else pzc - pzm
             td[j] = ((ac * (rh[fp] * usp - rh[f] * us) + ec * (usp - us))
                      - (am * (rh[f] * us - rh[fm] * usm) + em * (us - usm))) * idx2 \
-                + (pz[ic, k] - pz[im, k]) / dx
+                + dpz / dx
         _solve_row(ta, tb, tc, td, tx, n, not xw, cp, zz)
         for j in range(n):
             u_n[j + o, k] += tx[j]
@@ -806,7 +809,8 @@ def x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side):
                     sgn = -1.0 if s == 0 else 1.0
                     eta = lam[c, k] + mu[c, k]
                     side[SIDE_S_LEFT + s, k] += sgn * ((eta + dt * c2[c, k] * rh[fn]) * u_n[fn, k]
-                                                       - eta * u[fn, k]) / dx - pz[c, k]
+                                                       - eta * u[fn, k]) / dx \
+                        - dt * c2[c, k] * (Rh[c, k + 1] * w_n[c, k + 1] - Rh[c, k] * w_n[c, k]) * dzi
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
