@@ -141,19 +141,29 @@ def _wrap(j, n):
 
 
 @njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
-def _xface_flux(rho, u, f, k, nx, xw, kind, wall_upwind):
-    """Mass flux through x-face f of row k with the MUSCL (upwind-biased, van Leer) face
-    density of the mass update, as z_momentum weights the z-advection of w (``rh``):
-    the advection weights of u; identically 0 at a side wall (f = 0, nx)."""
+def _xface_density(rho, u, f, k, nx, xw, kind, wall_upwind):
+    """The mass update's MUSCL (upwind-biased) face density of x-face f of row k, upwind
+    by the sign of u there; 0 at a side wall (f = 0, nx). f in [-2, nx + 2) when periodic."""
     if xw:
         if f <= 0 or f >= nx:
             return 0.0
         return _muscl(rho[f - 2, k] if f >= 2 else 0.0, rho[f - 1, k], rho[f, k],
                       rho[f + 1, k] if f + 1 < nx else 0.0, u[f, k], f >= 2, f + 1 < nx,
-                      kind, wall_upwind) * u[f, k]
+                      kind, wall_upwind)
     fc = _wrap(f, nx)
     return _muscl(rho[_wrap(f - 2, nx), k], rho[_wrap(f - 1, nx), k], rho[fc, k],
-                  rho[_wrap(f + 1, nx), k], u[fc, k], True, True, kind, wall_upwind) * u[fc, k]
+                  rho[_wrap(f + 1, nx), k], u[fc, k], True, True, kind, wall_upwind)
+
+
+@njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
+def _xface_flux(rho, u, f, k, nx, xw, kind, wall_upwind):
+    """Mass flux through x-face f of row k with the face density of the mass update
+    (``_xface_density``), as z_momentum weights the z-advection of w (``rh``): the
+    advection weights of u; identically 0 at a side wall (f = 0, nx)."""
+    if xw and (f <= 0 or f >= nx):
+        return 0.0
+    fc = _wrap(f, nx)  # f itself between side walls (0 < f < nx)
+    return _xface_density(rho, u, f, k, nx, xw, kind, wall_upwind) * u[fc, k]
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)  # small: inlined at its 3 call sites
@@ -757,16 +767,7 @@ def x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side):
         cp = wk[6, k]
         zz = wk[7, k]
         for f in range(nxu):
-            if xw:
-                if f == 0 or f == nx:
-                    rh[f] = 0.0
-                else:
-                    rh[f] = _muscl(rho[f - 2, k] if f >= 2 else 0.0, rho[f - 1, k], rho[f, k],
-                                   rho[f + 1, k] if f + 1 < nx else 0.0, u[f, k], f >= 2,
-                                   f + 1 < nx, rlim, wallup)
-            else:
-                rh[f] = _muscl(rho[_wrap(f - 2, nx), k], rho[_wrap(f - 1, nx), k], rho[f, k],
-                               rho[_wrap(f + 1, nx), k], u[f, k], True, True, rlim, wallup)
+            rh[f] = _xface_density(rho, u, f, k, nx, xw, rlim, wallup)
         for j in range(n):
             f = j + o
             fm = f - 1 if xw else _wrap(f - 1, nx)  # previous face = the cell left of f
