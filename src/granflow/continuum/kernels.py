@@ -538,6 +538,14 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
         wx = np.empty((nxu, nz))
         rlim = _x_limiter(int(par[P_RLIM]))  # the mass update's x face density (advection weights)
         wallup = par[P_WALLUP] > 0.0
+        # each face's mass flux and each node's x-slope of u once (every face uses its own
+        # and its neighbours' values: four and three evaluations per face before)
+        Fu = np.empty((nxu, nz))  # x-face mass fluxes with u^n (zero at the side walls)
+        Su = np.empty((nxu, nz))  # van Leer x-slopes of u^n at the u nodes
+        for i in prange(nxu):
+            for k in range(nz):
+                Fu[i, k] = _xface_flux(rho, u, i, k, nx, xw, rlim, wallup)
+                Su[i, k] = _xslope(u, i, k, nxu, not xw)
         for i in prange(nxu):
             if xw and (i == 0 or i == nx):
                 continue  # the side-wall faces: set by x_walls
@@ -546,8 +554,12 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
             tc = wc[i]
             td = wd[i]
             tx = wx[i]
+            sz = wx[i]  # z-slopes of this face's u column (tx is written only by thomas)
+            for k in range(nz):
+                sz[k] = _zslope(u, i, k, nz)
             im = (i - 1) % nx  # cell left of face i (face i-1 with side walls: i >= 1)
             ip = i + 1 if xw else (i + 1) % nx  # next face
+            il = i - 1 if xw else im  # previous face
             for k in range(nz):
                 rf = 0.5 * (rho[im, k] + rho[i, k])
                 if rf < rfl:
@@ -562,11 +574,11 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 # z implicit with corner fluxes; both with a deferred MUSCL correction of the
                 # flux form d(F u)/dx - u dF/dx (van Leer slopes), as w in z: second order
                 uu = u[i, k]
-                fr_ = 0.5 * (_xface_flux(rho, u, ip, k, nx, xw, rlim, wallup) + _xface_flux(rho, u, i, k, nx, xw, rlim, wallup))
-                fl_ = 0.5 * (_xface_flux(rho, u, i, k, nx, xw, rlim, wallup) + _xface_flux(rho, u, i - 1, k, nx, xw, rlim, wallup))
+                fr_ = 0.5 * (Fu[ip, k] + Fu[i, k])
+                fl_ = 0.5 * (Fu[i, k] + Fu[il, k])
                 # first-order upwind x-advection (point-implicit where the explicit form
                 # is unstable, ``_x_upwind``)
-                advx, xin, xdiag, imp = _x_upwind(fr_, fl_, uu, u[ip, k], u[i - 1 if xw else im, k], dx, dt, rf)
+                advx, xin, xdiag, imp = _x_upwind(fr_, fl_, uu, u[ip, k], u[il, k], dx, dt, rf)
                 if imp:
                     cnt[i, 3] += 1.0
                 ft_ = 0.0
@@ -586,8 +598,8 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 # (first-order upwind, implicit in z; counted as muscl_drop_u, "fringe").
                 keep = (dt * max(abs(fr_), abs(fl_)) <= rf * dx
                         and dt * max(abs(ft_), abs(fb_)) <= rf * dz)
-                cax = 0.5 * _xslope(u, i, k, nxu, not xw) if fr_ > 0.0 else -0.5 * _xslope(u, i + 1, k, nxu, not xw)
-                cbx = 0.5 * _xslope(u, i - 1, k, nxu, not xw) if fl_ > 0.0 else -0.5 * _xslope(u, i, k, nxu, not xw)
+                cax = 0.5 * Su[i, k] if fr_ > 0.0 else -0.5 * Su[ip, k]
+                cbx = 0.5 * Su[il, k] if fl_ > 0.0 else -0.5 * Su[i, k]
                 corr = (fr_ * cax - fl_ * cbx) / dx
                 dropped = False  # counted only where the dropped correction is not zero
                 if keep:
@@ -600,14 +612,14 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                 at = -min(ft_, 0.0) / dz
                 ab = max(fb_, 0.0) / dz
                 if k + 1 < nz:
-                    cz = 0.5 * _zslope(u, i, k, nz) if ft_ > 0.0 else -0.5 * _zslope(u, i, k + 1, nz)
+                    cz = 0.5 * sz[k] if ft_ > 0.0 else -0.5 * sz[k + 1]
                     corr = ft_ * cz / dz
                     if keep:
                         advx += corr
                     elif corr != 0.0:
                         dropped = True
                 if k >= 1:
-                    cz = 0.5 * _zslope(u, i, k - 1, nz) if fb_ > 0.0 else -0.5 * _zslope(u, i, k, nz)
+                    cz = 0.5 * sz[k - 1] if fb_ > 0.0 else -0.5 * sz[k]
                     corr = fb_ * cz / dz
                     if keep:
                         advx -= corr
