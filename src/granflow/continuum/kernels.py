@@ -955,6 +955,11 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     # work rows, one per column (allocated once per step, not per column)
     wk = np.empty((11, nx, nf))
     sws = np.zeros((nx, nf))
+    swx = np.empty((nx, nf))  # van Leer x-slopes of w at the z-faces, once (four uses per face)
+    if has_x:
+        for i in prange(nx):
+            for k in range(nf):
+                swx[i, k] = _xslope(w, i, k, nx, not xw)
     for i in prange(nx):
         ta = wk[0, i]
         tb = wk[1, i]
@@ -964,6 +969,8 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
         im = (i - 1) % nx
         ip = (i + 1) % nx
         right_wall = xw and i == nx - 1  # face/corner ip is the right side wall
+        isl = max(i - 1, 0) if xw else im  # the slope nodes left and right (one-sided at
+        isr = min(i + 1, nx - 1) if xw else ip  # a side wall, as ``_xslope``)
         # explicit part of P_zz at cells
         Pe = wk[5, i]
         eta = wk[6, i]
@@ -1017,8 +1024,8 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
                 # deferred MUSCL correction in x (as in z below): second order; explicit,
                 # so dropped where a corner mass flux moves more than the face's own mass
                 # in the step (Courant number > 1; counted as muscl_drop_w, "fringe")
-                cax = 0.5 * _xslope(w, i, k, nx, not xw) if fr_ > 0.0 else -0.5 * _xslope(w, i + 1, k, nx, not xw)
-                cbx = 0.5 * _xslope(w, i - 1, k, nx, not xw) if fl_ > 0.0 else -0.5 * _xslope(w, i, k, nx, not xw)
+                cax = 0.5 * swx[i, k] if fr_ > 0.0 else -0.5 * swx[isr, k]
+                cbx = 0.5 * swx[isl, k] if fl_ > 0.0 else -0.5 * swx[i, k]
                 corr = (fr_ * cax - fl_ * cbx) / dx
                 if dt * max(abs(fr_), abs(fl_)) <= rf * dx:
                     advx += corr
@@ -1259,6 +1266,11 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     # work rows, one per column (allocated once per step, not per column)
     wk = np.empty((5, nx, nz))
     sTs = np.zeros((nx, nz))
+    sTx = np.empty((nx, nz))  # van Leer x-slopes of T at the cells, once (four uses per cell)
+    if has_x:
+        for i in prange(nx):
+            for k in range(nz):
+                sTx[i, k] = _xslope(T, i, k, nx, not xw)
     for i in prange(nx):
         sT = sTs[i]
         ta = wk[0, i]
@@ -1269,6 +1281,8 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
         im = (i - 1) % nx
         ip = (i + 1) % nx
         ipf = i + 1 if xw else ip  # the x-face right of cell i
+        isl = max(i - 1, 0) if xw else im  # the slope nodes left and right (one-sided at
+        isr = min(i + 1, nx - 1) if xw else ip  # a side wall, as ``_xslope``)
         left_wall = xw and i == 0
         right_wall = xw and i == nx - 1
         for k in range(1, nz - 1):
@@ -1322,10 +1336,8 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             if has_x:  # the same in x (Fx is zero through side walls)
                 fxr = Fx[ip, k]
                 fxl = Fx[i, k]
-                corr += fxr * (0.5 * _xslope(T, i, k, nx, not xw) if fxr > 0.0
-                               else -0.5 * _xslope(T, i + 1, k, nx, not xw)) / dx
-                corr -= fxl * (0.5 * _xslope(T, i - 1, k, nx, not xw) if fxl > 0.0
-                               else -0.5 * _xslope(T, i, k, nx, not xw)) / dx
+                corr += fxr * (0.5 * sTx[i, k] if fxr > 0.0 else -0.5 * sTx[isr, k]) / dx
+                corr -= fxl * (0.5 * sTx[isl, k] if fxl > 0.0 else -0.5 * sTx[i, k]) / dx
             if rhs - corr >= 0.0:
                 rhs -= corr
             else:

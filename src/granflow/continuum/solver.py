@@ -48,6 +48,36 @@ def _first_bad_cell(state: State) -> tuple[int, int, str] | None:
     return None
 
 
+# glibc's malloc serves blocks above its mmap threshold (128 kB at start, raised
+# dynamically up to 32 MB only as such blocks are freed) with fresh mappings, and returns
+# a freed top of the heap to the system. A kernel step allocates its scratch arrays (about
+# 10 MB at 128 x 161, numba's allocator is malloc) and frees them at its end, so the next
+# step page-faults all of it in again: 4.7 ms against 0.2 ms for the same arrays kept in the
+# heap (/tmp probe, 8 MB), about a quarter of a wide Euler step (docs/decisions.md,
+# "Kernel scratch memory"). The two thresholds below keep blocks up to 64 MB in the heap and
+# freed memory there for the next step.
+_MMAP_THRESHOLD = 64 << 20  # bytes
+_TRIM_THRESHOLD = 256 << 20  # bytes
+_heap_kept: bool | None = None
+
+
+def keep_scratch_in_heap() -> bool:
+    """Ask glibc (once per process) to keep the kernels' scratch memory in the heap between
+    steps (``mallopt`` M_MMAP_THRESHOLD and M_TRIM_THRESHOLD). True if it took; False where
+    the C library has no ``mallopt`` (not glibc): steps are then slower, not different."""
+    global _heap_kept
+    if _heap_kept is None:
+        _heap_kept = False
+        try:
+            import ctypes
+            libc = ctypes.CDLL(None)
+            m_trim, m_mmap = -1, -3  # glibc's malloc.h
+            _heap_kept = bool(libc.mallopt(m_mmap, _MMAP_THRESHOLD)) and bool(libc.mallopt(m_trim, _TRIM_THRESHOLD))
+        except (OSError, AttributeError):
+            pass
+    return _heap_kept
+
+
 @dataclass
 class Numerics:
     """Numerical parameters in internal units."""
@@ -222,6 +252,7 @@ class ContinuumSolver:
 
     def __init__(self, grid: StaggeredGrid, model: Model, numerics: Numerics,
                  bottom: NormalCondition, top: NormalCondition, side: NormalCondition | None = None):
+        keep_scratch_in_heap()
         if numerics.time_scheme not in TIME_SCHEMES:
             raise SolverError(f"solver.time_scheme = {numerics.time_scheme!r} must be one of "
                               f"{', '.join(TIME_SCHEMES)}")
