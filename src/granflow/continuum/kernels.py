@@ -1271,6 +1271,18 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
         for i in prange(nx):
             for k in range(nz):
                 sTx[i, k] = _xslope(T, i, k, nx, not xw)
+    # squared shear rate (du/dz + dw/dx)^2 at n+1 at the corners (ci - 1/2, ck - 1/2), once
+    # (each corner serves four cells): zero at the floor and lid (free slip) and, between
+    # side walls, at the wall corners ci = 0 (the right wall's corners are not stored)
+    shc = np.zeros((nx, nz + 1))
+    for ci in prange(nx):
+        if xw and ci == 0:
+            continue
+        for ck in range(1, nz):
+            s_ = (u_n[ci, ck] - u_n[ci, ck - 1]) / dz
+            if has_x:
+                s_ += (w_n[ci, ck] - w_n[_wrap(ci - 1, nx), ck]) / dx
+            shc[ci, ck] = s_ * s_
     for i in prange(nx):
         sT = sTs[i]
         ta = wk[0, i]
@@ -1297,18 +1309,8 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             ezz = (w_n[i, k + 1] - w_n[i, k]) / dz
             div = exx + ezz
             # shear rate at the four corners (n+1), free-slip walls give zero
-            sh = 0.0
-            for q in range(4):
-                ci = i + 0 if q % 2 == 0 else ip + 0
-                ck = k + 0 if q < 2 else k + 1
-                if ck == 0 or ck == nz:
-                    continue
-                if (left_wall and q % 2 == 0) or (right_wall and q % 2 == 1):
-                    continue  # side-wall corner: free slip, zero shear
-                s_ = (u_n[ci, ck] - u_n[ci, ck - 1]) / dz
-                if has_x:
-                    s_ += (w_n[ci, ck] - w_n[_wrap(ci - 1, nx), ck]) / dx
-                sh += 0.25 * s_ * s_
+            # (a side-wall corner: ci = 0, zero in shc; the right wall's ip is 0)
+            sh = 0.25 * (shc[i, k] + shc[ip, k] + shc[i, k + 1] + shc[ip, k + 1])
             phi = lam[i, k] * div * div + mu[i, k] * ((exx - ezz) * (exx - ezz) + sh)
             # advection with the step's own (limited) mass fluxes, upwind: implicit in z
             # (M-matrix, keeps T > 0), in x explicit donor cell, point-implicit where unstable
