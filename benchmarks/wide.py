@@ -6,7 +6,11 @@ layer depth), run from its initial state for ``--fraction`` of a drive cycle (ta
 flight included with the default 0.5) after a JIT warm-up. The wide cells are 100 D wide
 (dx = 0.78 D at nx = 128, 0.39 D at 256) between side walls (grid.x_boundary = walls).
 
-    .venv/bin/python benchmarks/wide.py [--fraction 0.5] [--measure-256] [--only-128]
+    .venv/bin/python benchmarks/wide.py [--fraction 0.5] [--measure-256] [--no-base]
+                                        [--set KEY=VALUE ...]
+
+``--set`` changes the configuration of every run (e.g. ``--set solver.dt_max=4e-4``: the
+step limit that sets most steps at 256 x 161).
 
 The machine is shared: the load average is printed with every figure, and the wall time
 of a 2-thread run is only meaningful when 2 cores are free (with more runnable processes
@@ -42,7 +46,7 @@ def thread_cpu() -> dict[int, float]:
     return out
 
 
-def measure(nx: int, threads: int, fraction: float, walls: bool) -> dict:
+def measure(nx: int, threads: int, fraction: float, walls: bool, extra: list[str] = ()) -> dict:
     width = 17.5 if nx == 5 else 100.0
     sets = [f"grid.nx={nx}", f"solver.threads={threads}", f"cell.width={width}",
             f"cell.n_balls={round(85 * width / 17.5)}"]
@@ -50,7 +54,7 @@ def measure(nx: int, threads: int, fraction: float, walls: bool) -> dict:
         sets.append("grid.x_boundary=walls")
     else:  # the nx-column kernel, not the one-column step of an x-uniform state
         sets.append("solver.x_uniform_fast_path=false")
-    cfg = load_config("vibrated", sets)
+    cfg = load_config("vibrated", sets + list(extra))
     solver = build_solver(cfg)
     setup = make_setup(cfg, solver.grid)
     state = setup.initial.copy()
@@ -86,17 +90,21 @@ def main() -> None:
     ap.add_argument("--measure-256", action="store_true", help="also run 256 x 161 (2 threads)")
     ap.add_argument("--nx", type=int, default=128, help="the wide grid (default 128)")
     ap.add_argument("--no-base", action="store_true", help="skip the 5 x 161 reference")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="configuration change for every run (repeatable)")
     args = ap.parse_args()
+    if args.set:
+        print(f"configuration changes: {', '.join(args.set)}")
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
     base = None
     if not args.no_base:
         # the nx-column kernel (x-uniform fast path off), as the per cell-step reference
-        base = measure(5, 1, args.fraction, walls=False)
+        base = measure(5, 1, args.fraction, walls=False, extra=args.set)
         show(base)
     nx = args.nx
-    one = measure(nx, 1, args.fraction, walls=True)
+    one = measure(nx, 1, args.fraction, walls=True, extra=args.set)
     show(one)
-    two = measure(nx, 2, args.fraction, walls=True)
+    two = measure(nx, 2, args.fraction, walls=True, extra=args.set)
     show(two)
     if base is not None:
         print(f"cost per cell-step {nx} x 161 / 5 x 161 (1 thread, wall): {one['us_cell'] / base['us_cell']:.2f} "
@@ -108,7 +116,7 @@ def main() -> None:
           f"{one['cpu'] / two['busiest_cpu'] * per_step:.2f}")
     best = min(one["us_cell"], two["us_cell"])
     if args.measure_256:
-        r = measure(256, 2, args.fraction, walls=True)
+        r = measure(256, 2, args.fraction, walls=True, extra=args.set)
         show(r)
         spc, best256 = r["steps_per_cycle"], r["us_cell"]
         how = "measured"

@@ -372,7 +372,18 @@ INFO_FRAC_RIGHT = 29    # fraction of rows in contact with the right side wall [
 INFO_MUSCL_DROP_U = 30  # u-faces whose deferred MUSCL correction was dropped (Courant > 1)
 INFO_MUSCL_DROP_W = 31  # w-faces whose deferred x-MUSCL correction was dropped (Courant > 1)
 INFO_X_UPWIND_IMPLICIT = 32  # u-, w-faces and T cells whose x-upwind advection was point-implicit
-INFO_SIZE = 33
+INFO_VACUUM_T = 33      # cells below nu_vacuum whose T was bounded (``VACUUM_BOUND``)
+INFO_VACUUM_SPEED = 34  # faces with both sides below nu_vacuum whose speed was bounded
+INFO_SIZE = 35
+
+# Below nu_vacuum (a cell with a thousandth of a grain per grain area and less) the continuum
+# has no state to speak of (the pressure is cut off, docs/continuum.md), and in x-resolved
+# runs such cells' T and face speeds ran away unchecked (T ~ 1e29 g sigma, u ~ 1e13
+# sqrt(g sigma) over ~9 cycles, then a non-finite value: the new wall's waves point at
+# Gamma = 2, issue 15). They are bounded by VACUUM_BOUND times the larger of the hottest
+# (fastest) cell (face) with mass and the free-fall scale of the cell, g H (sqrt(2 g H)),
+# counted as vacuum_T / vacuum_speed (group "fringe").
+VACUUM_BOUND = 10.0
 
 # rows of the side-wall array ``side`` (4, nz) that imex_step fills
 SIDE_S_LEFT, SIDE_S_RIGHT, SIDE_CON_LEFT, SIDE_CON_RIGHT = 0, 1, 2, 3
@@ -398,6 +409,8 @@ NETS = (
     ("muscl_drop_w", INFO_MUSCL_DROP_W, "fringe"),
     ("x_upwind_implicit", INFO_X_UPWIND_IMPLICIT, "fringe"),
     ("limiter_dense", INFO_LIMITER_DENSE, "fringe"),
+    ("vacuum_T", INFO_VACUUM_T, "fringe"),
+    ("vacuum_speed", INFO_VACUUM_SPEED, "fringe"),
     ("cap", INFO_CAP, "net"),
     ("negative_density", INFO_NEG_DENSITY, "net"),
     ("T_rhs_clip", INFO_T_RHS_CLIP, "net"),
@@ -727,6 +740,50 @@ def rest_empty_x_faces(rho, u_n, par, info):
                 if u_n[i, k] != 0.0:
                     info[INFO_REST] += 1.0
                 u_n[i, k] = 0.0
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def bound_vacuum_speeds(rho, u_n, w_n, par, info):
+    """Faces whose two cells are both below nu_vacuum (rho^n; the side-wall faces and the
+    floor and lid faces excluded, they have one cell) get |u_n|, |w_n| bounded by
+    VACUUM_BOUND max(the fastest face with mass, sqrt(2 g H)) of the same component, H the
+    cell height [sigma]; counted in INFO_VACUUM_SPEED."""
+    nx, nz = rho.shape
+    rho_v = par[P_NUV] * 4.0 / PI
+    walls = par[P_XWALL] >= 0.0
+    vfree = math.sqrt(2.0 * nz * par[P_DZ])  # free-fall speed over the cell height (g = 1)
+    wm = np.zeros(nx)
+    um = np.zeros(nx)
+    for i in prange(nx):
+        im = i - 1 if walls else (i - 1) % nx
+        for k in range(1, nz):
+            if (rho[i, k - 1] >= rho_v or rho[i, k] >= rho_v) and abs(w_n[i, k]) > wm[i]:
+                wm[i] = abs(w_n[i, k])
+        if nx > 1 and not (walls and i == 0):
+            for k in range(nz):
+                if (rho[im, k] >= rho_v or rho[i, k] >= rho_v) and abs(u_n[i, k]) > um[i]:
+                    um[i] = abs(u_n[i, k])
+    wb = vfree
+    ub = vfree
+    for i in range(nx):
+        wb = max(wb, wm[i])
+        ub = max(ub, um[i])
+    wb *= VACUUM_BOUND
+    ub *= VACUUM_BOUND
+    cnt = np.zeros(nx)
+    for i in prange(nx):
+        im = i - 1 if walls else (i - 1) % nx
+        for k in range(1, nz):
+            if rho[i, k - 1] < rho_v and rho[i, k] < rho_v and abs(w_n[i, k]) > wb:
+                w_n[i, k] = wb if w_n[i, k] > 0.0 else -wb
+                cnt[i] += 1.0
+        if nx > 1 and not (walls and i == 0):
+            for k in range(nz):
+                if rho[im, k] < rho_v and rho[i, k] < rho_v and abs(u_n[i, k]) > ub:
+                    u_n[i, k] = ub if u_n[i, k] > 0.0 else -ub
+                    cnt[i] += 1.0
+    for i in range(nx):
+        info[INFO_VACUUM_SPEED] += cnt[i]
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -1391,9 +1448,25 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             _x_diffusion_row(T_n, k, dt, dx, not xw, r)
             for i in range(nx):
                 T_n[i, k] += r[4, i]
+    # near-vacuum cells (rho_n < nu_vacuum): T bounded by VACUUM_BOUND max(the hottest cell
+    # with mass, g H), counted (INFO_VACUUM_T)
+    rho_v = par[P_NUV] * 4.0 / PI
+    tm = np.zeros(nx)
+    for i in prange(nx):
+        for k in range(nz):
+            if rho_n[i, k] >= rho_v and T_n[i, k] > tm[i]:
+                tm[i] = T_n[i, k]
+    tb_ = nz * dz  # g H (g = 1)
+    for i in range(nx):
+        tb_ = max(tb_, tm[i])
+    tb_ *= VACUUM_BOUND
+    vac = np.zeros(nx)
     for i in prange(nx):
         for k in range(nz):
             t = T_n[i, k]
+            if rho_n[i, k] < rho_v and t > tb_:
+                t = tb_
+                vac[i] += 1.0
             if not (t == t) or abs(t) > 1e300:
                 bad[i] = k
                 why[i] = NOT_FINITE
@@ -1415,6 +1488,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             return why[i], floor_count, floor_energy
         info[INFO_T_RHS_CLIP] += cnt[i, 0]
         info[INFO_X_UPWIND_IMPLICIT] += cnt[i, 5]
+        info[INFO_VACUUM_T] += vac[i]
         info[INFO_MUSCL_DROP] += cnt[i, 1]
         if cnt[i, 2] > info[INFO_MUSCL_NU]:
             info[INFO_MUSCL_NU] = cnt[i, 2]
@@ -1602,6 +1676,7 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                con_bot, con_top, u_n, a_, b_, c_, d_, x_, info)
     x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side)  # x-pressure, x-viscous (par[P_XIMP])
     rest_empty_x_faces(rho, u_n, par, info)  # vacuum x-faces at rest (as z_momentum's)
+    bound_vacuum_speeds(rho, u_n, w_n, par, info)  # near-vacuum faces: no run-away speeds
     # 4. mass
     Fz = faces[4]
     Fx = cells[2]
@@ -1669,7 +1744,7 @@ def stable_dt(rho, u, w, T, par):
 _SUM_SLOTS = (INFO_LIMITER, INFO_FLOOR_COUNT, INFO_FLOOR_ENERGY, INFO_CAP, INFO_EMPTY,
               INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
               INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U,
-              INFO_MUSCL_DROP_W, INFO_X_UPWIND_IMPLICIT)
+              INFO_MUSCL_DROP_W, INFO_X_UPWIND_IMPLICIT, INFO_VACUUM_T, INFO_VACUUM_SPEED)
 _MAX_SLOTS = (INFO_AMAX, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_CAP_PASSES)
 
 

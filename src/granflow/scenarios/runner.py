@@ -107,8 +107,8 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
         for o in started:
             o.finish(state, exc)
         if isinstance(exc, SolverError):
-            raise SolverError(f"{exc} (t = {(state.t - setup.t_zero) * ctx.t0:.5f} s; last good "
-                              f"state saved{' to ' + str(checkpoint) if checkpoint else ''})") from None
+            kept = f"; last good state saved to {checkpoint}" if checkpoint else ""
+            raise SolverError(f"{exc} (t = {(state.t - setup.t_zero) * ctx.t0:.5f} s{kept})") from None
         raise
     for o in obs:
         o.finish(state, None)
