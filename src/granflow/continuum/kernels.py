@@ -380,9 +380,10 @@ INFO_SIZE = 35
 # has no state to speak of (the pressure is cut off, docs/continuum.md), and in x-resolved
 # runs such cells' T and face speeds ran away unchecked (T ~ 1e29 g sigma, u ~ 1e13
 # sqrt(g sigma) over ~9 cycles, then a non-finite value: the new wall's waves point at
-# Gamma = 2, issue 15). They are bounded by VACUUM_BOUND times the larger of the hottest
-# (fastest) cell (face) with mass and the free-fall scale of the cell, g H (sqrt(2 g H)),
-# counted as vacuum_T / vacuum_speed (group "fringe").
+# Gamma = 2, issue 15). Face speeds there are bounded by VACUUM_BOUND times the larger of
+# the fastest face with mass and the free-fall speed of the cell sqrt(2 g H), temperatures by
+# VACUUM_BOUND^2 (T is a speed squared) times the larger of the hottest cell with mass and
+# g H; counted as vacuum_speed / vacuum_T (group "fringe").
 VACUUM_BOUND = 10.0
 
 # rows of the side-wall array ``side`` (4, nz) that imex_step fills
@@ -1448,8 +1449,8 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             _x_diffusion_row(T_n, k, dt, dx, not xw, r)
             for i in range(nx):
                 T_n[i, k] += r[4, i]
-    # near-vacuum cells (rho_n < nu_vacuum): T bounded by VACUUM_BOUND max(the hottest cell
-    # with mass, g H), counted (INFO_VACUUM_T)
+    # near-vacuum cells (rho_n < nu_vacuum): T bounded by VACUUM_BOUND^2 max(the hottest
+    # cell with mass, g H), counted (INFO_VACUUM_T)
     rho_v = par[P_NUV] * 4.0 / PI
     tm = np.zeros(nx)
     for i in prange(nx):
@@ -1459,7 +1460,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     tb_ = nz * dz  # g H (g = 1)
     for i in range(nx):
         tb_ = max(tb_, tm[i])
-    tb_ *= VACUUM_BOUND
+    tb_ *= VACUUM_BOUND * VACUUM_BOUND
     vac = np.zeros(nx)
     for i in prange(nx):
         for k in range(nz):

@@ -96,6 +96,7 @@ class Numerics:
     wall_face_density: str = "upwind"  # at a wall-adjacent face: "upwind" (donor) | "mean"
     x_uniform_fast_path: bool = True  # step x-uniform states on one column (same result)
     x_implicit: bool = True  # x-pressure, x-viscous, x-conduction implicit per row (docs/continuum.md)
+    cap_retries: int = 0  # halvings of a step in which the dense cap acted (config default 4)
 
 
 TIME_SCHEMES = ("euler", "extrap2")
@@ -293,6 +294,7 @@ class ContinuumSolver:
         self.amax = 0.0
         self.steps = 0
         self.retries = 0
+        self.cap_retries = 0  # steps halved because the dense cap acted (``Numerics.cap_retries``)
 
     @property
     def substeps_per_step(self) -> int:
@@ -375,11 +377,21 @@ class ContinuumSolver:
     def step(self, state: State, body_force: BodyForce, dt_cap: float = math.inf) -> float:
         """Advance ``state`` in place by one accepted step (retrying smaller); returns dt."""
         dt = min(self.next_dt(state), dt_cap)
+        halvings = 0  # of this step for the dense cap
         while True:
             gx, gz = body_force(state.t + dt)
             g_half = body_force(state.t + 0.5 * dt) if self.num.time_scheme == "extrap2" else None
             status = self.try_step(state, dt, gx, gz, g_half)
             if status == OK:
+                # the cap acted: the linearised pressure of this step let a cell overfill;
+                # a shorter step follows the compression more closely (kept after
+                # num.cap_retries halvings, its activations counted as always)
+                if (self._info[INFO_CAP] > 0.0 and halvings < self.num.cap_retries
+                        and dt > 2.0 * self.num.dt_min):
+                    halvings += 1
+                    self.cap_retries += 1
+                    dt = max(0.5 * dt, self.num.dt_min)
+                    continue
                 break
             if status == DENSE:  # the input state itself: a smaller step cannot help
                 self._raise_dense(state, (int(self._info[INFO_COLUMN]), int(self._info[INFO_CELL])),

@@ -52,7 +52,7 @@ _NET_LONG = {
     "muscl_drop_w": "w-faces whose x-MUSCL correction was dropped (mass-flux Courant number > 1)",
     "x_upwind_implicit": "u-, w-faces and T cells whose x-upwind advection was point-implicit (inflow Courant number > 1)",
     "limiter_dense": "positivity-limiter activations in cells with nu >= 0.01",
-    "vacuum_T": "cells below nu_vacuum whose temperature was bounded (10 x max(hottest cell with mass, g H))",
+    "vacuum_T": "cells below nu_vacuum whose temperature was bounded (100 x max(hottest cell with mass, g H))",
     "vacuum_speed": "faces between two cells below nu_vacuum whose speed was bounded (10 x max(fastest face with mass, sqrt(2 g H)))",
     "cap": "dense-cap (nu <= solver.nu_max) activations (cells, summed over passes)",
     "negative_density": "round-off negative densities set to 0",
@@ -164,6 +164,7 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
              "diameter_mm": D, "cell_width_mm": cfg.cell.width * D,
              "cell_height_mm": cfg.cell.height * D, "t0_s": t0,
              "steps": int(cost["steps"]), "retries": int(cost["retries"]),
+             "cap_retries": int(cost.get("cap_retries", 0)),  # steps halved for the dense cap
              # the safety-net counts (<net>_count, <net>_total) sum the Euler sub-steps of each
              # step: a fraction of cell-steps is total / (steps x substeps_per_step x cells)
              "substeps_per_step": int(solver.substeps_per_step),

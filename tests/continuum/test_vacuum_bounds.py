@@ -1,0 +1,84 @@
+"""Near-vacuum cells (nu < nu_vacuum = 1e-3) cannot run away: face speeds there are bounded
+by 10 x max(the fastest face with mass, sqrt(2 g H)) and temperatures by 100 x max(the
+hottest cell with mass, g H), and counted (vacuum_speed, vacuum_T). Cells and faces with
+mass are never touched.
+
+Reference numbers by hand: the cell is H = 20 sigma tall (g = 1), so g H = 20 g sigma and
+sqrt(2 g H) = sqrt(40) = 6.32456 sqrt(g sigma); the bounds are 2000 and 63.2456.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from granflow.continuum import kernels as K
+from granflow.continuum.grid import State
+
+from .conftest import make_solver
+
+NZ = 40  # dz = 0.5 sigma
+
+
+def _gas_over_layer(s):
+    """A packed layer (cells 0-7, nu = 0.6, T = 0.5) under a near-vacuum gas (nu = 1e-6,
+    T = 1), all at rest."""
+    rho = np.full((1, NZ), 1e-6 * 4 / math.pi)
+    rho[0, :8] = 0.6 * 4 / math.pi
+    T = np.ones((1, NZ))
+    T[0, :8] = 0.5
+    st = State(rho=rho, u=np.zeros((1, NZ)), w=np.zeros((1, NZ + 1)), T=T, t=0.0)
+    return st
+
+
+def _step(s, st, dt=1e-3):
+    assert s.try_step(st, dt, 0.0, -1.0) == K.OK
+    return s._buf, s._info
+
+
+def test_runaway_vacuum_temperature_is_bounded_and_counted():
+    s = make_solver(nz=NZ, height=20.0)
+    st = _gas_over_layer(s)
+    st.T[0, 30] = 1e12  # a run-away near-vacuum cell
+    b, info = _step(s, st)
+    assert b.T[0, 30] == pytest.approx(2000.0, rel=1e-12)  # 100 g H
+    assert info[K.INFO_VACUUM_T] == 1
+    # every other cell as the step makes it (far below the bound)
+    assert b.T[0, 31] < 2.0 and b.T[0, 29] < 2.0
+
+
+def test_hot_cell_with_mass_is_not_bounded():
+    """nu = 0.01 (above nu_vacuum) at T = 1e4: it is the hottest cell with mass, so it sets
+    the bound (1e6) and keeps its own temperature (~1e4 after one short step)."""
+    s = make_solver(nz=NZ, height=20.0)
+    st = _gas_over_layer(s)
+    st.rho[0, 20] = 0.01 * 4 / math.pi
+    st.T[0, 20] = 1e4
+    st.T[0, 30] = 1e12
+    b, info = _step(s, st)
+    assert 0.9e4 < b.T[0, 20] <= 1e4
+    assert b.T[0, 30] == pytest.approx(100.0 * b.T[0, 20], rel=1e-12)
+    assert info[K.INFO_VACUUM_T] == 1
+
+
+def test_runaway_vacuum_speed_is_bounded_and_counted():
+    s = make_solver(nz=NZ, height=20.0)
+    st = _gas_over_layer(s)
+    st.w[0, 30] = 1e8  # the face between two near-vacuum cells
+    b, info = _step(s, st)
+    assert b.w[0, 30] == pytest.approx(10.0 * math.sqrt(40.0), rel=1e-12)
+    assert info[K.INFO_VACUUM_SPEED] == 1
+    # a fast face with mass on one side (the layer's top, face 8) is not bounded: it sets
+    # the bound instead
+    st = _gas_over_layer(s)
+    st.w[0, 8] = 1e3
+    st.w[0, 30] = 1e8
+    b, info = _step(s, st)
+    assert abs(b.w[0, 8]) > 100.0
+    assert b.w[0, 30] == pytest.approx(10.0 * abs(b.w[0, 8]), rel=1e-9)
+
+
+def test_no_bound_acts_on_a_quiet_gas():
+    """The bounds are far from a gas that has not run away: nothing counted."""
+    s = make_solver(nz=NZ, height=20.0)
+    b, info = _step(s, _gas_over_layer(s))
+    assert info[K.INFO_VACUUM_T] == 0 and info[K.INFO_VACUUM_SPEED] == 0
