@@ -1,10 +1,9 @@
-"""Near-vacuum cells (nu < nu_vacuum = 1e-3) cannot run away: face speeds there are bounded
-by 10 x max(the fastest face with mass, sqrt(2 g H)) and temperatures by 100 x max(the
-hottest cell with mass, g H), and counted (vacuum_speed, vacuum_T). Cells and faces with
-mass are never touched.
+"""Near-vacuum faces (both cells below nu_vacuum = 1e-3) cannot run away: their speed is
+bounded by 10 x max(the fastest face with mass, sqrt(2 g H)) and counted (vacuum_speed).
+Faces with mass, and T anywhere, are never touched.
 
-Reference numbers by hand: the cell is H = 20 sigma tall (g = 1), so g H = 20 g sigma and
-sqrt(2 g H) = sqrt(40) = 6.32456 sqrt(g sigma); the bounds are 2000 and 63.2456.
+Reference numbers by hand: the cell is H = 20 sigma tall (g = 1), so sqrt(2 g H) =
+sqrt(40) = 6.32456 sqrt(g sigma) and the bound of a layer at rest is 63.2456.
 """
 import math
 
@@ -35,31 +34,6 @@ def _step(s, st, dt=1e-3):
     return s._buf, s._info
 
 
-def test_runaway_vacuum_temperature_is_bounded_and_counted():
-    s = make_solver(nz=NZ, height=20.0)
-    st = _gas_over_layer(s)
-    st.T[0, 30] = 1e12  # a run-away near-vacuum cell
-    b, info = _step(s, st)
-    assert b.T[0, 30] == pytest.approx(2000.0, rel=1e-12)  # 100 g H
-    assert info[K.INFO_VACUUM_T] == 1
-    # every other cell as the step makes it (far below the bound)
-    assert b.T[0, 31] < 2.0 and b.T[0, 29] < 2.0
-
-
-def test_hot_cell_with_mass_is_not_bounded():
-    """nu = 0.01 (above nu_vacuum) at T = 1e4: it is the hottest cell with mass, so it sets
-    the bound (1e6) and keeps its own temperature (~1e4 after one short step)."""
-    s = make_solver(nz=NZ, height=20.0)
-    st = _gas_over_layer(s)
-    st.rho[0, 20] = 0.01 * 4 / math.pi
-    st.T[0, 20] = 1e4
-    st.T[0, 30] = 1e12
-    b, info = _step(s, st)
-    assert 0.9e4 < b.T[0, 20] <= 1e4
-    assert b.T[0, 30] == pytest.approx(100.0 * b.T[0, 20], rel=1e-12)
-    assert info[K.INFO_VACUUM_T] == 1
-
-
 def test_runaway_vacuum_speed_is_bounded_and_counted():
     s = make_solver(nz=NZ, height=20.0)
     st = _gas_over_layer(s)
@@ -77,8 +51,12 @@ def test_runaway_vacuum_speed_is_bounded_and_counted():
     assert b.w[0, 30] == pytest.approx(10.0 * abs(b.w[0, 8]), rel=1e-9)
 
 
-def test_no_bound_acts_on_a_quiet_gas():
-    """The bounds are far from a gas that has not run away: nothing counted."""
+def test_no_bound_acts_on_a_quiet_gas_or_on_temperature():
+    """The bound is far from a gas that has not run away: nothing counted; a run-away
+    temperature of a near-vacuum cell is left as it is (T is not bounded)."""
     s = make_solver(nz=NZ, height=20.0)
-    b, info = _step(s, _gas_over_layer(s))
-    assert info[K.INFO_VACUUM_T] == 0 and info[K.INFO_VACUUM_SPEED] == 0
+    st = _gas_over_layer(s)
+    st.T[0, 30] = 1e12
+    b, info = _step(s, st)
+    assert info[K.INFO_VACUUM_SPEED] == 0
+    assert b.T[0, 30] > 1e11

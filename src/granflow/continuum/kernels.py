@@ -372,18 +372,17 @@ INFO_FRAC_RIGHT = 29    # fraction of rows in contact with the right side wall [
 INFO_MUSCL_DROP_U = 30  # u-faces whose deferred MUSCL correction was dropped (Courant > 1)
 INFO_MUSCL_DROP_W = 31  # w-faces whose deferred x-MUSCL correction was dropped (Courant > 1)
 INFO_X_UPWIND_IMPLICIT = 32  # u-, w-faces and T cells whose x-upwind advection was point-implicit
-INFO_VACUUM_T = 33      # cells below nu_vacuum whose T was bounded (``VACUUM_BOUND``)
-INFO_VACUUM_SPEED = 34  # faces with both sides below nu_vacuum whose speed was bounded
-INFO_SIZE = 35
+INFO_VACUUM_SPEED = 33  # faces with both sides below nu_vacuum whose speed was bounded
+INFO_SIZE = 34
 
 # Below nu_vacuum (a cell with a thousandth of a grain per grain area and less) the continuum
 # has no state to speak of (the pressure is cut off, docs/continuum.md), and in x-resolved
 # runs such cells' T and face speeds ran away unchecked (T ~ 1e29 g sigma, u ~ 1e13
 # sqrt(g sigma) over ~9 cycles, then a non-finite value: the new wall's waves point at
 # Gamma = 2, issue 15). Face speeds there are bounded by VACUUM_BOUND times the larger of
-# the fastest face with mass and the free-fall speed of the cell sqrt(2 g H), temperatures by
-# VACUUM_BOUND^2 (T is a speed squared) times the larger of the hottest cell with mass and
-# g H; counted as vacuum_speed / vacuum_T (group "fringe").
+# the fastest face with mass and the free-fall speed of the cell sqrt(2 g H), counted as
+# vacuum_speed (group "fringe"). T is not bounded: the column's dilute gas is routinely
+# hotter than 100x the layer (docs/decisions.md), and the speeds were what ran away.
 VACUUM_BOUND = 10.0
 
 # rows of the side-wall array ``side`` (4, nz) that imex_step fills
@@ -410,7 +409,6 @@ NETS = (
     ("muscl_drop_w", INFO_MUSCL_DROP_W, "fringe"),
     ("x_upwind_implicit", INFO_X_UPWIND_IMPLICIT, "fringe"),
     ("limiter_dense", INFO_LIMITER_DENSE, "fringe"),
-    ("vacuum_T", INFO_VACUUM_T, "fringe"),
     ("vacuum_speed", INFO_VACUUM_SPEED, "fringe"),
     ("cap", INFO_CAP, "net"),
     ("negative_density", INFO_NEG_DENSITY, "net"),
@@ -1449,25 +1447,9 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             _x_diffusion_row(T_n, k, dt, dx, not xw, r)
             for i in range(nx):
                 T_n[i, k] += r[4, i]
-    # near-vacuum cells (rho_n < nu_vacuum): T bounded by VACUUM_BOUND^2 max(the hottest
-    # cell with mass, g H), counted (INFO_VACUUM_T)
-    rho_v = par[P_NUV] * 4.0 / PI
-    tm = np.zeros(nx)
-    for i in prange(nx):
-        for k in range(nz):
-            if rho_n[i, k] >= rho_v and T_n[i, k] > tm[i]:
-                tm[i] = T_n[i, k]
-    tb_ = nz * dz  # g H (g = 1)
-    for i in range(nx):
-        tb_ = max(tb_, tm[i])
-    tb_ *= VACUUM_BOUND * VACUUM_BOUND
-    vac = np.zeros(nx)
     for i in prange(nx):
         for k in range(nz):
             t = T_n[i, k]
-            if rho_n[i, k] < rho_v and t > tb_:
-                t = tb_
-                vac[i] += 1.0
             if not (t == t) or abs(t) > 1e300:
                 bad[i] = k
                 why[i] = NOT_FINITE
@@ -1489,7 +1471,6 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             return why[i], floor_count, floor_energy
         info[INFO_T_RHS_CLIP] += cnt[i, 0]
         info[INFO_X_UPWIND_IMPLICIT] += cnt[i, 5]
-        info[INFO_VACUUM_T] += vac[i]
         info[INFO_MUSCL_DROP] += cnt[i, 1]
         if cnt[i, 2] > info[INFO_MUSCL_NU]:
             info[INFO_MUSCL_NU] = cnt[i, 2]
@@ -1745,7 +1726,7 @@ def stable_dt(rho, u, w, T, par):
 _SUM_SLOTS = (INFO_LIMITER, INFO_FLOOR_COUNT, INFO_FLOOR_ENERGY, INFO_CAP, INFO_EMPTY,
               INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
               INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U,
-              INFO_MUSCL_DROP_W, INFO_X_UPWIND_IMPLICIT, INFO_VACUUM_T, INFO_VACUUM_SPEED)
+              INFO_MUSCL_DROP_W, INFO_X_UPWIND_IMPLICIT, INFO_VACUUM_SPEED)
 _MAX_SLOTS = (INFO_AMAX, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_CAP_PASSES)
 
 

@@ -26,7 +26,7 @@ from .kernels import (
     extrap_step_parallel, imex_step,
     INFO_EMPTY, INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
     INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U, INFO_MUSCL_DROP_W,
-    INFO_X_UPWIND_IMPLICIT, INFO_VACUUM_T, INFO_VACUUM_SPEED, LIMITERS,
+    INFO_X_UPWIND_IMPLICIT, INFO_VACUUM_SPEED, LIMITERS,
     imex_step_parallel, stable_dt,
 )
 from .walls import JenkinsWall, NormalCondition
@@ -191,7 +191,7 @@ def resolve_threads(threads: int) -> int:
 _COUNT_SLOTS = np.array([INFO_LIMITER, INFO_FLOOR_COUNT, INFO_CAP, INFO_EMPTY,
                          INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
                          INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U,
-                         INFO_MUSCL_DROP_W, INFO_X_UPWIND_IMPLICIT, INFO_VACUUM_T,
+                         INFO_MUSCL_DROP_W, INFO_X_UPWIND_IMPLICIT,
                          INFO_VACUUM_SPEED])
 
 @njit(cache=True)

@@ -52,7 +52,6 @@ _NET_LONG = {
     "muscl_drop_w": "w-faces whose x-MUSCL correction was dropped (mass-flux Courant number > 1)",
     "x_upwind_implicit": "u-, w-faces and T cells whose x-upwind advection was point-implicit (inflow Courant number > 1)",
     "limiter_dense": "positivity-limiter activations in cells with nu >= 0.01",
-    "vacuum_T": "cells below nu_vacuum whose temperature was bounded (100 x max(hottest cell with mass, g H))",
     "vacuum_speed": "faces between two cells below nu_vacuum whose speed was bounded (10 x max(fastest face with mass, sqrt(2 g H)))",
     "cap": "dense-cap (nu <= solver.nu_max) activations (cells, summed over passes)",
     "negative_density": "round-off negative densities set to 0",
