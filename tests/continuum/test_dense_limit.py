@@ -79,35 +79,3 @@ def test_jam_pressure_diverges_above_old_cap():
     assert cl["p_jam"] == pytest.approx([24.5, 72.2, 100 * 0.0399**2 / 0.0001], rel=1e-9)
     with pytest.raises(ValueError):
         closures_numpy(np.array([0.82 * 4 / math.pi]), np.array([1.0]), s.par)
-
-
-@pytest.mark.parametrize("retries, dt_taken, capped", [(0, 0.05, True), (4, 0.025, False)])
-def test_a_step_the_cap_acted_in_is_retried_shorter(retries, dt_taken, capped):
-    """A dense layer (nu = 0.6, w = -5) falling onto a bed at nu = 0.81 (nu_max 0.8195):
-    at dt = 0.05 t0 the linearised pressure lets a bed cell overfill and the cap acts
-    (measured: 1 activation, nu -> nu_max); halved to 0.025 the implicit pressure holds the
-    bed (nu max 0.8108) and the cap does not act. With solver.cap_retries = 0 the capped
-    step is kept, as before."""
-    from granflow.continuum.grid import StaggeredGrid, State
-    from granflow.continuum.solver import ContinuumSolver, Model, Numerics
-    from granflow.continuum.walls import JenkinsWall, normal_condition
-
-    cond = normal_condition("new")
-    s = ContinuumSolver(StaggeredGrid(1, 40, 17.5, 20.0), Model(wall=JenkinsWall()),
-                        Numerics(dt_max=0.05, cap_retries=retries), cond, cond)
-    rho = np.full((1, 40), 1e-6 * 4 / math.pi)
-    rho[0, :6] = 0.81 * 4 / math.pi
-    rho[0, 6:16] = 0.6 * 4 / math.pi
-    w = np.zeros((1, 41))
-    w[0, 7:17] = -5.0
-    st = State(rho=rho, u=np.zeros((1, 40)), w=w, T=np.full((1, 40), 0.01), t=0.0)
-    s.dt_last, s._dt_stable = 1.0, 1.0  # let dt_max = 0.05 set the first step
-    mass = st.rho.sum()
-    dt = s.step(st, lambda t: (0.0, -1.0))
-    assert dt == pytest.approx(dt_taken, rel=1e-12)
-    assert (s.report.cap > 0) == capped
-    assert s.cap_retries == (0 if capped else 1)
-    assert s.report.nu_max <= s.num.nu_max * (1 + 1e-12)
-    if not capped:
-        assert s.report.nu_max < 0.815  # held by the pressure, not by the cap
-    assert abs(st.rho.sum() - mass) <= 1e-13 * mass

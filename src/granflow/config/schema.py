@@ -130,10 +130,6 @@ class Solver(_Section):
         "the x-shear of w and the x-conduction implicit (a tridiagonal per row after the column "
         "solves), so no x-acoustic or x-diffusive step limit; false: explicit, as before "
         "2026-12-22 (docs/continuum.md)", json_schema_extra={"unit": "choice"})
-    cap_retries: int = q(4, "1", "a step in which the dense cap acted is retried at half the step, "
-                         "up to this many times (then kept, counted): the cap is a sign that the "
-                         "step's linearised pressure did not hold the layer (docs/continuum.md)",
-                         ge=0, le=20)
     threads: int = q(1, "1", "numba threads of the continuum kernels (0: all cores; 1: the serial "
                      "kernel); results are bit-identical for any count", ge=0, le=1024)
     net_budget_warn: float = q(1e-5, "1", "safety nets that move mass/energy/momentum: warn past this "

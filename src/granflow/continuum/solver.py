@@ -96,7 +96,6 @@ class Numerics:
     wall_face_density: str = "upwind"  # at a wall-adjacent face: "upwind" (donor) | "mean"
     x_uniform_fast_path: bool = True  # step x-uniform states on one column (same result)
     x_implicit: bool = True  # x-pressure, x-viscous, x-conduction implicit per row (docs/continuum.md)
-    cap_retries: int = 0  # halvings of a step in which the dense cap acted (config default 4)
 
 
 TIME_SCHEMES = ("euler", "extrap2")
@@ -294,7 +293,6 @@ class ContinuumSolver:
         self.amax = 0.0
         self.steps = 0
         self.retries = 0
-        self.cap_retries = 0  # steps halved because the dense cap acted (``Numerics.cap_retries``)
 
     @property
     def substeps_per_step(self) -> int:
@@ -377,26 +375,11 @@ class ContinuumSolver:
     def step(self, state: State, body_force: BodyForce, dt_cap: float = math.inf) -> float:
         """Advance ``state`` in place by one accepted step (retrying smaller); returns dt."""
         dt = min(self.next_dt(state), dt_cap)
-        halvings = 0  # of this step for the dense cap
-        dt_tried = dt
-        cap_before = math.inf  # cap activations of the previous attempt
         while True:
             gx, gz = body_force(state.t + dt)
             g_half = body_force(state.t + 0.5 * dt) if self.num.time_scheme == "extrap2" else None
             status = self.try_step(state, dt, gx, gz, g_half)
             if status == OK:
-                # the cap acted: the linearised pressure of this step let a cell overfill;
-                # a shorter step follows the compression more closely. Halved again only
-                # while halving helps (the activations at least halve), at most
-                # num.cap_retries times; the last attempt is kept, its activations counted
-                cap = self._info[INFO_CAP]
-                if (cap > 0.0 and halvings < self.num.cap_retries and cap < 0.5 * cap_before
-                        and dt > 2.0 * self.num.dt_min):
-                    halvings += 1
-                    self.cap_retries += 1
-                    cap_before = cap
-                    dt = max(0.5 * dt, self.num.dt_min)
-                    continue
                 break
             if status == DENSE:  # the input state itself: a smaller step cannot help
                 self._raise_dense(state, (int(self._info[INFO_COLUMN]), int(self._info[INFO_CELL])),
@@ -439,8 +422,6 @@ class ContinuumSolver:
         np.take(self._info, _NET_SLOTS, out=r.nets)
         if dt < dt_cap * 0.999999 or dt_cap == math.inf:
             self.dt_last = dt
-        if halvings:  # a halving for the cap is this step's, not the next one's
-            self.dt_last = max(self.dt_last, dt_tried / self.num.growth)
         self.steps += 1
         return dt
 

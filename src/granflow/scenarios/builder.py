@@ -36,7 +36,7 @@ def numerics_of(cfg: RunConfig) -> Numerics:
                     T_floor=s.T_floor, nu_max=s.nu_max, time_scheme=s.time_scheme,
                     threads=s.threads, x_uniform_fast_path=s.x_uniform_fast_path,
                     density_limiter=s.density_limiter, wall_face_density=s.wall_face_density,
-                    x_implicit=s.x_implicit, cap_retries=s.cap_retries)
+                    x_implicit=s.x_implicit)
 
 
 def walls_of(cfg: RunConfig) -> tuple[NormalCondition, NormalCondition]:

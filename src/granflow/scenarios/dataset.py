@@ -163,7 +163,6 @@ def build_dataset(cfg: RunConfig, setup, solver, rec, times: np.ndarray, cost: d
              "diameter_mm": D, "cell_width_mm": cfg.cell.width * D,
              "cell_height_mm": cfg.cell.height * D, "t0_s": t0,
              "steps": int(cost["steps"]), "retries": int(cost["retries"]),
-             "cap_retries": int(cost.get("cap_retries", 0)),  # steps halved for the dense cap
              # the safety-net counts (<net>_count, <net>_total) sum the Euler sub-steps of each
              # step: a fraction of cell-steps is total / (steps x substeps_per_step x cells)
              "substeps_per_step": int(solver.substeps_per_step),

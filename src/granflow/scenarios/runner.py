@@ -112,7 +112,7 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
         raise
     for o in obs:
         o.finish(state, None)
-    cost = {"steps": solver.steps, "retries": solver.retries, "cap_retries": solver.cap_retries,
+    cost = {"steps": solver.steps, "retries": solver.retries,
             "solver_wall_seconds": ctx.wall_seconds, "total_wall_seconds": time.perf_counter() - t_sim0}
     ds = build_dataset(cfg, setup, solver, rec, times, cost)
     if budget.warnings:
