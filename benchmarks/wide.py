@@ -46,7 +46,7 @@ def thread_cpu() -> dict[int, float]:
     return out
 
 
-def measure(nx: int, threads: int, fraction: float, walls: bool, extra: list[str] = ()) -> dict:
+def measure(nx: int, threads: int, fraction: float, walls: bool, extra: tuple[str, ...] = ()) -> dict:
     width = 17.5 if nx == 5 else 100.0
     sets = [f"grid.nx={nx}", f"solver.threads={threads}", f"cell.width={width}",
             f"cell.n_balls={round(85 * width / 17.5)}"]
@@ -99,12 +99,12 @@ def main() -> None:
     base = None
     if not args.no_base:
         # the nx-column kernel (x-uniform fast path off), as the per cell-step reference
-        base = measure(5, 1, args.fraction, walls=False, extra=args.set)
+        base = measure(5, 1, args.fraction, walls=False, extra=tuple(args.set))
         show(base)
     nx = args.nx
-    one = measure(nx, 1, args.fraction, walls=True, extra=args.set)
+    one = measure(nx, 1, args.fraction, walls=True, extra=tuple(args.set))
     show(one)
-    two = measure(nx, 2, args.fraction, walls=True, extra=args.set)
+    two = measure(nx, 2, args.fraction, walls=True, extra=tuple(args.set))
     show(two)
     if base is not None:
         print(f"cost per cell-step {nx} x 161 / 5 x 161 (1 thread, wall): {one['us_cell'] / base['us_cell']:.2f} "
@@ -116,7 +116,7 @@ def main() -> None:
           f"{one['cpu'] / two['busiest_cpu'] * per_step:.2f}")
     best = min(one["us_cell"], two["us_cell"])
     if args.measure_256:
-        r = measure(256, 2, args.fraction, walls=True, extra=args.set)
+        r = measure(256, 2, args.fraction, walls=True, extra=tuple(args.set))
         show(r)
         spc, best256 = r["steps_per_cycle"], r["us_cell"]
         how = "measured"

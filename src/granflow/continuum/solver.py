@@ -53,9 +53,9 @@ def _first_bad_cell(state: State) -> tuple[int, int, str] | None:
 # a freed top of the heap to the system. A kernel step allocates its scratch arrays (about
 # 10 MB at 128 x 161, numba's allocator is malloc) and frees them at its end, so the next
 # step page-faults all of it in again: 4.7 ms against 0.2 ms for the same arrays kept in the
-# heap (/tmp probe, 8 MB), about a quarter of a wide Euler step (docs/decisions.md,
-# "Kernel scratch memory"). The two thresholds below keep blocks up to 64 MB in the heap and
-# freed memory there for the next step.
+# heap (/tmp probe, 8 MB), about a quarter of a wide Euler step (docs/decisions.md, "Wide-cell
+# cost and the new wall's robustness"). The two thresholds below keep blocks up to 64 MB in
+# the heap and freed memory there for the next step.
 _MMAP_THRESHOLD = 64 << 20  # bytes
 _TRIM_THRESHOLD = 256 << 20  # bytes
 _heap_kept: bool | None = None
