@@ -9,8 +9,11 @@ flight included with the default 0.5) after a JIT warm-up. The wide cells are 10
     .venv/bin/python benchmarks/wide.py [--fraction 0.5] [--measure-256] [--no-base]
                                         [--set KEY=VALUE ...]
 
-``--set`` changes the configuration of every run (e.g. ``--set solver.dt_max=4e-4``: the
-step limit that sets most steps at 256 x 161).
+The grid has nz = 161 rows (``NZ``; the vibrated preset's default is 321: before
+2026-12-22, fourth session, this script ran 321 rows while it printed 161, so its figures
+were the cost of 321 rows). ``--set`` changes the configuration of every run (e.g.
+``--set solver.dt_max=4e-4``: the step limit that sets most steps at 256 x 161;
+``--set grid.nz=321``: the preset's own grid).
 
 The machine is shared: the load average is printed with every figure, and the wall time
 of a 2-thread run is only meaningful when 2 cores are free (with more runnable processes
@@ -46,9 +49,12 @@ def thread_cpu() -> dict[int, float]:
     return out
 
 
+NZ = 161  # the grid of the targets; the vibrated preset's own default is nz = 321
+
+
 def measure(nx: int, threads: int, fraction: float, walls: bool, extra: tuple[str, ...] = ()) -> dict:
     width = 17.5 if nx == 5 else 100.0
-    sets = [f"grid.nx={nx}", f"solver.threads={threads}", f"cell.width={width}",
+    sets = [f"grid.nx={nx}", f"grid.nz={NZ}", f"solver.threads={threads}", f"cell.width={width}",
             f"cell.n_balls={round(85 * width / 17.5)}"]
     if walls:
         sets.append("grid.x_boundary=walls")
@@ -71,14 +77,14 @@ def measure(nx: int, threads: int, fraction: float, walls: bool, extra: tuple[st
     busy = sorted((th1[t] - th0.get(t, 0.0) for t in th1), reverse=True)
     steps = solver.steps - steps0
     cells = nx * cfg.grid.nz
-    return {"nx": nx, "threads": threads, "steps": steps, "wall": wall, "cpu": cpu,
+    return {"nx": nx, "nz": cfg.grid.nz, "threads": threads, "steps": steps, "wall": wall, "cpu": cpu,
             "us_cell": 1e6 * wall / (steps * cells), "cpu_us_cell": 1e6 * cpu / (steps * cells),
             "steps_per_cycle": steps / fraction, "cells": cells, "load": os.getloadavg()[0],
             "busiest_cpu": busy[0] if busy else cpu, "threads_cpu": busy[:max(threads, 1)]}
 
 
 def show(r: dict) -> None:
-    print(f"{r['nx']:>4d} x 161  threads {r['threads']}  steps {r['steps']:>6d}  "
+    print(f"{r['nx']:>4d} x {r['nz']}  threads {r['threads']}  steps {r['steps']:>6d}  "
           f"steps/cycle {r['steps_per_cycle']:>7.0f}  wall us/cell-step {r['us_cell']:.4f}  "
           f"cpu us/cell-step {r['cpu_us_cell']:.4f}  (load average {r['load']:.1f}; thread cpu s "
           f"{', '.join(f'{c:.2f}' for c in r['threads_cpu'])})", flush=True)
@@ -107,10 +113,10 @@ def main() -> None:
     two = measure(nx, 2, args.fraction, walls=True, extra=tuple(args.set))
     show(two)
     if base is not None:
-        print(f"cost per cell-step {nx} x 161 / 5 x 161 (1 thread, wall): {one['us_cell'] / base['us_cell']:.2f} "
+        print(f"cost per cell-step {nx} x {one['nz']} / 5 x {base['nz']} (1 thread, wall): {one['us_cell'] / base['us_cell']:.2f} "
               f"(cpu: {one['cpu_us_cell'] / base['cpu_us_cell']:.2f}; target <= 1)")
     per_step = two["steps"] / one["steps"]
-    print(f"speed-up on 2 threads at {nx} x 161 (wall): {one['wall'] / two['wall'] * per_step:.2f} "
+    print(f"speed-up on 2 threads at {nx} x {one['nz']} (wall): {one['wall'] / two['wall'] * per_step:.2f} "
           f"(target >= 1.7; load average {two['load']:.1f})")
     print(f"speed-up the work split allows (1-thread cpu / busiest thread's cpu on 2): "
           f"{one['cpu'] / two['busiest_cpu'] * per_step:.2f}")
@@ -123,8 +129,9 @@ def main() -> None:
     else:
         spc, best256 = 2.0 * one["steps_per_cycle"], best  # dx halves: the x limits halve dt
         how = "projected (steps/cycle x2 from 128, cost per cell-step of 128)"
-    minutes = 100 * spc * 256 * 161 * best256 * 1e-6 / 60
-    print(f"100 cycles at 256 x 161, {how}: {minutes:.1f} min (target <= 10 min)")
+    nz = one["nz"]
+    minutes = 100 * spc * 256 * nz * best256 * 1e-6 / 60
+    print(f"100 cycles at 256 x {nz}, {how}: {minutes:.1f} min (target <= 10 min)")
 
 
 if __name__ == "__main__":
