@@ -11,6 +11,10 @@ from granflow.scenarios.runner import prepare, run
 # x-face counters: the one-column step has no x-faces, whose inertia floor in vacuum the nx
 # columns count (a no-op there: u stays 0); every other variable must agree.
 _X_FACE_ONLY = {"inertia_floor_count"}
+# diagnostics whose values are area fractions of single cells: their round-off is that of
+# nu (relative to nu's range), not relative to their own maximum (limiter_nu_max is at most
+# ~0.004 here, and a 1e-14 difference of a cell's nu is 2e-12 of that)
+_NU_VALUED = {"limiter_nu_max", "muscl_nu_max", "nu_max"}
 
 
 @pytest.mark.parametrize("scheme", ["euler", "extrap2"])
@@ -31,7 +35,8 @@ def test_uniform_columns_give_the_nx_column_run(bc, scheme):
         if name in _X_FACE_ONLY or var.dtype.kind != "f":
             continue
         a, b = fast[name].values, var.values
-        scale = max(float(np.nanmax(np.abs(b))), 1e-300)
+        ref = slow["nu"].values if name in _NU_VALUED else b
+        scale = max(float(np.nanmax(np.abs(ref))), 1e-300)
         # round-off: the skipped x terms are exact zeros, fastmath may reorder the rest
         assert np.nanmax(np.abs(a - b)) <= 1e-12 * scale, name
     # the counters of cells are per cell of the nx columns: limiter activations are equal

@@ -8,7 +8,7 @@ import pytest
 
 from granflow.continuum import kernels as K
 from granflow.continuum.grid import StaggeredGrid, State
-from granflow.continuum.kernels import thomas_cyclic
+from granflow.continuum.kernels import thomas_cyclic, thomas_cyclic_rows, thomas_rows
 from granflow.continuum.solver import ContinuumSolver, Model, Numerics
 from granflow.continuum.walls import JenkinsWall, normal_condition
 
@@ -32,6 +32,48 @@ def test_cyclic_tridiagonal_solves_the_periodic_system(n):
     # a zero right-hand side gives zero exactly: x-uniform states keep their bits
     thomas_cyclic(a.copy(), b.copy(), c.copy(), np.zeros(n), x, n, np.empty(n), np.empty(n))
     assert np.all(x == 0.0)
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+@pytest.mark.parametrize("n", [2, 3, 9])
+def test_batched_row_solvers_solve_each_system_of_their_range(n, periodic):
+    """thomas_rows / thomas_cyclic_rows (the x-row solves: node j of system k at [j, k])
+    against numpy's dense solve of each system; systems outside [k0, k1) are not touched,
+    and a zero right-hand side gives zero exactly."""
+    m, k0, k1 = 7, 2, 6
+    rng = np.random.default_rng(10 * n + periodic)
+    a, c = -rng.random((n, m)), -rng.random((n, m))
+    b = 0.5 + np.abs(a) + np.abs(c) + rng.random((n, m))
+    d = rng.standard_normal((n, m))
+    x = np.full((n, m), -7.0)
+    if periodic:
+        thomas_cyclic_rows(a.copy(), b.copy(), c.copy(), d.copy(), x, n, k0, k1,
+                           np.empty((n, m)), np.empty((n, m)))
+    else:
+        thomas_rows(a.copy(), b.copy(), c.copy(), d.copy(), x, n, k0, k1)
+    for k in range(m):
+        if not k0 <= k < k1:
+            assert np.all(x[:, k] == -7.0)
+            continue
+        A = np.zeros((n, n))
+        for j in range(n):
+            A[j, j] += b[j, k]
+            if periodic:  # corners wrapped (for n = 2 they add)
+                A[j, (j - 1) % n] += a[j, k]
+                A[j, (j + 1) % n] += c[j, k]
+            else:  # a[0] and c[n-1] ignored
+                if j > 0:
+                    A[j, j - 1] = a[j, k]
+                if j < n - 1:
+                    A[j, j + 1] = c[j, k]
+        np.testing.assert_allclose(x[:, k], np.linalg.solve(A, d[:, k]), rtol=1e-12, atol=1e-14)
+    z = np.empty((n, m))
+    if periodic:
+        thomas_cyclic_rows(a.copy(), b.copy(), c.copy(), np.zeros((n, m)), z, n, 0, m,
+                           np.empty((n, m)), np.empty((n, m)))
+    else:
+        thomas_rows(a.copy(), b.copy(), c.copy(), np.zeros((n, m)), z, n, 0, m)
+    assert np.all(z == 0.0)
 
 
 @pytest.mark.parametrize("bc", ["old", "new"])

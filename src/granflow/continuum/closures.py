@@ -97,12 +97,10 @@ def jam_pressure_slope(nu, nu_j, nu_c, K):
     return K * (2.0 * x * d + x * x) / (d * d)
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def cell_closures(rho, T, par, out):
-    """All closures of one cell into ``out`` (length 8).
-
-    out = [p_kin, p_jam, c2, lambda, mu, kappa, gamma/T, e]; c2 = dp/drho at fixed T.
-    """
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def closures_of_cell(rho, T, par):
+    """All closures of one cell: (p_kin, p_jam, c2, lambda, mu, kappa, gamma/T, e);
+    c2 = dp/drho at fixed T. Inlined into the kernels' cell loops (no call, no buffer)."""
     nu_f, nu_c, g_f = par[P_NUF], par[P_NUC], par[P_GF]
     # no clamp: the caller guarantees 0 <= nu < nu_c (closure_fields turns nu >= nu_c into
     # an error; empty cells, rho < rho_floor, never get here), so g, p_jam and c2 diverge
@@ -129,6 +127,16 @@ def cell_closures(rho, T, par, out):
     mu = SQRT_PI * sT / 8.0 * (rho_over_G + 2.0 * rho + (1.0 + 8.0 / PI) * rho * G) * chi
     kap = SQRT_PI * sT / 2.0 * (rho_over_G + 3.0 * rho + (2.25 + 4.0 / PI) * rho * G) * chi
     gam_over_T = 4.0 * rho * G * sT * (1.0 - e * e) / SQRT_PI
+    return p, pj, c2, lam, mu, kap, gam_over_T, e
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def cell_closures(rho, T, par, out):
+    """All closures of one cell into ``out`` (length 8), as ``closures_of_cell``.
+
+    out = [p_kin, p_jam, c2, lambda, mu, kappa, gamma/T, e]; c2 = dp/drho at fixed T.
+    """
+    p, pj, c2, lam, mu, kap, gam_over_T, e = closures_of_cell(rho, T, par)
     out[0] = p
     out[1] = pj
     out[2] = c2

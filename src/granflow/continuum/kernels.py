@@ -38,7 +38,7 @@ from numba import njit, prange
 
 from .closures import (
     FASTMATH, P_CFL, P_CW, P_DX, P_DZ, P_EW, P_MUW, P_NUC, P_NUMAX, P_NUV, P_RHOFLOOR, P_TFLOOR,
-    P_XWALL, P_RLIM, P_WALLUP, P_XIMP, cell_closures,
+    P_XWALL, P_RLIM, P_WALLUP, P_XIMP, closures_of_cell,
 )
 
 PI = math.pi
@@ -194,28 +194,39 @@ def _x_upwind(fr, fl, q, q_right, q_left, dx, dt, m):
     return 0.0, a_r * q_right + a_l * q_left, a_r + a_l, True
 
 
-@njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
-def _xslope(q, j, k, n, periodic):
-    """van Leer slope along x of q[:, k] at node j of n nodes (periodic, or one-sided at
-    the two ends as the z slopes at the walls)."""
-    if periodic:
-        jc = _wrap(j, n)
-        return _vl(q[jc, k] - q[_wrap(j - 1, n), k], q[_wrap(j + 1, n), k] - q[jc, k])
-    if j <= 0:
-        return q[1, k] - q[0, k]
-    if j >= n - 1:
-        return q[n - 1, k] - q[n - 2, k]
-    return _vl(q[j, k] - q[j - 1, k], q[j + 1, k] - q[j, k])
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _x_slopes(q, out, periodic):
+    """van Leer slope along x of every node of q (n, m) into out (n, m), periodic or
+    one-sided at the two ends (as the z slopes at the walls): the neighbour
+    indices once per node column, not per value (per value the calls cost 2-3x the
+    time, /tmp probe of 2026-12-22)."""
+    n, m = q.shape
+    for j in prange(n):
+        if periodic:
+            jm = _wrap(j - 1, n)
+            jp = _wrap(j + 1, n)
+            for k in range(m):
+                out[j, k] = _vl(q[j, k] - q[jm, k], q[jp, k] - q[j, k])
+        elif j == 0:
+            for k in range(m):
+                out[j, k] = q[1, k] - q[0, k]
+        elif j == n - 1:
+            for k in range(m):
+                out[j, k] = q[n - 1, k] - q[n - 2, k]
+        else:
+            for k in range(m):
+                out[j, k] = _vl(q[j, k] - q[j - 1, k], q[j + 1, k] - q[j, k])
 
 
-@njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
-def _zslope(q, i, k, n):
-    """van Leer slope along z of q[i, :] at node k of n nodes (one-sided at the ends)."""
-    if k <= 0:
-        return q[i, 1] - q[i, 0]
-    if k >= n - 1:
-        return q[i, n - 1] - q[i, n - 2]
-    return _vl(q[i, k] - q[i, k - 1], q[i, k + 1] - q[i, k])
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _z_slopes(q, i, out):
+    """van Leer slope along z of every node of the column q[i, :] into out (length >= m),
+    one-sided at the ends."""
+    m = q.shape[1]
+    out[0] = q[i, 1] - q[i, 0]
+    for k in range(1, m - 1):
+        out[k] = _vl(q[i, k] - q[i, k - 1], q[i, k + 1] - q[i, k])
+    out[m - 1] = q[i, m - 1] - q[i, m - 2]
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -303,37 +314,113 @@ def thomas_cyclic(a, b, c, d, x, n, cp, z):
         x[k] -= fact * z[k]
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
-def _solve_row(ta, tb, tc, td, tx, n, periodic, cp, zz):
-    """The tridiagonal system of one row: cyclic when x is periodic (``thomas_cyclic``),
-    else plain (``thomas``: a[0] and c[n-1] ignored)."""
-    if periodic:
-        thomas_cyclic(ta, tb, tc, td, tx, n, cp, zz)
-    else:
-        thomas(ta, tb, tc, td, tx, n)
+ROW_BLOCKS = 8  # blocks of rows of the x-row solves (``_solve_rows``)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def thomas_rows(a, b, c, d, x, n, k0, k1):
+    """``thomas`` of many independent systems at once: system k (k0 <= k < k1) has its
+    node j at [j, k] of the (>= n, m) arrays. The inner loops run over the systems, along
+    the contiguous axis: no division chain per node and no strided access (the x-row
+    solves, which ran one row at a time, 2026-12-22). Same arithmetic per system as
+    ``thomas``; c and d are overwritten."""
+    for k in range(k0, k1):
+        c[0, k] = c[0, k] / b[0, k]
+        d[0, k] = d[0, k] / b[0, k]
+    for j in range(1, n):
+        for k in range(k0, k1):
+            m = b[j, k] - a[j, k] * c[j - 1, k]
+            c[j, k] = c[j, k] / m
+            d[j, k] = (d[j, k] - a[j, k] * d[j - 1, k]) / m
+    for k in range(k0, k1):
+        x[n - 1, k] = d[n - 1, k]
+    for j in range(n - 2, -1, -1):
+        for k in range(k0, k1):
+            x[j, k] = d[j, k] - c[j, k] * x[j + 1, k]
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def thomas_cyclic_rows(a, b, c, d, x, n, k0, k1, cp, z):
+    """``thomas_cyclic`` of many independent systems at once, laid out as ``thomas_rows``
+    (cp, z: work arrays of the same shape). A zero right-hand side gives x = 0 exactly."""
+    for k in range(k0, k1):
+        gam = -b[0, k]
+        m = b[0, k] - gam
+        cp[0, k] = c[0, k] / m
+        d[0, k] = d[0, k] / m
+        z[0, k] = gam / m
+    for j in range(1, n):
+        last = j == n - 1
+        for k in range(k0, k1):
+            bk = b[j, k]
+            uk = 0.0
+            if last:
+                alpha = c[n - 1, k]
+                beta = a[0, k]
+                bk -= alpha * beta / (-b[0, k])
+                uk = alpha
+            m = bk - a[j, k] * cp[j - 1, k]
+            cp[j, k] = c[j, k] / m
+            d[j, k] = (d[j, k] - a[j, k] * d[j - 1, k]) / m
+            z[j, k] = (uk - a[j, k] * z[j - 1, k]) / m
+    for k in range(k0, k1):
+        x[n - 1, k] = d[n - 1, k]
+    for j in range(n - 2, -1, -1):
+        for k in range(k0, k1):
+            x[j, k] = d[j, k] - cp[j, k] * x[j + 1, k]
+            z[j, k] = z[j, k] - cp[j, k] * z[j + 1, k]
+    for k in range(k0, k1):
+        gam = -b[0, k]
+        beta = a[0, k]
+        fact = (x[0, k] + beta * x[n - 1, k] / gam) / (1.0 + z[0, k] + beta * z[n - 1, k] / gam)
+        for j in range(n):
+            x[j, k] -= fact * z[j, k]
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def _x_diffusion_row(q, k, dt, dx, periodic, wk):
-    """The implicit x-diffusion of row k of q (nodes 0..n-1 along x), in delta form:
-    m/dt d - d/dx(K dd/dx) = d/dx(K dq/dx), so q' = q + d. On entry wk (10, >= n) holds the
-    node inertia m in wk[7], the face coefficients left and right of each node (zero through
-    a side wall) in wk[8], wk[9]; d is returned in wk[4]. An x-uniform row gives d = 0 to
-    the bit."""
-    n = q.shape[0]
+def _solve_rows(ta, tb, tc, td, tx, n, periodic, cp, zz, k0, k1):
+    """The x-row systems k0 <= k < k1 (``thomas_rows`` layout), in blocks of rows solved in
+    parallel: cyclic when x is periodic (``thomas_cyclic_rows``), else plain (a[0] and
+    c[n-1] ignored). ROW_BLOCKS blocks (even shares for 1, 2, 4 or 8 threads; numba's
+    thread count read in a kernel would stop it from being cached); each system's
+    arithmetic does not depend on the blocks, so neither do the bits."""
+    nb = ROW_BLOCKS
+    if nb > k1 - k0:
+        nb = k1 - k0
+    for bl in prange(nb):
+        b0 = k0 + bl * (k1 - k0) // nb
+        b1 = k0 + (bl + 1) * (k1 - k0) // nb
+        if periodic:
+            thomas_cyclic_rows(ta, tb, tc, td, tx, n, b0, b1, cp, zz)
+        else:
+            thomas_rows(ta, tb, tc, td, tx, n, b0, b1)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _x_diffusion_rows(q, m, kl, kr, dt, dx, periodic, k0, k1, d):
+    """The implicit x-diffusion of the rows k0 <= k < k1 of q (node i of row k at [i, k],
+    nodes 0..n-1 along x), in delta form: m/dt d - d/dx(K dd/dx) = d/dx(K dq/dx), so
+    q' = q + d. m: the node inertia, kl, kr: the face coefficients left and right of each
+    node (zero through a side wall), all shaped as q; d (as q) receives the increments of
+    those rows. An x-uniform row gives d = 0 to the bit."""
+    n, nk = q.shape
     idx2 = 1.0 / (dx * dx)
-    m = wk[7]
-    kl = wk[8]
-    kr = wk[9]
-    for i in range(n):
+    ta = np.empty((n, nk))
+    tb = np.empty((n, nk))
+    tc = np.empty((n, nk))
+    td = np.empty((n, nk))
+    cp = np.empty((n, nk))
+    zz = np.empty((n, nk))
+    for i in prange(n):
         ip = _wrap(i + 1, n)
         im = _wrap(i - 1, n)
-        wk[0, i] = -kl[i] * idx2
-        wk[2, i] = -kr[i] * idx2
-        wk[1, i] = m[i] / dt + (kl[i] + kr[i]) * idx2
-        qs = q[i, k]
-        wk[3, i] = (kr[i] * (q[ip, k] - qs) - kl[i] * (qs - q[im, k])) * idx2
-    _solve_row(wk[0], wk[1], wk[2], wk[3], wk[4], n, periodic, wk[5], wk[6])
+        for k in range(k0, k1):
+            ta[i, k] = -kl[i, k] * idx2
+            tc[i, k] = -kr[i, k] * idx2
+            tb[i, k] = m[i, k] / dt + (kl[i, k] + kr[i, k]) * idx2
+            qs = q[i, k]
+            td[i, k] = (kr[i, k] * (q[ip, k] - qs) - kl[i, k] * (qs - q[im, k])) * idx2
+    _solve_rows(ta, tb, tc, td, d, n, periodic, cp, zz, k0, k1)
 
 
 # ------------------------------------------------------------------------- info vector
@@ -426,7 +513,7 @@ NETS = (
 # ------------------------------------------------------------------------- 1. closures
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def closure_fields(rho, T, par, cl, info):
-    """Closures at every cell from (rho [m/sigma^2], T [g sigma]) into cl (nx, nz, 8).
+    """Closures at every cell from (rho [m/sigma^2], T [g sigma]) into cl (8, nx, nz).
 
     Slots as ``cell_closures``: p, p_jam [m g/sigma], c^2 = dp/drho [g sigma], lambda, mu,
     kappa [m/t0], gamma/T [m/(sigma^2 t0)], e [1]. Empty cells (rho < rho_floor) get no
@@ -441,23 +528,27 @@ def closure_fields(rho, T, par, cl, info):
     # searched serially afterwards (results do not depend on the thread count)
     emp = np.zeros(nx)
     bad = np.full(nx, -1, dtype=np.int64)
-    bufs = np.empty((nx, 8))  # one closure buffer per column (no allocation per column)
     for i in prange(nx):
-        buf = bufs[i]
         e = 0.0
         for k in range(nz):
             if rho[i, k] < rfl:  # empty cell: no pressure, no transport
                 for q in range(7):
-                    cl[i, k, q] = 0.0
-                cl[i, k, 7] = 1.0
+                    cl[q, i, k] = 0.0
+                cl[7, i, k] = 1.0
                 e += 1.0
                 continue
             if not rho[i, k] < rho_c:
                 bad[i] = k
                 break
-            cell_closures(rho[i, k], T[i, k], par, buf)
-            for q in range(8):
-                cl[i, k, q] = buf[q]
+            c0, c1, c2, c3, c4, c5, c6, c7 = closures_of_cell(rho[i, k], T[i, k], par)
+            cl[0, i, k] = c0
+            cl[1, i, k] = c1
+            cl[2, i, k] = c2
+            cl[3, i, k] = c3
+            cl[4, i, k] = c4
+            cl[5, i, k] = c5
+            cl[6, i, k] = c6
+            cl[7, i, k] = c7
         emp[i] = e
     empty = 0.0
     for i in range(nx):
@@ -507,10 +598,43 @@ def velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c):
                 dwdx_c[i, k] = (w[i, k] - w[im, k]) / dx
 
 
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def x_face_densities(rho, u, par, rhx):
+    """The mass update's MUSCL x-face densities with the signs of u^n [m/sigma^2] into rhx
+    (nxu, nz), once per step: the advection weights of ``x_momentum`` and the face
+    densities of the implicit x-pressure (``x_implicit_u``); zero at the side walls.
+    Nothing with nx == 1."""
+    nx, nz = rho.shape
+    if nx == 1:
+        return
+    xw = par[P_XWALL] >= 0.0
+    rlim = _x_limiter(int(par[P_RLIM]))
+    wallup = par[P_WALLUP] > 0.0
+    # the neighbour indices once per face, not per cell (``_xface_density`` per cell: 2.5x
+    # the time, /tmp probe)
+    for f in prange(rhx.shape[0]):
+        if xw:
+            if f == 0 or f == nx:
+                for k in range(nz):
+                    rhx[f, k] = 0.0
+                continue
+            for k in range(nz):
+                rhx[f, k] = _muscl(rho[f - 2, k] if f >= 2 else 0.0, rho[f - 1, k], rho[f, k],
+                                   rho[f + 1, k] if f + 1 < nx else 0.0, u[f, k],
+                                   f >= 2, f + 1 < nx, rlim, wallup)
+            continue
+        i2 = _wrap(f - 2, nx)
+        im = _wrap(f - 1, nx)
+        i1 = _wrap(f + 1, nx)
+        for k in range(nz):
+            rhx[f, k] = _muscl(rho[i2, k], rho[im, k], rho[f, k], rho[i1, k], u[f, k],
+                               True, True, rlim, wallup)
+
+
 # ------------------------------------------------------------------------- 2. u momentum
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
-               con_bot, con_top, u_n, a_, b_, c_, d_, x_, info):
+               con_bot, con_top, u_n, a_, b_, c_, d_, x_, info, rhx):
     """x-momentum: u^n [sqrt(g sigma)] -> u_n over dt [t0] under body force gx [g].
 
     Explicit x-stresses (P_xx at cells, shear at corners) and x-advection (its first-order
@@ -521,7 +645,8 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
     ``wall_projection``, so z_momentum runs first), with p_w the wall cell's normal
     stress p + p_jam; the u-face between columns i-1 and i takes half from each column
     in contact. The traction is capped where it would reverse the slip in one step
-    (Coulomb stick, counted). With nx == 1 there is no x-motion: u_n = 0.
+    (Coulomb stick, counted). With nx == 1 there is no x-motion: u_n = 0. rhx (nxu, nz):
+    the x-face densities of the mass update with the signs of u^n (``x_face_densities``).
     """
     nx, nz = rho.shape
     dx = par[P_DX]
@@ -548,16 +673,15 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
         wc = np.empty((nxu, nz))
         wd = np.empty((nxu, nz))
         wx = np.empty((nxu, nz))
-        rlim = _x_limiter(int(par[P_RLIM]))  # the mass update's x face density (advection weights)
-        wallup = par[P_WALLUP] > 0.0
         # each face's mass flux and each node's x-slope of u once (every face uses its own
         # and its neighbours' values: four and three evaluations per face before)
         Fu = np.empty((nxu, nz))  # x-face mass fluxes with u^n (zero at the side walls)
         Su = np.empty((nxu, nz))  # van Leer x-slopes of u^n at the u nodes
         for i in prange(nxu):
+            wall_face = xw and (i == 0 or i == nx)
             for k in range(nz):
-                Fu[i, k] = _xface_flux(rho, u, i, k, nx, xw, rlim, wallup)
-                Su[i, k] = _xslope(u, i, k, nxu, not xw)
+                Fu[i, k] = 0.0 if wall_face else rhx[i, k] * u[i, k]
+        _x_slopes(u, Su, not xw)
         for i in prange(nxu):
             if xw and (i == 0 or i == nx):
                 continue  # the side-wall faces: set by x_walls
@@ -567,8 +691,7 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
             td = wd[i]
             tx = wx[i]
             sz = wx[i]  # z-slopes of this face's u column (tx is written only by thomas)
-            for k in range(nz):
-                sz[k] = _zslope(u, i, k, nz)
+            _z_slopes(u, i, sz)
             im = (i - 1) % nx  # cell left of face i (face i-1 with side walls: i >= 1)
             ip = i + 1 if xw else (i + 1) % nx  # next face
             il = i - 1 if xw else im  # previous face
@@ -786,7 +909,7 @@ def bound_vacuum_speeds(rho, u_n, w_n, par, info):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side):
+def x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side, rhx):
     """Implicit x-pressure increment and x-normal viscous stress of u (par[P_XIMP] = 1,
     nx > 1), a tridiagonal system per row after the column solves of ``x_momentum``
     (splitting, first order in dt as the step): with u* = u_n on entry [sqrt(g sigma)],
@@ -802,7 +925,7 @@ def x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side):
     faces as ``x_walls`` set them; in the rows in contact the side-wall force (``side``)
     then takes the wall cell's implicit P_xx (the residual of the free wall row with the
     new velocity of the next face, as ``wall_projection`` gives the floor's). No
-    x-acoustic or x-diffusive step limit is then needed.
+    x-acoustic or x-diffusive step limit is then needed. rhx: as ``x_momentum``'s.
     """
     nx, nz = rho.shape
     if nx == 1 or par[P_XIMP] <= 0.0:
@@ -810,9 +933,6 @@ def x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side):
     dx = par[P_DX]
     rfl = par[P_RHOFLOOR]
     xw = par[P_XWALL] >= 0.0
-    nxu = u_n.shape[0]
-    rlim = _x_limiter(int(par[P_RLIM]))
-    wallup = par[P_WALLUP] > 0.0
     n = nx - 1 if xw else nx  # unknowns
     o = 1 if xw else 0  # the face of unknown 0
     idx2 = 1.0 / (dx * dx)
@@ -824,24 +944,22 @@ def x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side):
     # step 30-45 % slower, benchmarks/wide.py); the difference of two equal cells is taken
     # as 0 explicitly, since fastmath's contraction (fma) made it 5e-19 and an x-uniform
     # state no longer kept u = 0
-    wk = np.empty((8, nz, nxu))
-    for k in prange(nz):
-        rh = wk[0, k]
-        ta = wk[1, k]
-        tb = wk[2, k]
-        tc = wk[3, k]
-        td = wk[4, k]
-        tx = wk[5, k]
-        cp = wk[6, k]
-        zz = wk[7, k]
-        for f in range(nxu):
-            rh[f] = _xface_density(rho, u, f, k, nx, xw, rlim, wallup)
-        for j in range(n):
-            f = j + o
-            fm = f - 1 if xw else _wrap(f - 1, nx)  # previous face = the cell left of f
-            fp = f + 1 if xw else _wrap(f + 1, nx)  # next face
-            im = fm
-            ic = f
+    # the systems of all rows at once, node j of row k at [j, k] (``thomas_rows``): the
+    # assembly and the sweeps run along the rows' contiguous axis
+    ta = np.empty((n, nz))
+    tb = np.empty((n, nz))
+    tc = np.empty((n, nz))
+    td = np.empty((n, nz))
+    tx = np.empty((n, nz))
+    cp = np.empty((n, nz))
+    zz = np.empty((n, nz))
+    for j in prange(n):
+        f = j + o
+        fm = f - 1 if xw else _wrap(f - 1, nx)  # previous face = the cell left of f
+        fp = f + 1 if xw else _wrap(f + 1, nx)  # next face
+        im = fm
+        ic = f
+        for k in range(nz):
             rf = 0.5 * (rho[im, k] + rho[ic, k])
             if rf < rfl:
                 rf = rfl
@@ -849,35 +967,37 @@ def x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side):
             em = lam[im, k] + mu[im, k]
             ac = dt * c2[ic, k]
             am = dt * c2[im, k]
-            ku = ac * rh[fp] + ec
-            kd = ac * rh[f] + ec
-            lu = am * rh[f] + em
-            ld = am * rh[fm] + em
-            ta[j] = -ld * idx2
-            tc[j] = -ku * idx2
-            tb[j] = rf / dt + (kd + lu) * idx2
+            ku = ac * rhx[fp, k] + ec
+            kd = ac * rhx[f, k] + ec
+            lu = am * rhx[f, k] + em
+            ld = am * rhx[fm, k] + em
+            ta[j, k] = -ld * idx2
+            tc[j, k] = -ku * idx2
+            tb[j, k] = rf / dt + (kd + lu) * idx2
             us = u_n[f, k]
             usp = u_n[fp, k]
             usm = u_n[fm, k]
             pzc = ac * (Rh[ic, k + 1] * w_n[ic, k + 1] - Rh[ic, k] * w_n[ic, k]) * dzi
             pzm = am * (Rh[im, k + 1] * w_n[im, k + 1] - Rh[im, k] * w_n[im, k]) * dzi
             dpz = 0.0 if pzc == pzm else pzc - pzm
-            td[j] = ((ac * (rh[fp] * usp - rh[f] * us) + ec * (usp - us))
-                     - (am * (rh[f] * us - rh[fm] * usm) + em * (us - usm))) * idx2 \
+            td[j, k] = ((ac * (rhx[fp, k] * usp - rhx[f, k] * us) + ec * (usp - us))
+                        - (am * (rhx[f, k] * us - rhx[fm, k] * usm) + em * (us - usm))) * idx2 \
                 + dpz / dx
-        _solve_row(ta, tb, tc, td, tx, n, not xw, cp, zz)
-        for j in range(n):
-            u_n[j + o, k] += tx[j]
-        if xw:
-            # the wall rows' force with the implicit P_xx of the wall cell: x_walls took
-            # Q = P_xx with eta u^n of the next face; now (eta + c^2 dt rho_f) u' of it
+    _solve_rows(ta, tb, tc, td, tx, n, not xw, cp, zz, 0, nz)
+    for j in prange(n):
+        for k in range(nz):
+            u_n[j + o, k] += tx[j, k]
+    if xw:
+        # the wall rows' force with the implicit P_xx of the wall cell: x_walls took
+        # Q = P_xx with eta u^n of the next face; now (eta + c^2 dt rho_f) u' of it
+        for k in range(nz):
             for s in range(2):
                 if side[SIDE_CON_LEFT + s, k] > 0.5:
                     c = 0 if s == 0 else nx - 1
                     fn = 1 if s == 0 else nx - 1
                     sgn = -1.0 if s == 0 else 1.0
                     eta = lam[c, k] + mu[c, k]
-                    side[SIDE_S_LEFT + s, k] += sgn * ((eta + dt * c2[c, k] * rh[fn]) * u_n[fn, k]
+                    side[SIDE_S_LEFT + s, k] += sgn * ((eta + dt * c2[c, k] * rhx[fn, k]) * u_n[fn, k]
                                                        - eta * u[fn, k]) / dx \
                         - dt * c2[c, k] * (Rh[c, k + 1] * w_n[c, k + 1] - Rh[c, k] * w_n[c, k]) * dzi
 
@@ -897,18 +1017,23 @@ def x_implicit_w(rho, dt, par, mu_c, w_n):
     dx = par[P_DX]
     rfl = par[P_RHOFLOOR]
     xw = par[P_XWALL] >= 0.0
-    wk = np.empty((nz + 1, 10, nx))
-    for k in prange(1, nz):
-        r = wk[k]
-        for i in range(nx):
+    nf = nz + 1
+    m = np.empty((nx, nf))
+    kl = np.empty((nx, nf))
+    kr = np.empty((nx, nf))
+    dw = np.empty((nx, nf))
+    for i in prange(nx):
+        ir = _wrap(i + 1, nx)
+        for k in range(1, nz):
             rf = 0.5 * (rho[i, k - 1] + rho[i, k])
-            r[7, i] = rf if rf > rfl else rfl
-            r[8, i] = mu_c[i, k]  # corner (i, k): zero at the left side wall
-            r[9, i] = 0.0 if (xw and i == nx - 1) else mu_c[_wrap(i + 1, nx), k]
-        _x_diffusion_row(w_n, k, dt, dx, not xw, r)
-        for i in range(nx):
+            m[i, k] = rf if rf > rfl else rfl
+            kl[i, k] = mu_c[i, k]  # corner (i, k): zero at the left side wall
+            kr[i, k] = 0.0 if (xw and i == nx - 1) else mu_c[ir, k]
+    _x_diffusion_rows(w_n, m, kl, kr, dt, dx, not xw, 1, nz, dw)
+    for i in prange(nx):
+        for k in range(1, nz):
             if rho[i, k - 1] + rho[i, k] >= 2.0 * rfl:
-                w_n[i, k] += r[4, i]
+                w_n[i, k] += dw[i, k]
 
 
 # ------------------------------------------------------------------------- 3. w momentum
@@ -1013,9 +1138,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     sws = np.zeros((nx, nf))
     swx = np.empty((nx, nf))  # van Leer x-slopes of w at the z-faces, once (four uses per face)
     if has_x:
-        for i in prange(nx):
-            for k in range(nf):
-                swx[i, k] = _xslope(w, i, k, nx, not xw)
+        _x_slopes(w, swx, not xw)
     for i in prange(nx):
         ta = wk[0, i]
         tb = wk[1, i]
@@ -1026,7 +1149,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
         ip = (i + 1) % nx
         right_wall = xw and i == nx - 1  # face/corner ip is the right side wall
         isl = max(i - 1, 0) if xw else im  # the slope nodes left and right (one-sided at
-        isr = min(i + 1, nx - 1) if xw else ip  # a side wall, as ``_xslope``)
+        isr = min(i + 1, nx - 1) if xw else ip  # a side wall, as ``_x_slopes``)
         # explicit part of P_zz at cells
         Pe = wk[5, i]
         eta = wk[6, i]
@@ -1324,9 +1447,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     sTs = np.zeros((nx, nz))
     sTx = np.empty((nx, nz))  # van Leer x-slopes of T at the cells, once (four uses per cell)
     if has_x:
-        for i in prange(nx):
-            for k in range(nz):
-                sTx[i, k] = _xslope(T, i, k, nx, not xw)
+        _x_slopes(T, sTx, not xw)
     # squared shear rate (du/dz + dw/dx)^2 at n+1 at the corners (ci - 1/2, ck - 1/2), once
     # (each corner serves four cells): zero at the floor and lid (free slip) and, between
     # side walls, at the wall corners ci = 0 (the right wall's corners are not stored)
@@ -1350,7 +1471,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
         ip = (i + 1) % nx
         ipf = i + 1 if xw else ip  # the x-face right of cell i
         isl = max(i - 1, 0) if xw else im  # the slope nodes left and right (one-sided at
-        isr = min(i + 1, nx - 1) if xw else ip  # a side wall, as ``_xslope``)
+        isr = min(i + 1, nx - 1) if xw else ip  # a side wall, as ``_x_slopes``)
         left_wall = xw and i == 0
         right_wall = xw and i == nx - 1
         for k in range(1, nz - 1):
@@ -1437,16 +1558,21 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
         # rn (T' - T*) / dt = d/dx(kappa_f dT'/dx), harmonic face conductivities (zero
         # through side walls), in delta form (x-uniform T* unchanged to the bit); an
         # M-matrix, so T' >= 0 where T* >= 0
-        wr = np.empty((nz, 10, nx))
-        for k in prange(nz):
-            r = wr[k]
-            for i in range(nx):
-                r[7, i] = rho_n[i, k] if rho_n[i, k] > rfl else rfl
-                r[8, i] = 0.0 if (xw and i == 0) else _harm(kap[_wrap(i - 1, nx), k], kap[i, k])
-                r[9, i] = 0.0 if (xw and i == nx - 1) else _harm(kap[i, k], kap[_wrap(i + 1, nx), k])
-            _x_diffusion_row(T_n, k, dt, dx, not xw, r)
-            for i in range(nx):
-                T_n[i, k] += r[4, i]
+        mT = np.empty((nx, nz))
+        kl = np.empty((nx, nz))
+        kr = np.empty((nx, nz))
+        dT = np.empty((nx, nz))
+        for i in prange(nx):
+            il = _wrap(i - 1, nx)
+            ir = _wrap(i + 1, nx)
+            for k in range(nz):
+                mT[i, k] = rho_n[i, k] if rho_n[i, k] > rfl else rfl
+                kl[i, k] = 0.0 if (xw and i == 0) else _harm(kap[il, k], kap[i, k])
+                kr[i, k] = 0.0 if (xw and i == nx - 1) else _harm(kap[i, k], kap[ir, k])
+        _x_diffusion_rows(T_n, mT, kl, kr, dt, dx, not xw, 0, nz, dT)
+        for i in prange(nx):
+            for k in range(nz):
+                T_n[i, k] += dT[i, k]
     for i in prange(nx):
         for k in range(nz):
             t = T_n[i, k]
@@ -1617,18 +1743,18 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     for q in range(INFO_EMPTY, INFO_SIZE):  # counters accumulate over the phases
         info[q] = 0.0
     # 1. closures at cells from (rho, T)^n, gradients of step n
-    cl = np.empty((nx, nz, 8))
+    cl = np.empty((8, nx, nz))
     status, n_empty = closure_fields(rho, T, par, cl, info)
     if status != OK:
         return status
     info[INFO_EMPTY] = n_empty
-    p = cl[:, :, 0]
-    pj = cl[:, :, 1]
-    c2 = cl[:, :, 2]
-    lam = cl[:, :, 3]
-    mu = cl[:, :, 4]
-    kap = cl[:, :, 5]
-    gamT = cl[:, :, 6]
+    p = cl[0]
+    pj = cl[1]
+    c2 = cl[2]
+    lam = cl[3]
+    mu = cl[4]
+    kap = cl[5]
+    gamT = cl[6]
     # the step's cell and face arrays in two blocks (few allocations per step)
     cells = np.zeros((4, nx, nz))  # dudx, dwdz, Fx (zeros), sc (ones)
     faces = np.zeros((5, nx, nf))  # mu_c, dudz_c, dwdx_c, Rh, Fz (zeros)
@@ -1654,9 +1780,11 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                       a_, b_, c_, d_, x_, info, side)
     x_implicit_w(rho, dt, par, mu_c, w_n)  # x-shear of w, implicit per row (par[P_XIMP])
     # 3. u (wall friction only where in contact)
+    rhx = np.empty((u.shape[0], nz))
+    x_face_densities(rho, u, par, rhx)
     x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
-               con_bot, con_top, u_n, a_, b_, c_, d_, x_, info)
-    x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side)  # x-pressure, x-viscous (par[P_XIMP])
+               con_bot, con_top, u_n, a_, b_, c_, d_, x_, info, rhx)
+    x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side, rhx)  # x-pressure, x-viscous (par[P_XIMP])
     rest_empty_x_faces(rho, u_n, par, info)  # vacuum x-faces at rest (as z_momentum's)
     bound_vacuum_speeds(rho, u_n, w_n, par, info)  # near-vacuum faces: no run-away speeds
     # 4. mass
@@ -1713,12 +1841,12 @@ def stable_dt(rho, u, w, T, par):
     of this state (the limit ``imex_step`` reports for the step after it; used before the
     first step). A state the closures reject (nu >= nu_c) gives -DENSE."""
     nx, nz = rho.shape
-    cl = np.empty((nx, nz, 8))
+    cl = np.empty((8, nx, nz))
     info = np.zeros(INFO_SIZE)
     status, _ = closure_fields(rho, T, par, cl, info)
     if status != OK:
         return -float(status)
-    return step_limit(rho, u, w, cl[:, :, 2], cl[:, :, 3], cl[:, :, 4], cl[:, :, 5], par)
+    return step_limit(rho, u, w, cl[2], cl[3], cl[4], cl[5], par)
 
 
 # ------------------------------------------------------------------------- second order
