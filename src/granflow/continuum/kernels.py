@@ -14,7 +14,7 @@ per phase:
 1. ``closure_fields``, ``velocity_gradients``: closures at cells from (rho, T)^n;
 2. ``z_momentum`` (w): explicit forces, implicit (lambda+mu) normal viscous stress *and*
    linearised implicit pressure p^{n+1} = p^n + c^2 (rho^{n+1} - rho^n) (so sound waves
-   in the packed layer do not set the step); ``wall_projection`` solves the wall rows free
+   in the packed layer do not set the step); ``wall_projection_cols`` solves the wall rows free
    (zero wall stress) and, where that would move fluid into the wall or under the old
    condition, re-solves with w = 0 (contact): the wall force is what the clamp needs;
 3. ``x_momentum`` (u): explicit x-stresses, implicit z-viscous term (tridiagonal per
@@ -396,6 +396,44 @@ def _solve_rows(ta, tb, tc, td, tx, n, periodic, cp, zz, k0, k1):
             thomas_rows(ta, tb, tc, td, tx, n, b0, b1)
 
 
+COL_BLOCK = 8  # columns per block of the batched column solves (``_solve_cols``)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def thomas_cols(a, b, c, d, x, n, i0, i1):
+    """``thomas`` of the columns i0 <= i < i1 at once: system i has its node k at [i, k]
+    of the (m, >= n) arrays (the kernels' column layout). Node by node over the block's
+    columns, so the divisions of different columns overlap instead of each column's
+    chain of divisions running alone (10.7 -> 5.7 ns per node at 256 x 161 in blocks of
+    8, /tmp probe of 2026-12-22); one reciprocal per node. c and d are overwritten."""
+    for i in range(i0, i1):
+        r = 1.0 / b[i, 0]
+        c[i, 0] = c[i, 0] * r
+        d[i, 0] = d[i, 0] * r
+    for k in range(1, n):
+        for i in range(i0, i1):
+            r = 1.0 / (b[i, k] - a[i, k] * c[i, k - 1])
+            c[i, k] = c[i, k] * r
+            d[i, k] = (d[i, k] - a[i, k] * d[i, k - 1]) * r
+    for i in range(i0, i1):
+        x[i, n - 1] = d[i, n - 1]
+    for k in range(n - 2, -1, -1):
+        for i in range(i0, i1):
+            x[i, k] = d[i, k] - c[i, k] * x[i, k + 1]
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _solve_cols(ta, tb, tc, td, tx, n, i0, i1):
+    """The column systems i0 <= i < i1 (``thomas_cols`` layout, a[i, 0] and c[i, n-1]
+    ignored) in blocks of COL_BLOCK columns, the blocks in parallel; a system's arithmetic
+    does not depend on the blocks (nor on the thread count)."""
+    nb = (i1 - i0 + COL_BLOCK - 1) // COL_BLOCK
+    for bl in prange(nb):
+        b0 = i0 + bl * COL_BLOCK
+        b1 = min(b0 + COL_BLOCK, i1)
+        thomas_cols(ta, tb, tc, td, tx, n, b0, b1)
+
+
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def _x_diffusion_rows(q, m, kl, kr, dt, dx, periodic, k0, k1, d):
     """The implicit x-diffusion of the rows k0 <= k < k1 of q (node i of row k at [i, k],
@@ -642,7 +680,7 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
     z-viscous term and z-advection (one tridiagonal system per column, work arrays
     a_..x_ of size >= nz); Jenkins wall friction mu_w p_w opposing slip in the wall
     cells, only where the wall is in contact in this step (con_bot / con_top from
-    ``wall_projection``, so z_momentum runs first), with p_w the wall cell's normal
+    ``wall_projection_cols``, so z_momentum runs first), with p_w the wall cell's normal
     stress p + p_jam; the u-face between columns i-1 and i takes half from each column
     in contact. The traction is capped where it would reverse the slip in one step
     (Coulomb stick, counted). With nx == 1 there is no x-motion: u_n = 0. rhx (nxu, nz):
@@ -689,8 +727,7 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
             tb = wb[i]
             tc = wc[i]
             td = wd[i]
-            tx = wx[i]
-            sz = wx[i]  # z-slopes of this face's u column (tx is written only by thomas)
+            sz = wx[i]  # z-slopes of this face's u column
             _z_slopes(u, i, sz)
             im = (i - 1) % nx  # cell left of face i (face i-1 with side walls: i >= 1)
             ip = i + 1 if xw else (i + 1) % nx  # next face
@@ -776,9 +813,8 @@ def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                         fr = cap
                         cnt[i, 1] += 1.0
                     td[k] -= fr * (1.0 if uu > 0.0 else -1.0)
-            thomas(ta, tb, tc, td, tx, nz)
-            for k in range(nz):
-                u_n[i, k] = tx[k]
+        # the face columns' systems, batched (the side-wall faces 0 and nx: x_walls)
+        _solve_cols(wa, wb, wc, wd, u_n, nz, 1 if xw else 0, nx if xw else nxu)
         for i in range(nxu):
             info[INFO_INERTIA_FLOOR] += cnt[i, 0]
             info[INFO_FRICTION_CAP] += cnt[i, 1]
@@ -924,7 +960,7 @@ def x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side, rhx):
     x: one cyclic system of nx faces; side walls: the nx - 1 interior faces, the wall
     faces as ``x_walls`` set them; in the rows in contact the side-wall force (``side``)
     then takes the wall cell's implicit P_xx (the residual of the free wall row with the
-    new velocity of the next face, as ``wall_projection`` gives the floor's). No
+    new velocity of the next face, as ``wall_projection_cols`` gives the floor's). No
     x-acoustic or x-diffusive step limit is then needed. rhx: as ``x_momentum``'s.
     """
     nx, nz = rho.shape
@@ -1038,65 +1074,70 @@ def x_implicit_w(rho, dt, par, mu_c, w_n):
 
 # ------------------------------------------------------------------------- 3. w momentum
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def wall_projection(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top, i,
-                    S_bot, S_top, con_bot, con_top, A, B, C, D):
-    """The normal-velocity wall condition of column i: solve the w system (rows 0..nz,
-    assembled with free wall rows, i.e. zero wall stress) into x_ [sqrt(g sigma)].
+def wall_projection_cols(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top,
+                         S_bot, S_top, con_bot, con_top, A, B, C, D):
+    """The normal-velocity wall condition of every column: solve the w systems (rows
+    0..nz of column i in row i of the (nx, nz+1) arrays, assembled with free wall rows,
+    i.e. zero wall stress) into x_ [sqrt(g sigma)].
 
     NoPenetrationWall: the wall face is always clamped to w = 0. CavitationWall
     (unilateral contact): the free solution is kept (released) unless it moves fluid into
     the wall, then the face is clamped (contact). The wall force per unit wall length
     [m g / sigma] is the residual of the free wall row times dz/2, written to S_bot[i] /
     S_top[i] along the inward normal (0 when released); con_bot[i] / con_top[i] = 1 in
-    contact, 0 released. a_..d_ are left as assembled; A..D (size nz+1) are work arrays.
-    """
+    contact, 0 released. a_..d_ are left as assembled; A..D (shaped as them) are work
+    arrays. The free systems are solved in batches (``_solve_cols``), then, if any column
+    is clamped, all systems again with their columns' clamps (a column without one gets
+    the bits of its free solve again)."""
+    nx = a_.shape[0]
     nf = nz + 1
-    # keep copies of the free rows for the wall-force residual
-    b0, c0, d0 = b_[0], c_[0], d_[0]
-    bN, aN, dN = b_[nz], a_[nz], d_[nz]
-    A[:] = a_
-    B[:] = b_
-    C[:] = c_
-    D[:] = d_
     fix_b = mode_bot == WALL_NO_PENETRATION
     fix_t = mode_top == WALL_NO_PENETRATION
-    if not (fix_b and fix_t):
-        thomas(A, B, C, D, x_, nf)
-        if not fix_b and x_[0] < 0.0:
-            fix_b = True
-        if not fix_t and x_[nz] > 0.0:
-            fix_t = True
-    if fix_b or fix_t:
-        A[:] = a_
-        B[:] = b_
-        C[:] = c_
-        D[:] = d_
-        if fix_b:
-            B[0] = 1.0
-            C[0] = 0.0
-            D[0] = 0.0
-        if fix_t:
-            B[nz] = 1.0
-            A[nz] = 0.0
-            D[nz] = 0.0
-        thomas(A, B, C, D, x_, nf)
-        if fix_b:
-            x_[0] = 0.0
-        if fix_t:
-            x_[nz] = 0.0
-    # wall forces: residual of the free wall rows (per-volume rows times dz/2)
-    if fix_b:
-        S_bot[i] = (b0 * x_[0] + c0 * x_[1] - d0) * 0.5 * dz
-        con_bot[i] = 1.0
-    else:
-        S_bot[i] = 0.0
-        con_bot[i] = 0.0
-    if fix_t:
-        S_top[i] = -(bN * x_[nz] + aN * x_[nz - 1] - dN) * 0.5 * dz
-        con_top[i] = 1.0
-    else:
-        S_top[i] = 0.0
-        con_top[i] = 0.0
+    free = not (fix_b and fix_t)
+    if free:
+        for i in prange(nx):
+            for k in range(nf):
+                A[i, k] = a_[i, k]
+                B[i, k] = b_[i, k]
+                C[i, k] = c_[i, k]
+                D[i, k] = d_[i, k]
+        _solve_cols(A, B, C, D, x_, nf, 0, nx)
+    clamped = False
+    for i in range(nx):
+        fb = fix_b or x_[i, 0] < 0.0
+        ft = fix_t or x_[i, nz] > 0.0
+        con_bot[i] = 1.0 if fb else 0.0
+        con_top[i] = 1.0 if ft else 0.0
+        if fb or ft:
+            clamped = True
+    if clamped:
+        for i in prange(nx):
+            for k in range(nf):
+                A[i, k] = a_[i, k]
+                B[i, k] = b_[i, k]
+                C[i, k] = c_[i, k]
+                D[i, k] = d_[i, k]
+            if con_bot[i] > 0.5:
+                B[i, 0] = 1.0
+                C[i, 0] = 0.0
+                D[i, 0] = 0.0
+            if con_top[i] > 0.5:
+                B[i, nz] = 1.0
+                A[i, nz] = 0.0
+                D[i, nz] = 0.0
+        _solve_cols(A, B, C, D, x_, nf, 0, nx)
+    for i in range(nx):
+        # wall forces: residual of the free wall rows (per-volume rows times dz/2)
+        if con_bot[i] > 0.5:
+            x_[i, 0] = 0.0
+            S_bot[i] = (b_[i, 0] * x_[i, 0] + c_[i, 0] * x_[i, 1] - d_[i, 0]) * 0.5 * dz
+        else:
+            S_bot[i] = 0.0
+        if con_top[i] > 0.5:
+            x_[i, nz] = 0.0
+            S_top[i] = -(b_[i, nz] * x_[i, nz] + a_[i, nz] * x_[i, nz - 1] - d_[i, nz]) * 0.5 * dz
+        else:
+            S_top[i] = 0.0
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -1108,9 +1149,9 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     Explicit forces (gravity, shear, x-advection - point-implicit where unstable,
     ``_x_upwind`` - explicit part of P_zz); implicit
     (lambda+mu) normal viscous stress, z-advection and linearised pressure
-    p^{n+1} = p^n + c^2 (rho^{n+1} - rho^n); the wall rows by ``wall_projection``.
+    p^{n+1} = p^n + c^2 (rho^{n+1} - rho^n); the wall rows by ``wall_projection_cols``.
     Also fills Rh (nx, nz+1): the upwind-biased face densities [m/sigma^2] of the mass
-    flux (zero at the walls), and the wall outputs S_*, con_* (see ``wall_projection``).
+    flux (zero at the walls), and the wall outputs S_*, con_* (see ``wall_projection_cols``).
     Work arrays a_..x_ have size nz+1. Faces with no mass on either side are set to
     rest. Between side walls (``x_walls`` first) the x-shear and the x mass flux vanish at
     the walls, and the walls' Jenkins friction mu_w p_w acts on w of the wall columns in
@@ -1253,8 +1294,11 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
         ta[nz] = -2.0 * (dt * c2[i, nz - 1] * rh[nz - 1] + eta[nz - 1]) / (dz * dz)
         tc[nz] = 0.0
         td[nz] = rN / dt * w[i, nz] + rN * gz + 2.0 * Pe[nz - 1] / dz
-        wall_projection(ta, tb, tc, td, tx, nz, dz, mode_bot, mode_top, i,
-                        S_bot, S_top, con_bot, con_top, wk[7, i], wk[8, i], wk[9, i], wk[10, i])
+    # the wall condition of every column, its systems solved in batches
+    wall_projection_cols(wk[0], wk[1], wk[2], wk[3], wk[4], nz, dz, mode_bot, mode_top,
+                         S_bot, S_top, con_bot, con_top, wk[7], wk[8], wk[9], wk[10])
+    for i in prange(nx):
+        tx = wk[4, i]
         for k in range(nf):
             # empty faces (no mass on either side) carry no momentum: vacuum is at rest
             if k >= 1 and k < nz and rho[i, k - 1] + rho[i, k] < 2.0 * rfl:
@@ -1443,7 +1487,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     bad = np.full(nx, -1, dtype=np.int64)
     why = np.zeros(nx, dtype=np.int64)
     # work rows, one per column (allocated once per step, not per column)
-    wk = np.empty((5, nx, nz))
+    wk = np.empty((4, nx, nz))
     sTs = np.zeros((nx, nz))
     sTx = np.empty((nx, nz))  # van Leer x-slopes of T at the cells, once (four uses per cell)
     if has_x:
@@ -1466,7 +1510,6 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
         tb = wk[1, i]
         tc = wk[2, i]
         td = wk[3, i]
-        tx = wk[4, i]
         im = (i - 1) % nx
         ip = (i + 1) % nx
         ipf = i + 1 if xw else ip  # the x-face right of cell i
@@ -1550,9 +1593,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 diag += Cw * math.sqrt(TT) * p[i, k] / TT / dx
             tb[k] = diag
             td[k] = rhs
-        thomas(ta, tb, tc, td, tx, nz)
-        for k in range(nz):
-            T_n[i, k] = tx[k]
+    _solve_cols(wk[0], wk[1], wk[2], wk[3], T_n, nz, 0, nx)  # the column systems, batched
     if ximp:
         # implicit x conduction, a tridiagonal per row after the column solves (splitting):
         # rn (T' - T*) / dt = d/dx(kappa_f dT'/dx), harmonic face conductivities (zero
@@ -1735,7 +1776,7 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     walls' forces and contact (rows SIDE_*; x_boundary "walls", par[P_XWALL] >= 0; left
     as given, zeros, when x is periodic). Returns the status code.
 
-    Phases: closure_fields, velocity_gradients, z_momentum (with wall_projection),
+    Phases: closure_fields, velocity_gradients, z_momentum (with wall_projection_cols),
     x_momentum (friction where in contact), mass_update, energy_update, check_velocity, step_limit, wall_totals.
     """
     nx, nz = rho.shape
