@@ -7,7 +7,7 @@ flight included with the default 0.5) after a JIT warm-up. The wide cells are 10
 (dx = 0.78 D at nx = 128, 0.39 D at 256) between side walls (grid.x_boundary = walls).
 
     .venv/bin/python benchmarks/wide.py [--fraction 0.5] [--measure-256] [--no-base]
-                                        [--set KEY=VALUE ...]
+                                        [--only-256] [--set KEY=VALUE ...]
 
 The grid has nz = 161 rows (``NZ``; the vibrated preset's default is 321: before
 2026-12-22, fourth session, this script ran 321 rows while it printed 161, so its figures
@@ -96,12 +96,22 @@ def main() -> None:
     ap.add_argument("--measure-256", action="store_true", help="also run 256 x 161 (2 threads)")
     ap.add_argument("--nx", type=int, default=128, help="the wide grid (default 128)")
     ap.add_argument("--no-base", action="store_true", help="skip the 5 x 161 reference")
+    ap.add_argument("--only-256", action="store_true",
+                    help="run only 256 x 161 on 2 threads (e.g. --only-256 --fraction 100: the "
+                         "target itself, ~11-15 min)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="configuration change for every run (repeatable)")
     args = ap.parse_args()
     if args.set:
         print(f"configuration changes: {', '.join(args.set)}")
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
+    if args.only_256:
+        r = measure(256, 2, args.fraction, walls=True, extra=tuple(args.set))
+        show(r)
+        print(f"{args.fraction:g} cycles at 256 x {r['nz']}: {r['wall'] / 60:.1f} min wall "
+              f"({100 * r['steps_per_cycle'] * r['cells'] * r['us_cell'] * 1e-6 / 60:.1f} min for 100 "
+              f"cycles; target <= 10 min)")
+        return
     base = None
     if not args.no_base:
         # the nx-column kernel (x-uniform fast path off), as the per cell-step reference
