@@ -443,12 +443,7 @@ def _x_diffusion_rows(q, m, kl, kr, dt, dx, periodic, k0, k1, d):
     those rows. An x-uniform row gives d = 0 to the bit."""
     n, nk = q.shape
     idx2 = 1.0 / (dx * dx)
-    ta = np.empty((n, nk))
-    tb = np.empty((n, nk))
-    tc = np.empty((n, nk))
-    td = np.empty((n, nk))
-    cp = np.empty((n, nk))
-    zz = np.empty((n, nk))
+    ta, tb, tc, td, cp, zz = np.empty((6, n, nk))  # the systems' rows and work arrays
     for i in prange(n):
         ip = _wrap(i + 1, n)
         im = _wrap(i - 1, n)
@@ -982,13 +977,7 @@ def x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side, rhx):
     # state no longer kept u = 0
     # the systems of all rows at once, node j of row k at [j, k] (``thomas_rows``): the
     # assembly and the sweeps run along the rows' contiguous axis
-    ta = np.empty((n, nz))
-    tb = np.empty((n, nz))
-    tc = np.empty((n, nz))
-    td = np.empty((n, nz))
-    tx = np.empty((n, nz))
-    cp = np.empty((n, nz))
-    zz = np.empty((n, nz))
+    ta, tb, tc, td, tx, cp, zz = np.empty((7, n, nz))  # the systems' rows and work arrays
     for j in prange(n):
         f = j + o
         fm = f - 1 if xw else _wrap(f - 1, nx)  # previous face = the cell left of f
