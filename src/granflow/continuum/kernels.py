@@ -140,32 +140,6 @@ def _wrap(j, n):
     return jj
 
 
-@njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
-def _xface_density(rho, u, f, k, nx, xw, kind, wall_upwind):
-    """The mass update's MUSCL (upwind-biased) face density of x-face f of row k, upwind
-    by the sign of u there; 0 at a side wall (f = 0, nx). f in [-2, nx + 2) when periodic."""
-    if xw:
-        if f <= 0 or f >= nx:
-            return 0.0
-        return _muscl(rho[f - 2, k] if f >= 2 else 0.0, rho[f - 1, k], rho[f, k],
-                      rho[f + 1, k] if f + 1 < nx else 0.0, u[f, k], f >= 2, f + 1 < nx,
-                      kind, wall_upwind)
-    fc = _wrap(f, nx)
-    return _muscl(rho[_wrap(f - 2, nx), k], rho[_wrap(f - 1, nx), k], rho[fc, k],
-                  rho[_wrap(f + 1, nx), k], u[fc, k], True, True, kind, wall_upwind)
-
-
-@njit(cache=True, fastmath=FASTMATH)  # a call, not numba-IR inlining (compile time)
-def _xface_flux(rho, u, f, k, nx, xw, kind, wall_upwind):
-    """Mass flux through x-face f of row k with the face density of the mass update
-    (``_xface_density``), as z_momentum weights the z-advection of w (``rh``): the
-    advection weights of u; identically 0 at a side wall (f = 0, nx)."""
-    if xw and (f <= 0 or f >= nx):
-        return 0.0
-    fc = _wrap(f, nx)  # f itself between side walls (0 < f < nx)
-    return _xface_density(rho, u, f, k, nx, xw, kind, wall_upwind) * u[fc, k]
-
-
 @njit(cache=True, inline="always", fastmath=FASTMATH)  # small: inlined at its 3 call sites
 def _x_upwind(fr, fl, q, q_right, q_left, dx, dt, m):
     """First-order upwind x-advection F dq/dx of a node of mass m [m/sigma^2] (a face's
@@ -633,18 +607,19 @@ def velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c):
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def x_face_densities(rho, u, par, rhx):
-    """The mass update's MUSCL x-face densities with the signs of u^n [m/sigma^2] into rhx
-    (nxu, nz), once per step: the advection weights of ``x_momentum`` and the face
-    densities of the implicit x-pressure (``x_implicit_u``); zero at the side walls.
-    Nothing with nx == 1."""
+    """The MUSCL x-face densities, upwind by the signs of u [sqrt(g sigma)], into rhx
+    (nxu, nz) [m/sigma^2]; zero at the side walls, nothing written with nx == 1. With u^n
+    (once per step) they are the advection weights of ``x_momentum`` and the face
+    densities of the implicit x-pressure (``x_implicit_u``); with the new u, those of the
+    mass update's x-fluxes."""
     nx, nz = rho.shape
     if nx == 1:
         return
     xw = par[P_XWALL] >= 0.0
     rlim = _x_limiter(int(par[P_RLIM]))
     wallup = par[P_WALLUP] > 0.0
-    # the neighbour indices once per face, not per cell (``_xface_density`` per cell: 2.5x
-    # the time, /tmp probe)
+    # the neighbour indices once per face, not per cell (a helper per cell took 2.5x the
+    # time, /tmp probe of 2026-12-22)
     for f in prange(rhx.shape[0]):
         if xw:
             if f == 0 or f == nx:
@@ -1334,28 +1309,18 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
     rho_dilute = 0.01 * 4.0 / PI  # the positivity limiter is expected only below nu = 0.01
     has_x = nx > 1
     xw = par[P_XWALL] >= 0.0
-    rlim = _x_limiter(int(par[P_RLIM]))  # x faces (z faces: Rh from z_momentum)
-    wallup = par[P_WALLUP] > 0.0
+    # x faces: the MUSCL face densities with the signs of the new u (z faces: Rh from
+    # z_momentum)
+    rxn = np.empty((u_n.shape[0], nz))
+    x_face_densities(rho, u_n, par, rxn)
     for i in prange(nx):
         for k in range(1, nz):
             Fz[i, k] = Rh[i, k] * w_n[i, k]
-        if has_x:
-            im = (i - 1) % nx
-            if xw:
-                # side walls: face 0 is the left wall and stands for the right one too (the
-                # face after cell nx-1 is read as face (nx-1+1) % nx = 0): identically zero
-                if i == 0:
-                    continue
-                for k in range(nz):
-                    Fx[i, k] = _muscl(rho[i - 2, k] if i >= 2 else 0.0, rho[im, k], rho[i, k],
-                                      rho[i + 1, k] if i + 1 < nx else 0.0, u_n[i, k],
-                                      i >= 2, i + 1 < nx, rlim, wallup) * u_n[i, k]
-                continue
-            i2 = _wrap(i - 2, nx)
-            i1 = _wrap(i + 1, nx)
+        # side walls: face 0 is the left wall and stands for the right one too (the face
+        # after cell nx-1 is read as face (nx-1+1) % nx = 0): identically zero
+        if has_x and not (xw and i == 0):
             for k in range(nz):
-                Fx[i, k] = _muscl(rho[i2, k], rho[im, k], rho[i, k], rho[i1, k],
-                                  u_n[i, k], True, True, rlim, wallup) * u_n[i, k]
+                Fx[i, k] = rxn[i, k] * u_n[i, k]
     # positivity: scale each cell's outgoing fluxes so it keeps >= 0 (donor-based)
     lim_count = 0.0
     cap_count = 0.0

@@ -11,9 +11,13 @@ from __future__ import annotations
 
 
 def _dispatchers():
-    from ..continuum import closures, kernels
+    """Kernels every run compiles, with the non-inlined solvers they call (each has its own
+    cache index). Only functions a run compiles belong here: one a run never calls (as
+    ``thomas`` and ``cell_closures`` since the solves were batched, 2026-12-22) would make
+    every run announce a compile."""
+    from ..continuum import kernels
 
-    return [kernels.imex_step, kernels.stable_dt, kernels.thomas, closures.cell_closures]
+    return [kernels.imex_step, kernels.stable_dt, kernels.thomas_cols, kernels.thomas_rows]
 
 
 def kernels_will_compile() -> bool:
