@@ -1,5 +1,5 @@
-"""The implicit x-direction (solver.x_implicit, docs/continuum.md "Implicit x"): the cyclic
-tridiagonal solver of its rows, and a packed column along x between side walls stepped far
+"""The implicit x-direction (solver.x_implicit, docs/continuum.md "Implicit x"): the batched
+(cyclic) tridiagonal solvers of its rows, and a packed column along x between side walls stepped far
 above the explicit x-acoustic and x-diffusive limits."""
 import math
 
@@ -8,38 +8,20 @@ import pytest
 
 from granflow.continuum import kernels as K
 from granflow.continuum.grid import StaggeredGrid, State
-from granflow.continuum.kernels import thomas_cyclic, thomas_cyclic_rows, thomas_rows
+from granflow.continuum.kernels import thomas_cols, thomas_cyclic_rows, thomas_rows
 from granflow.continuum.solver import ContinuumSolver, Model, Numerics
 from granflow.continuum.walls import JenkinsWall, normal_condition
 
 from .test_static_column import hydrostatic_profile
 
 
-@pytest.mark.parametrize("n", [2, 3, 9])
-def test_cyclic_tridiagonal_solves_the_periodic_system(n):
-    rng = np.random.default_rng(n)
-    a, c = -rng.random(n), -rng.random(n)
-    b = 0.5 + np.abs(a) + np.abs(c) + rng.random(n)
-    d = rng.standard_normal(n)
-    A = np.zeros((n, n))  # the dense matrix, corners wrapped (for n = 2 they add)
-    for k in range(n):
-        A[k, k] += b[k]
-        A[k, (k - 1) % n] += a[k]
-        A[k, (k + 1) % n] += c[k]
-    x = np.empty(n)
-    thomas_cyclic(a.copy(), b.copy(), c.copy(), d.copy(), x, n, np.empty(n), np.empty(n))
-    np.testing.assert_allclose(x, np.linalg.solve(A, d), rtol=1e-12, atol=1e-14)
-    # a zero right-hand side gives zero exactly: x-uniform states keep their bits
-    thomas_cyclic(a.copy(), b.copy(), c.copy(), np.zeros(n), x, n, np.empty(n), np.empty(n))
-    assert np.all(x == 0.0)
-
-
 @pytest.mark.parametrize("periodic", [False, True])
 @pytest.mark.parametrize("n", [2, 3, 9])
 def test_batched_row_solvers_solve_each_system_of_their_range(n, periodic):
     """thomas_rows / thomas_cyclic_rows (the x-row solves: node j of system k at [j, k])
-    against numpy's dense solve of each system; systems outside [k0, k1) are not touched,
-    and a zero right-hand side gives zero exactly."""
+    against numpy's dense solve of each system, and thomas_cols (the column solves) on the
+    same systems transposed; systems outside [k0, k1) are not touched, and a zero
+    right-hand side gives zero exactly."""
     m, k0, k1 = 7, 2, 6
     rng = np.random.default_rng(10 * n + periodic)
     a, c = -rng.random((n, m)), -rng.random((n, m))
@@ -67,6 +49,11 @@ def test_batched_row_solvers_solve_each_system_of_their_range(n, periodic):
                 if j < n - 1:
                     A[j, j + 1] = c[j, k]
         np.testing.assert_allclose(x[:, k], np.linalg.solve(A, d[:, k]), rtol=1e-12, atol=1e-14)
+    if not periodic:  # thomas_cols: the same systems in the column layout (system k in row k)
+        xc = np.full((m, n), -7.0)
+        thomas_cols(a.T.copy(), b.T.copy(), c.T.copy(), d.T.copy(), xc, n, k0, k1)
+        np.testing.assert_allclose(xc[k0:k1].T, x[:, k0:k1], rtol=1e-12, atol=1e-14)
+        assert np.all(xc[:k0] == -7.0) and np.all(xc[k1:] == -7.0)
     z = np.empty((n, m))
     if periodic:
         thomas_cyclic_rows(a.copy(), b.copy(), c.copy(), np.zeros((n, m)), z, n, 0, m,

@@ -234,70 +234,16 @@ def _scale_faces(Fz, Fx, sc, by_donor, has_x):
                 Fx[i, k] = f * (sc[im, k] if left_gives == by_donor else sc[i, k])
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def thomas(a, b, c, d, x, n):
-    """Solve a tridiagonal system (sub a, diag b, super c, rhs d) of size n into x.
-
-    a[0] and c[n-1] are ignored. Work arrays are overwritten (c and d).
-    """
-    c0 = c[0] / b[0]
-    c[0] = c0
-    d[0] = d[0] / b[0]
-    for k in range(1, n):
-        m = b[k] - a[k] * c[k - 1]
-        c[k] = c[k] / m
-        d[k] = (d[k] - a[k] * d[k - 1]) / m
-    x[n - 1] = d[n - 1]
-    for k in range(n - 2, -1, -1):
-        x[k] = d[k] - c[k] * x[k + 1]
-
-
-@njit(cache=True, fastmath=FASTMATH)
-def thomas_cyclic(a, b, c, d, x, n, cp, z):
-    """Solve a cyclic tridiagonal system of size n >= 2 into x: row k is
-    a[k] x[k-1] + b[k] x[k] + c[k] x[k+1] = d[k] with x[-1] = x[n-1] and x[n] = x[0]
-    (a[0] and c[n-1] are the corner couplings; for n = 2 they add to c[0] and a[1]).
-
-    Sherman-Morrison on the Thomas algorithm, both right-hand sides in one sweep. d is
-    overwritten; cp, z are work arrays of size >= n. A zero right-hand side gives x = 0
-    exactly (the x-uniform states of the implicit x-solves stay bit-identical).
-    """
-    alpha = c[n - 1]  # A[n-1, 0]
-    beta = a[0]       # A[0, n-1]
-    gam = -b[0]
-    m = b[0] - gam
-    cp[0] = c[0] / m
-    d[0] = d[0] / m
-    z[0] = gam / m
-    for k in range(1, n):
-        bk = b[k]
-        uk = 0.0
-        if k == n - 1:
-            bk -= alpha * beta / gam
-            uk = alpha
-        m = bk - a[k] * cp[k - 1]
-        cp[k] = c[k] / m
-        d[k] = (d[k] - a[k] * d[k - 1]) / m
-        z[k] = (uk - a[k] * z[k - 1]) / m
-    x[n - 1] = d[n - 1]
-    for k in range(n - 2, -1, -1):
-        x[k] = d[k] - cp[k] * x[k + 1]
-        z[k] = z[k] - cp[k] * z[k + 1]
-    fact = (x[0] + beta * x[n - 1] / gam) / (1.0 + z[0] + beta * z[n - 1] / gam)
-    for k in range(n):
-        x[k] -= fact * z[k]
-
-
 ROW_BLOCKS = 8  # blocks of rows of the x-row solves (``_solve_rows``)
 
 
 @njit(cache=True, fastmath=FASTMATH)
 def thomas_rows(a, b, c, d, x, n, k0, k1):
-    """``thomas`` of many independent systems at once: system k (k0 <= k < k1) has its
-    node j at [j, k] of the (>= n, m) arrays. The inner loops run over the systems, along
-    the contiguous axis: no division chain per node and no strided access (the x-row
-    solves, which ran one row at a time, 2026-12-22). Same arithmetic per system as
-    ``thomas``; c and d are overwritten."""
+    """Thomas algorithm for many independent tridiagonal systems (sub a, diag b, super c,
+    rhs d) of size n into x: system k (k0 <= k < k1) has its node j at [j, k] of the
+    (>= n, m) arrays; a[0, k] and c[n-1, k] are ignored, c and d overwritten. The inner
+    loops run over the systems, along the contiguous axis: no division chain per node and
+    no strided access (the x-row solves, which ran one row at a time, 2026-12-22)."""
     for k in range(k0, k1):
         c[0, k] = c[0, k] / b[0, k]
         d[0, k] = d[0, k] / b[0, k]
@@ -315,8 +261,12 @@ def thomas_rows(a, b, c, d, x, n, k0, k1):
 
 @njit(cache=True, fastmath=FASTMATH)
 def thomas_cyclic_rows(a, b, c, d, x, n, k0, k1, cp, z):
-    """``thomas_cyclic`` of many independent systems at once, laid out as ``thomas_rows``
-    (cp, z: work arrays of the same shape). A zero right-hand side gives x = 0 exactly."""
+    """Cyclic tridiagonal systems of size n >= 2, laid out as ``thomas_rows``: row j of
+    system k is a x[j-1] + b x[j] + c x[j+1] = d with x[-1] = x[n-1] and x[n] = x[0]
+    (a[0, k] and c[n-1, k] are the corner couplings; for n = 2 they add to c[0] and a[1]).
+    Sherman-Morrison on the Thomas algorithm, both right-hand sides in one sweep; d is
+    overwritten, cp, z are work arrays shaped as the others. A zero right-hand side gives
+    x = 0 exactly (the x-uniform states of the implicit x-solves stay bit-identical)."""
     for k in range(k0, k1):
         gam = -b[0, k]
         m = b[0, k] - gam
@@ -375,8 +325,9 @@ COL_BLOCK = 8  # columns per block of the batched column solves (``_solve_cols``
 
 @njit(cache=True, fastmath=FASTMATH)
 def thomas_cols(a, b, c, d, x, n, i0, i1):
-    """``thomas`` of the columns i0 <= i < i1 at once: system i has its node k at [i, k]
-    of the (m, >= n) arrays (the kernels' column layout). Node by node over the block's
+    """Thomas algorithm (as ``thomas_rows``) for the columns i0 <= i < i1 at once: system
+    i has its node k at [i, k] of the (m, >= n) arrays (the kernels' column layout),
+    a[i, 0] and c[i, n-1] ignored. Node by node over the block's
     columns, so the divisions of different columns overlap instead of each column's
     chain of divisions running alone (10.7 -> 5.7 ns per node at 256 x 161 in blocks of
     8, /tmp probe of 2026-12-22); one reciprocal per node. c and d are overwritten."""
@@ -642,13 +593,13 @@ def x_face_densities(rho, u, par, rhx):
 # ------------------------------------------------------------------------- 2. u momentum
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
-               con_bot, con_top, u_n, a_, b_, c_, d_, x_, info, rhx):
+               con_bot, con_top, u_n, info, rhx):
     """x-momentum: u^n [sqrt(g sigma)] -> u_n over dt [t0] under body force gx [g].
 
     Explicit x-stresses (P_xx at cells, shear at corners) and x-advection (its first-order
     part point-implicit where unstable, ``_x_upwind``); implicit
-    z-viscous term and z-advection (one tridiagonal system per column, work arrays
-    a_..x_ of size >= nz); Jenkins wall friction mu_w p_w opposing slip in the wall
+    z-viscous term and z-advection (one tridiagonal system per face column, solved
+    batched, ``_solve_cols``); Jenkins wall friction mu_w p_w opposing slip in the wall
     cells, only where the wall is in contact in this step (con_bot / con_top from
     ``wall_projection_cols``, so z_momentum runs first), with p_w the wall cell's normal
     stress p + p_jam; the u-face between columns i-1 and i takes half from each column
@@ -1059,12 +1010,10 @@ def wall_projection_cols(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top,
     fix_t = mode_top == WALL_NO_PENETRATION
     free = not (fix_b and fix_t)
     if free:
-        for i in prange(nx):
-            for k in range(nf):
-                A[i, k] = a_[i, k]
-                B[i, k] = b_[i, k]
-                C[i, k] = c_[i, k]
-                D[i, k] = d_[i, k]
+        A[:] = a_
+        B[:] = b_
+        C[:] = c_
+        D[:] = d_
         _solve_cols(A, B, C, D, x_, nf, 0, nx)
     clamped = False
     for i in range(nx):
@@ -1075,12 +1024,11 @@ def wall_projection_cols(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top,
         if fb or ft:
             clamped = True
     if clamped:
-        for i in prange(nx):
-            for k in range(nf):
-                A[i, k] = a_[i, k]
-                B[i, k] = b_[i, k]
-                C[i, k] = c_[i, k]
-                D[i, k] = d_[i, k]
+        A[:] = a_
+        B[:] = b_
+        C[:] = c_
+        D[:] = d_
+        for i in range(nx):
             if con_bot[i] > 0.5:
                 B[i, 0] = 1.0
                 C[i, 0] = 0.0
@@ -1106,8 +1054,7 @@ def wall_projection_cols(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top,
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
-               mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
-               a_, b_, c_, d_, x_, info, side):
+               mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top, info, side):
     """z-momentum: w^n [sqrt(g sigma)] -> w_n over dt [t0] under body force gz [g].
 
     Explicit forces (gravity, shear, x-advection - point-implicit where unstable,
@@ -1116,7 +1063,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     p^{n+1} = p^n + c^2 (rho^{n+1} - rho^n); the wall rows by ``wall_projection_cols``.
     Also fills Rh (nx, nz+1): the upwind-biased face densities [m/sigma^2] of the mass
     flux (zero at the walls), and the wall outputs S_*, con_* (see ``wall_projection_cols``).
-    Work arrays a_..x_ have size nz+1. Faces with no mass on either side are set to
+    Faces with no mass on either side are set to
     rest. Between side walls (``x_walls`` first) the x-shear and the x mass flux vanish at
     the walls, and the walls' Jenkins friction mu_w p_w acts on w of the wall columns in
     the rows in contact (``side``). Returns max |w_n - w| / dt [g] over the faces with mass
@@ -1410,7 +1357,7 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
 # ------------------------------------------------------------------------- 5. temperature
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
-                  con_bot, con_top, T_n, a_, b_, c_, d_, x_, info, side):
+                  con_bot, con_top, T_n, info, side):
     """Granular temperature: T [g sigma] -> T_n over dt [t0].
 
     Implicit: z-conduction (harmonic face conductivities, no flux through the walls),
@@ -1761,24 +1708,17 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c)
     # side walls (x_boundary "walls"): contact per row, wall faces of u_n
     x_walls(rho, u, dt, gx, par, p, pj, lam, mu, dudx, dwdz, side, u_n, info)
-    # tridiagonal work arrays shared by the implicit solves
-    tri = np.empty((5, nf))
-    a_ = tri[0]
-    b_ = tri[1]
-    c_ = tri[2]
-    d_ = tri[3]
-    x_ = tri[4]
     # 2. w and the walls (first: the contact state of this step decides the friction)
     Rh = faces[3]
     amax = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                       mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
-                      a_, b_, c_, d_, x_, info, side)
+                      info, side)
     x_implicit_w(rho, dt, par, mu_c, w_n)  # x-shear of w, implicit per row (par[P_XIMP])
     # 3. u (wall friction only where in contact)
     rhx = np.empty((u.shape[0], nz))
     x_face_densities(rho, u, par, rhx)
     x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
-               con_bot, con_top, u_n, a_, b_, c_, d_, x_, info, rhx)
+               con_bot, con_top, u_n, info, rhx)
     x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side, rhx)  # x-pressure, x-viscous (par[P_XIMP])
     rest_empty_x_faces(rho, u_n, par, info)  # vacuum x-faces at rest (as z_momentum's)
     bound_vacuum_speeds(rho, u_n, w_n, par, info)  # near-vacuum faces: no run-away speeds
@@ -1794,7 +1734,7 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     # 5. temperature
     status, floor_count, floor_energy = energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu,
                                                       kap, gamT, Fz, Fx, con_bot, con_top,
-                                                      T_n, a_, b_, c_, d_, x_, info, side)
+                                                      T_n, info, side)
     if status != OK:
         return status
     status = check_velocity(w_n, info)
