@@ -1461,7 +1461,30 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 fxl = Fx[i, k]
                 corr += fxr * (0.5 * sTx[i, k] if fxr > 0.0 else -0.5 * sTx[isr, k]) / dx
                 corr -= fxl * (0.5 * sTx[isl, k] if fxl > 0.0 else -0.5 * sTx[i, k]) / dx
-            if rhs - corr >= 0.0:
+            # kept where it leaves rhs >= 0, and in a draining cell (more mass out in the
+            # step than it keeps: dt F_out / (dz rn) > 1) only while it heats the cell by at
+            # most the rise to the largest T of the cell and its neighbours (no new
+            # maximum). Divided by the small remaining mass, a draining cell's correction
+            # heated the vacuum fringe without bound (T ~10x per step at nu ~ 1e-8 in wide
+            # euler runs, 2026-12-22). Cells that keep most of their mass are not affected.
+            keep = rhs - corr >= 0.0
+            if keep and corr < 0.0:
+                out = (max(fzt, 0.0) - min(fzb, 0.0)) / dz
+                if has_x:
+                    out += (max(Fx[ip, k], 0.0) - min(Fx[i, k], 0.0)) / dx
+                if out * dt > rn:
+                    tmx = TT
+                    if k >= 1:
+                        tmx = max(tmx, T[i, k - 1])
+                    if k + 1 < nz:
+                        tmx = max(tmx, T[i, k + 1])
+                    if has_x:
+                        if not left_wall:
+                            tmx = max(tmx, T[im, k])
+                        if not right_wall:
+                            tmx = max(tmx, T[ip, k])
+                    keep = -corr * dt <= rn * (tmx - TT)
+            if keep:
                 rhs -= corr
             else:
                 cnt[i, 1] += 1.0
