@@ -7,7 +7,7 @@ flight included with the default 0.5) after a JIT warm-up. The wide cells are 10
 (dx = 0.78 D at nx = 128, 0.39 D at 256) between side walls (grid.x_boundary = walls).
 
     .venv/bin/python benchmarks/wide.py [--fraction 0.5] [--measure-256] [--no-base]
-                                        [--only-256] [--set KEY=VALUE ...]
+                                        [--only-256 | --per-cycle] [--set KEY=VALUE ...]
 
 The grid has nz = 161 rows (``NZ``; the vibrated preset's default is 321: before
 2026-12-22, fourth session, this script ran 321 rows while it printed 161, so its figures
@@ -83,6 +83,50 @@ def measure(nx: int, threads: int, fraction: float, walls: bool, extra: tuple[st
             "busiest_cpu": busy[0] if busy else cpu, "threads_cpu": busy[:max(threads, 1)]}
 
 
+def run_cycles(nx: int, threads: int, cycles: float, extra: tuple[str, ...] = ()) -> dict:
+    """``cycles`` drive cycles at nx x NZ between side walls, printing each cycle: its steps,
+    which limit set them (the CFL, acceleration, dt_max or growth limit of the solver's
+    step-size controller), the steps that kept the first-order result (extrap2's
+    order_fallback) and its wall time."""
+    import math
+    from granflow.continuum.kernels import INFO_ORDER_FALLBACK
+
+    sets = [f"grid.nx={nx}", f"grid.nz={NZ}", f"solver.threads={threads}", "cell.width=100.0",
+            f"cell.n_balls={round(85 * 100.0 / 17.5)}", "grid.x_boundary=walls"]
+    cfg = load_config("vibrated", sets + list(extra))
+    solver = build_solver(cfg)
+    setup = make_setup(cfg, solver.grid)
+    state = setup.initial.copy()
+    state.t = setup.t_start
+    num = solver.num
+    solver.step(state, setup.body_force)  # compile / load the kernel for this thread count
+    steps0 = solver.steps
+    w_all = time.perf_counter()
+    c = 0
+    while state.t < setup.t_start + cycles * setup.period - 1e-9:
+        c += 1
+        t_end = min(setup.t_start + c * setup.period, setup.t_start + cycles * setup.period)
+        why = {"cfl": 0, "accel": 0, "dt_max": 0, "growth": 0}
+        n = fb = 0
+        w0 = time.perf_counter()
+        while state.t < t_end - 1e-12:
+            lim = {"cfl": solver._dt_stable if solver._dt_stable is not None else math.inf,
+                   "dt_max": num.dt_max, "growth": solver.dt_last * num.growth}
+            if solver.amax > 0.0:
+                lim["accel"] = num.accel_c * math.sqrt(solver.grid.dz / solver.amax)
+            why[min(lim, key=lim.get)] += 1
+            solver.step(state, setup.body_force, t_end - state.t)
+            fb += int(solver._info[INFO_ORDER_FALLBACK])
+            n += 1
+        w = time.perf_counter() - w0
+        print(f"cycle {c:3d}: {n:5d} steps (limit cfl {why['cfl']}, accel {why['accel']}, dt_max "
+              f"{why['dt_max']}, growth {why['growth']}), first-order fallbacks {fb}, {w:.1f} s, "
+              f"{1e6 * w / (n * nx * NZ):.3f} us/cell-step, load {os.getloadavg()[0]:.1f}", flush=True)
+    wall = time.perf_counter() - w_all
+    steps = solver.steps - steps0
+    return {"wall": wall, "steps": steps, "cells": nx * NZ, "cycles": cycles}
+
+
 def show(r: dict) -> None:
     print(f"{r['nx']:>4d} x {r['nz']}  threads {r['threads']}  steps {r['steps']:>6d}  "
           f"steps/cycle {r['steps_per_cycle']:>7.0f}  wall us/cell-step {r['us_cell']:.4f}  "
@@ -99,12 +143,23 @@ def main() -> None:
     ap.add_argument("--only-256", action="store_true",
                     help="run only 256 x 161 on 2 threads (e.g. --only-256 --fraction 100: the "
                          "target itself, ~11-15 min)")
+    ap.add_argument("--per-cycle", action="store_true",
+                    help="run only 256 x 161 on 2 threads, cycle by cycle, printing each cycle's "
+                         "steps, the limits that set them and the first-order fallbacks "
+                         "(--per-cycle --fraction 100: the target)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="configuration change for every run (repeatable)")
     args = ap.parse_args()
     if args.set:
         print(f"configuration changes: {', '.join(args.set)}")
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
+    if args.per_cycle:
+        r = run_cycles(256, 2, args.fraction, extra=tuple(args.set))
+        print(f"{args.fraction:g} cycles at 256 x {NZ}: {r['wall'] / 60:.1f} min wall, {r['steps']} steps "
+              f"({r['steps'] / args.fraction:.0f} per cycle), {1e6 * r['wall'] / (r['steps'] * r['cells']):.3f} "
+              f"us/cell-step; 100 cycles at this rate: {100 * r['wall'] / args.fraction / 60:.1f} min "
+              f"(target <= 10 min)")
+        return
     if args.only_256:
         r = measure(256, 2, args.fraction, walls=True, extra=tuple(args.set))
         show(r)

@@ -1461,12 +1461,13 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                 fxl = Fx[i, k]
                 corr += fxr * (0.5 * sTx[i, k] if fxr > 0.0 else -0.5 * sTx[isr, k]) / dx
                 corr -= fxl * (0.5 * sTx[isl, k] if fxl > 0.0 else -0.5 * sTx[i, k]) / dx
-            # kept where it leaves rhs >= 0, and in a draining cell (more mass out in the
-            # step than it keeps: dt F_out / (dz rn) > 1) only while it heats the cell by at
-            # most the rise to the largest T of the cell and its neighbours (no new
-            # maximum). Divided by the small remaining mass, a draining cell's correction
-            # heated the vacuum fringe without bound (T ~10x per step at nu ~ 1e-8 in wide
-            # euler runs, 2026-12-22). Cells that keep most of their mass are not affected.
+            # kept where it leaves rhs >= 0. In a draining cell (more mass out in the step
+            # than it keeps, dt F_out > dz rn) its heating is capped: divided by the small
+            # remaining mass it heated the vacuum fringe without bound (T ~10x per step at
+            # nu ~ 1e-8 in wide euler runs, 2026-12-22). The cap is the rise to the largest
+            # T of the cell and its neighbours (no new maximum), reached continuously:
+            # full heating at dt F_out <= dz rn, the cap alone from dt F_out >= 2 dz rn
+            # (round-off cannot flip a branch). Cells that keep their mass: unchanged.
             keep = rhs - corr >= 0.0
             if keep and corr < 0.0:
                 out = (max(fzt, 0.0) - min(fzb, 0.0)) / dz
@@ -1483,7 +1484,13 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                             tmx = max(tmx, T[im, k])
                         if not right_wall:
                             tmx = max(tmx, T[ip, k])
-                    keep = -corr * dt <= rn * (tmx - TT)
+                    wgt = min(max(2.0 - out * dt / rn, 0.0), 1.0)
+                    cap = rn / dt * (tmx - TT) - corr * wgt  # allowed heating (-corr) [rhs units]
+                    if -corr > cap:
+                        corr = -cap
+                        cnt[i, 1] += 1.0
+                        if 0.25 * PI * rho_n[i, k] > cnt[i, 2]:
+                            cnt[i, 2] = 0.25 * PI * rho_n[i, k]
             if keep:
                 rhs -= corr
             else:
