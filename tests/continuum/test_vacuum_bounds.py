@@ -69,3 +69,50 @@ def test_no_bound_acts_on_a_quiet_gas_or_on_temperature():
     b, info = _step(s, st)
     assert info[K.INFO_VACUUM_SPEED] == 0
     assert b.T[0, 30] > 1e11
+
+
+# --- the draining cell's T correction (energy_update) -------------------------------------
+# One column of 4 cells, no closures (vacuum-like: p = lambda = mu = kappa = gamma = 0), at
+# rest, T = 1, 2, 4, 4.5. Only face 2 (between cells 1 and 2) carries a mass flux, downward,
+# -f: cell 2 drains into cell 1 and gets no inflow. Its deferred MUSCL correction (outflow
+# face value T_2 - s_2 / 2, van Leer slope s_2 = 2 * 2 * 0.5 / 2.5 = 0.8) is a heating
+# -corr = f s_2 / (2 dz) = 0.4 f / dz, and its row of the implicit system is decoupled
+# (no conduction, no inflow), so by hand T_2' = T_2 + (-corr) dt / rn = 4 + 0.4 r with the
+# drain ratio r = f dt / (dz rn). Cap: the rise to the neighbourhood's largest T (4.5),
+# reached continuously: full heating for r <= 1, the cap alone for r >= 2, between them
+# the cap plus (2 - r) of the heating.
+_T4 = np.array([1.0, 2.0, 4.0, 4.5])
+
+
+def _drain(r):
+    s = make_solver(nz=4, height=4.0)  # dz = 1
+    par = s.par
+    rfl = par[K.P_RHOFLOOR]
+    dt, dz = 0.01, 1.0
+    rho_n = np.full((1, 4), 1e-3)
+    rho_n[0, 2] = rfl  # the draining cell keeps the floor mass: rn = rho_floor
+    f = r * dz * rfl / dt
+    Fz = np.zeros((1, 5))
+    Fz[0, 2] = -f
+    z = np.zeros((1, 4))
+    T = _T4[None, :].copy()
+    T_n = np.empty((1, 4))
+    info = np.zeros(K.INFO_SIZE)
+    side = np.zeros((4, 4))
+    status, _, _ = K.energy_update(rho_n, np.zeros((2, 4)), np.zeros((1, 5)), T, dt, par,
+                                   z, z, z, z, z, Fz, z.copy(), np.zeros(1), np.zeros(1), T_n,
+                                   info, side)
+    assert status == K.OK
+    return T_n[0, 2], info[K.INFO_MUSCL_DROP]
+
+
+@pytest.mark.parametrize("r, expected, capped", [
+    (0.5, 4.2, False),    # keeps most of its mass: the full correction, 4 + 0.4 * 0.5
+    (1.5, 4.6, False),    # cap 0.5 + 0.5 * 0.6 = 0.8 > heating 0.6: not reached
+    (1.9, 4.5 + 0.1 * 0.76, True),  # cap 0.5 + 0.1 * 0.76 < heating 0.76
+    (100.0, 4.5, True),   # heating 40 -> capped at the neighbourhood maximum 4.5
+])
+def test_draining_cell_correction_cannot_heat_past_the_neighbourhood_maximum(r, expected, capped):
+    t2, drops = _drain(r)
+    assert t2 == pytest.approx(expected, rel=1e-12)
+    assert drops == (1.0 if capped else 0.0)

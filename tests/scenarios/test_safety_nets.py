@@ -111,3 +111,27 @@ def test_limiter_counter_is_live():
                                          "vibration.periodic_tolerance=1"]))
     assert ds.attrs["limiter_total"] > 0
     assert 0.0 < ds.attrs["limiter_nu_max"] < 0.05
+
+
+class _Report:
+    def __init__(self, fallback: bool):
+        self.nets = np.zeros(len(NET_NAMES))
+        self.nets[NET_NAMES.index("order_fallback")] = 1.0 if fallback else 0.0
+
+
+def _budget_warnings(n_fallback, steps=100, substeps=3):
+    from granflow.scenarios.observers import Budgets, NetBudget
+
+    b = NetBudget(Budgets(), n_cells=50, substeps=substeps)  # order_fallback_warn = 0.1 of steps
+    for j in range(steps):
+        b.step(None, 1e-3, _Report(j < n_fallback))
+    b.finish(None, None)
+    return [w for w in b.warnings if "second order in time" in w]
+
+
+def test_second_order_fallback_past_its_budget_warns():
+    # 11 of 100 extrap2 steps kept their first-order result: past 0.1 of the steps
+    (w,) = _budget_warnings(11)
+    assert "11 of 100 steps" in w and "solver.order_fallback_warn = 0.1" in w
+    assert _budget_warnings(10) == []           # at the budget: no warning
+    assert _budget_warnings(50, substeps=1) == []  # euler has no second order to lose

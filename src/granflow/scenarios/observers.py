@@ -318,12 +318,17 @@ class Budgets:
     ``*_warn`` a warning, past ``*_fail`` a SolverError. ``net``: the nets that move mass,
     energy or momentum (group "net" of ``kernels.NETS``); ``fringe``: the positivity
     limiter and the dropped T MUSCL correction. Vacuum nets and the friction stick are
-    counted but not budgeted."""
+    counted but not budgeted. ``order_fallback_warn``: a fraction of *steps* (extrap2's
+    steps that kept their first-order result; past it a warning, never an error)."""
 
     net_warn: float = 1e-5
     net_fail: float = 1e-3
     fringe_warn: float = 1e-2
     fringe_fail: float = 0.2
+    order_fallback_warn: float = 0.1
+
+
+_ORDER_FALLBACK = NET_NAMES.index("order_fallback")
 
 
 class NetBudget(BaseObserver):
@@ -376,6 +381,14 @@ class NetBudget(BaseObserver):
             if lim is not None and f > lim[0]:
                 self.warnings.append(f"safety net '{name}' acted {int(tot)} times ({f:.3g} of the "
                                      f"cell-steps), past solver.{group}_budget_warn = {lim[0]:g}")
+        # second order in time: a fraction of the steps (one count per step), extrap2 only
+        n_fb = float(self.totals[_ORDER_FALLBACK])
+        if self.substeps > 1 and self.steps > 0 and n_fb > self.budgets.order_fallback_warn * self.steps:
+            self.warnings.append(
+                f"second order in time lost in {int(n_fb)} of {self.steps} steps "
+                f"({n_fb / self.steps:.3g}; order_fallback: a contact switch or an extrapolated "
+                f"state outside the model kept the first-order result), past "
+                f"solver.order_fallback_warn = {self.budgets.order_fallback_warn:g}")
 
 
 def _last_cycle_and_lagged(nu: np.ndarray, n: int, per: float, lag: int) -> tuple[np.ndarray, np.ndarray]:

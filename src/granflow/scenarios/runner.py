@@ -63,7 +63,8 @@ def run(cfg: RunConfig, progress: Progress | None = None, checkpoint: Path | Non
     rec = Recorder(solver, setup, times.size)
     s = cfg.solver
     budget = NetBudget(Budgets(s.net_budget_warn, s.net_budget_fail, s.fringe_budget_warn,
-                               s.fringe_budget_fail), solver.grid.nx * solver.grid.nz,
+                               s.fringe_budget_fail, s.order_fallback_warn),
+                       solver.grid.nx * solver.grid.nz,
                        solver.substeps_per_step)
     obs: list[Observer] = [rec, budget]
     periodic = Periodicity(rec) if setup.period is not None and setup.t_max is not None else None
