@@ -9,6 +9,9 @@ flight included with the default 0.5) after a JIT warm-up. The wide cells are 10
     .venv/bin/python benchmarks/wide.py [--fraction 0.5] [--measure-256] [--no-base]
                                         [--only-256 | --per-cycle] [--set KEY=VALUE ...]
 
+``--per-cycle --fraction N`` runs N cycles at 256 x 161 and prints each cycle: its steps, the
+limit that set them and the steps that kept the first-order result of extrap2.
+
 The grid has nz = 161 rows (``NZ``; the vibrated preset's default is 321: before
 2026-12-22, fourth session, this script ran 321 rows while it printed 161, so its figures
 were the cost of 321 rows). ``--set`` changes the configuration of every run (e.g.
