@@ -1365,7 +1365,9 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     mass fluxes Fz, and the Jenkins wall energy loss C (1-e_w) sqrt(T) p_w while in
     contact (con_* > 0.5). Explicit: viscous heating at n+1, compression heating, x-
     conduction and x-advection with Fx (first-order part point-implicit where unstable,
-    ``_x_upwind``; a deferred MUSCL correction in x and z).
+    ``_x_upwind``; a deferred MUSCL correction in x and z, dropped where it would make the
+    right-hand side negative and, in a cell that drains more mass than it keeps, capped so
+    it makes no new maximum of T; counted as muscl_drop).
     Between side walls: no x-conduction through them, and their Jenkins energy loss in the
     rows in contact (``side``). Values below T_floor are raised to it.
     On a negative or non-finite T writes status, i, k to info.
