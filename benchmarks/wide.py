@@ -55,7 +55,10 @@ def thread_cpu() -> dict[int, float]:
 NZ = 161  # the grid of the issue's targets; the vibrated preset's own default is nz = 321
 
 
-def measure(nx: int, threads: int, fraction: float, walls: bool, extra: tuple[str, ...] = ()) -> dict:
+def prepare(nx: int, threads: int, walls: bool, extra: tuple[str, ...] = ()):
+    """The vibrated preset at nx x NZ (17.5 D wide at nx = 5, else 100 D; N = 85 per 17.5 D),
+    between side walls or periodic, and its initial state after one step (the JIT warm-up for
+    this thread count): (cfg, solver, setup, state)."""
     width = 17.5 if nx == 5 else 100.0
     sets = [f"grid.nx={nx}", f"grid.nz={NZ}", f"solver.threads={threads}", f"cell.width={width}",
             f"cell.n_balls={round(85 * width / 17.5)}"]
@@ -68,9 +71,13 @@ def measure(nx: int, threads: int, fraction: float, walls: bool, extra: tuple[st
     setup = make_setup(cfg, solver.grid)
     state = setup.initial.copy()
     state.t = setup.t_start
-    period = setup.period
-    t_end = setup.t_start + fraction * period
     solver.step(state, setup.body_force)  # compile / load the kernel for this thread count
+    return cfg, solver, setup, state
+
+
+def measure(nx: int, threads: int, fraction: float, walls: bool, extra: tuple[str, ...] = ()) -> dict:
+    cfg, solver, setup, state = prepare(nx, threads, walls, extra)
+    t_end = setup.t_start + fraction * setup.period
     steps0 = solver.steps
     th0 = thread_cpu()
     w0, c0 = time.perf_counter(), time.process_time()
@@ -94,15 +101,8 @@ def run_cycles(nx: int, threads: int, cycles: float, extra: tuple[str, ...] = ()
     import math
     from granflow.continuum.kernels import INFO_ORDER_FALLBACK
 
-    sets = [f"grid.nx={nx}", f"grid.nz={NZ}", f"solver.threads={threads}", "cell.width=100.0",
-            f"cell.n_balls={round(85 * 100.0 / 17.5)}", "grid.x_boundary=walls"]
-    cfg = load_config("vibrated", sets + list(extra))
-    solver = build_solver(cfg)
-    setup = make_setup(cfg, solver.grid)
-    state = setup.initial.copy()
-    state.t = setup.t_start
+    _, solver, setup, state = prepare(nx, threads, True, extra)
     num = solver.num
-    solver.step(state, setup.body_force)  # compile / load the kernel for this thread count
     steps0 = solver.steps
     w_all = time.perf_counter()
     c = 0
