@@ -70,6 +70,7 @@ def main() -> None:
         args_in = (st.rho, st.u, st.w, st.T)
         par, b, r, info = solver.par, solver._buf, solver.report, solver._info
     md_b, md_t = solver.bottom.mode, solver.top.mode
+    no_flux = np.zeros((0, 0))  # imex_step's flux accumulators (unused: acc = 0)
 
     def kernel() -> None:
         if a.scheme == "extrap2":
@@ -78,7 +79,7 @@ def main() -> None:
         else:
             k = imex_step_parallel if solver.threads > 1 else imex_step
             k(*args_in, dt, gx, gz, par, md_b, md_t, b.rho, b.u, b.w, b.T,
-              r.S_bot, r.S_top, r.contact_bot, r.contact_top, info, r.side)
+              r.S_bot, r.S_top, r.contact_bot, r.contact_top, info, r.side, no_flux, no_flux, 0.0)
 
     def try_step() -> None:
         solver.try_step(st, dt, gx, gz, gh if a.scheme == "extrap2" else None)

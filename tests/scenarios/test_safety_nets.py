@@ -114,24 +114,29 @@ def test_limiter_counter_is_live():
 
 
 class _Report:
-    def __init__(self, fallback: bool):
+    def __init__(self, cells: float):
         self.nets = np.zeros(len(NET_NAMES))
-        self.nets[NET_NAMES.index("order_fallback")] = 1.0 if fallback else 0.0
+        self.nets[NET_NAMES.index("order_fallback")] = cells
 
 
-def _budget_warnings(n_fallback, steps=100, substeps=3):
+def _budget_warnings(n_fallback, steps=100, substeps=3, cells_per_step=50.0):
     from granflow.scenarios.observers import Budgets, NetBudget
 
-    b = NetBudget(Budgets(), n_cells=50, substeps=substeps)  # order_fallback_warn = 0.1 of steps
+    # 50 cells; order_fallback_warn = 0.1 of the cell-steps (500 of 5000)
+    b = NetBudget(Budgets(), n_cells=50, substeps=substeps)
     for j in range(steps):
-        b.step(None, 1e-3, _Report(j < n_fallback))
+        b.step(None, 1e-3, _Report(cells_per_step if j < n_fallback else 0.0))
     b.finish(None, None)
     return [w for w in b.warnings if "second order in time" in w]
 
 
 def test_second_order_fallback_past_its_budget_warns():
-    # 11 of 100 extrap2 steps kept their first-order result: past 0.1 of the steps
+    # every cell of 11 of 100 extrap2 steps kept its first-order result: 550 of 5000
+    # cell-steps, past 0.1 (a count per cell and step: the 3 sub-steps do not multiply it)
     (w,) = _budget_warnings(11)
-    assert "11 of 100 steps" in w and "solver.order_fallback_warn = 0.1" in w
+    assert "550 of 5000 cell-steps" in w and "solver.order_fallback_warn = 0.1" in w
     assert _budget_warnings(10) == []           # at the budget: no warning
     assert _budget_warnings(50, substeps=1) == []  # euler has no second order to lose
+    # local fallbacks: 6 of 50 cells in every step (0.12) warn, 5 of 50 (0.1) do not
+    assert len(_budget_warnings(100, cells_per_step=6.0)) == 1
+    assert _budget_warnings(100, cells_per_step=5.0) == []

@@ -139,8 +139,8 @@ class Solver(_Section):
                                   "fringe): warn past this fraction of cell-steps", ge=0.0, le=1.0)
     fringe_budget_fail: float = q(0.2, "1", "... and stop with an error past this fraction", ge=0.0, le=1.0)
     order_fallback_warn: float = q(0.1, "1", "extrap2: warn when more than this fraction of the "
-                                   "steps kept their first-order result (order_fallback: the run "
-                                   "is then first order in time in those steps)", ge=0.0, le=1.0)
+                                   "cell-steps kept their first-order result (order_fallback: the "
+                                   "run is then first order in time there)", ge=0.0, le=1.0)
     checkpoint_seconds: float = q(60.0, "s (wall)", "checkpoint interval", gt=0.0, le=1e6)
 
 

@@ -409,7 +409,7 @@ INFO_T_RHS_CLIP = 21    # cells whose explicit T right-hand side was clipped to 
 INFO_MUSCL_DROP = 22    # cells whose deferred MUSCL correction of T was dropped
 INFO_LIMITER_NU = 23    # densest cell (nu [1]) the positivity limiter acted in (0: none)
 INFO_MUSCL_NU = 24      # densest cell (nu [1]) whose T MUSCL correction was dropped
-INFO_ORDER_FALLBACK = 25  # extrap2 steps that kept the first-order (two half-step) result
+INFO_ORDER_FALLBACK = 25  # extrap2: cells that kept (part of) their first-order result
 INFO_FORCE_LEFT = 26    # total left side-wall force, sum over rows of S_left dz [m g] (0: periodic)
 INFO_FORCE_RIGHT = 27   # total right side-wall force [m g]
 INFO_FRAC_LEFT = 28     # fraction of rows in contact with the left side wall [1] (0: periodic)
@@ -441,9 +441,11 @@ SIDE_S_LEFT, SIDE_S_RIGHT, SIDE_CON_LEFT, SIDE_CON_RIGHT = 0, 1, 2, 3
 # "net": moves mass, energy or momentum where there is matter - zero in the default runs;
 # "model": friction_cap is the stick branch of Coulomb friction (the traction stops the
 #   slip, never reverses it), part of the wall model, counted but not budgeted;
-#   order_fallback: steps of the second-order scheme (``extrap_step``) that kept the
-#   first-order result (contact switch, or an extrapolated value outside the model's
-#   states): it moves nothing, it lowers the local order; counted, not budgeted.
+#   order_fallback: cells of the second-order scheme (``extrap_step``) that kept (part of)
+#   their first-order result (a wall contact switch in their column or row, a density
+#   correction limited to keep 0 <= rho <= rho_max, or an extrapolated T below the floor):
+#   it moves nothing, it lowers the local order; counted, warned past
+#   solver.order_fallback_warn (a fraction of cell-steps).
 NETS = (
     ("empty_cell", INFO_EMPTY, "vacuum"),
     ("inertia_floor", INFO_INERTIA_FLOOR, "vacuum"),
@@ -1697,7 +1699,7 @@ def wall_totals(S_bot, S_top, con_bot, con_top, dx, info, side, dz):
 # ------------------------------------------------------------------------- the step
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side, Fz_acc, Fx_acc, acc):
     """Advance (rho, u, w, T) by dt [t0] into (rho_n, u_n, w_n, T_n).
 
     gx, gz: body force per unit mass [g]. mode_bot/top: WALL_NO_PENETRATION or
@@ -1707,7 +1709,10 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     failing cell, max |dw/dt|, limiter / floor / cap activations, floor energy, the next
     stable dt, wall force totals and contact fractions). side (4, nz): per row the side
     walls' forces and contact (rows SIDE_*; x_boundary "walls", par[P_XWALL] >= 0; left
-    as given, zeros, when x is periodic). Returns the status code.
+    as given, zeros, when x is periodic). Fz_acc (nx, nz+1), Fx_acc (nx, nz): when acc != 0,
+    acc dt times the step's final face mass fluxes (z and x faces, as ``mass_update``'s Fz,
+    Fx) is added to them, the time-integrated fluxes [m/sigma] with which ``extrap_step``
+    limits its correction (any shape, e.g. (0, 0), when acc == 0). Returns the status code.
 
     Phases: closure_fields, velocity_gradients, z_momentum (with wall_projection_cols),
     x_momentum (friction where in contact), mass_update, energy_update, check_velocity, step_limit, wall_totals.
@@ -1763,6 +1768,13 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                                                rho_n, info)
     if status != OK:
         return status
+    if acc != 0.0:  # time-integrated face fluxes for extrap_step's limited correction
+        ad = acc * dt
+        for i in prange(nx):
+            for k in range(nf):
+                Fz_acc[i, k] += ad * Fz[i, k]
+            for k in range(nz):
+                Fx_acc[i, k] += ad * Fx[i, k]
     # 5. temperature
     status, floor_count, floor_energy = energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu,
                                                       kap, gamT, Fz, Fx, con_bot, con_top,
@@ -1786,20 +1798,24 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
 
 @njit(cache=True, fastmath=FASTMATH)
 def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-              rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+              rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+              Fz_acc, Fx_acc, acc):
     """One step on one thread (the phases' prange loops run as plain loops): ``_step``."""
     return _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                 Fz_acc, Fx_acc, acc)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
+                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                       Fz_acc, Fx_acc, acc):
     """The same step with the phases' column (row) loops on numba's threads
     (``numba.set_num_threads``). No floating-point reduction crosses columns: per-column
     partial results are combined serially, so any thread count gives the same bits."""
     return _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                 Fz_acc, Fx_acc, acc)
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -1829,14 +1845,15 @@ _MAX_SLOTS = (INFO_AMAX, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_CAP_PASSES)
 def _extrap_scratch(rho, u, w, T, side):
     """The sub-step outputs of ``extrap_step`` (c: the full step, h: the first half step):
     rho, u, w, T like the inputs, the wall outputs (nx), an info vector and a copy of
-    ``side`` each."""
-    nx = rho.shape[0]
+    ``side`` each; then the correction's time-integrated face fluxes Dz (nx, nz+1) and
+    Dx (nx, nz), zeros."""
+    nx, nz = rho.shape
     return (np.empty_like(rho), np.empty_like(u), np.empty_like(w), np.empty_like(T),
             np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.zeros(INFO_SIZE),
             side.copy(),
             np.empty_like(rho), np.empty_like(u), np.empty_like(w), np.empty_like(T),
             np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.zeros(INFO_SIZE),
-            side.copy())
+            side.copy(), np.zeros((nx, nz + 1)), np.zeros((nx, nz)))
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -1844,39 +1861,41 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
     """Second-order step: Richardson extrapolation of the IMEX Euler step ``imex_step``
     (the linearly implicit Euler extrapolation of Deuflhard's LIMEX, order 2 with one
-    level): y^{n+1} = 2 Phi_{dt/2}(Phi_{dt/2}(y^n)) - Phi_dt(y^n).
+    level): y^{n+1} = 2 Phi_{dt/2}(Phi_{dt/2}(y^n)) - Phi_dt(y^n), kept where it is valid
+    and the two half-step (first-order) result elsewhere, cell by cell (``_extrap_combine``).
 
     Each of the three Euler sub-steps runs every phase, the unilateral wall projection
     included. Arguments as ``imex_step``; gx, gz is the body force at t + dt (coarse step,
-    second half step), gx_h, gz_h at t + dt/2 (first half step). The combination is exact
-    in mass (each sub-step conserves it). It is kept only where it is valid: the contact
-    state of every wall column is the same in all three sub-steps (no contact switch in
-    the step, so the error expansion in dt is smooth) and the combined state is one the
-    model has (rho >= 0, T >= T_floor, nu <= nu_max, and a cavitation wall's released
-    velocity still points out of the fluid). Otherwise the two half-step result is kept
-    (first order in that step), counted as INFO_ORDER_FALLBACK. The wall forces are
-    extrapolated the same way (mean of the half steps when falling back). Its sub-steps are
-    ``imex_step``; ``extrap_step_parallel`` is the same with ``imex_step_parallel``.
+    second half step), gx_h, gz_h at t + dt/2 (first half step). The correction of the
+    density is applied as the divergence of face fluxes (the half steps' time-integrated
+    fluxes minus the full step's), each limited so that 0 <= rho <= rho_max: exact in mass.
+    The cells that keep (part of) their first-order result are counted as
+    INFO_ORDER_FALLBACK. Its sub-steps are ``imex_step``; ``extrap_step_parallel`` is the
+    same with ``imex_step_parallel``.
     """
     (rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
-     rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h) = _extrap_scratch(rho, u, w, T, side)
+     rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h,
+     Dz, Dx) = _extrap_scratch(rho, u, w, T, side)
     status = imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                       rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c)
+                       rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
+                       Dz, Dx, -1.0)
     if status != OK:
         info[:] = info_c
         return status
     h = 0.5 * dt
     status = imex_step(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
-                       rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h)
+                       rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h,
+                       Dz, Dx, 1.0)
     if status != OK:
         info[:] = info_h
         return status
     status = imex_step(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
-                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                       Dz, Dx, 1.0)
     if status != OK:
         return status
-    return _extrap_combine(rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
-                           Sb_h, St_h, cb_h, ct_h, info_h, side_h, par,
+    return _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
+                           Sb_h, St_h, cb_h, ct_h, info_h, side_h, Dz, Dx, par,
                            rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
 
 
@@ -1884,94 +1903,182 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
 def extrap_step_parallel(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
                          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
     """``extrap_step`` with its sub-steps on numba's threads (``imex_step_parallel``); the
-    combination is elementwise, so any thread count gives the same bits. Two functions, not
-    one with a flag: with a flag the one-column default run also compiled the parallel
-    build (cold compile of the default run ~60 s -> ~140 s).
+    combination works column by column with no reduction across columns, so any thread
+    count gives the same bits. Two functions, not one with a flag: with a flag the
+    one-column default run also compiled the parallel build (cold compile of the default
+    run ~60 s -> ~140 s).
     """
     (rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
-     rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h) = _extrap_scratch(rho, u, w, T, side)
+     rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h,
+     Dz, Dx) = _extrap_scratch(rho, u, w, T, side)
     status = imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-                                rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c)
+                                rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
+                                Dz, Dx, -1.0)
     if status != OK:
         info[:] = info_c
         return status
     h = 0.5 * dt
     status = imex_step_parallel(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
-                                rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h)
+                                rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h,
+                                Dz, Dx, 1.0)
     if status != OK:
         info[:] = info_h
         return status
     status = imex_step_parallel(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
-                                rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
+                                rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                                Dz, Dx, 1.0)
     if status != OK:
         return status
-    return _extrap_combine(rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
-                           Sb_h, St_h, cb_h, ct_h, info_h, side_h, par,
+    return _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
+                           Sb_h, St_h, cb_h, ct_h, info_h, side_h, Dz, Dx, par,
                            rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def _extrap_combine(rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
-                    Sb_h, St_h, cb_h, ct_h, info_h, side_h, par,
+def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
+                    Sb_h, St_h, cb_h, ct_h, info_h, side_h, Dz, Dx, par,
                     rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
     """The combination of ``extrap_step``'s sub-steps (c: the full step, h: the first half
-    step, the outputs: the second half step) into the outputs, in place."""
+    step, the outputs: the second half step, i.e. the first-order result) into the
+    outputs, in place, cell by cell.
+
+    1. A wall column whose contact differs between the sub-steps (the error expansion in
+       dt is not smooth there), or whose released cavitation wall would get a velocity
+       into the fluid, keeps the first-order result in all its cells and faces and its
+       wall force; so does a side-wall row whose contact switched ("frozen").
+    2. Density: rho = rho_fine - div(alpha D), D = the half steps' time-integrated face
+       fluxes minus the full step's (so alpha = 1 everywhere is 2 rho_fine - rho_coarse);
+       alpha per face is Zalesak's flux-corrected-transport limiter for the bounds
+       0 <= rho <= rho_max (each cell's outgoing corrections at most its mass, incoming
+       at most its room), and 0 at the faces of frozen cells. Exact in mass.
+    3. T: 2 T_fine - T_coarse where it is >= T_floor, else T_fine. u, w: extrapolated,
+       except at the faces of frozen cells.
+    INFO_ORDER_FALLBACK: the cells that kept (part of) their first-order result (frozen,
+    a limited correction face, or T) in this step.
+    """
     nx, nz = rho_n.shape
     for q in _SUM_SLOTS:
         info[q] += info_c[q] + info_h[q]
     for q in _MAX_SLOTS:
         info[q] = max(info[q], info_c[q], info_h[q])
     info[INFO_DT_STABLE] = min(info[INFO_DT_STABLE], info_c[INFO_DT_STABLE])
-    # valid to extrapolate? no contact switch between the sub-steps
-    ok = True
-    for i in range(nx):
-        if cb_c[i] != cb_h[i] or cb_c[i] != con_bot[i] or ct_c[i] != ct_h[i] or ct_c[i] != con_top[i]:
-            ok = False
-    for k in range(side.shape[1]):  # side walls: no switch of a wall row either
-        for r in (SIDE_CON_LEFT, SIDE_CON_RIGHT):
-            if side_c[r, k] != side_h[r, k] or side_c[r, k] != side[r, k]:
-                ok = False
+    dx = par[P_DX]
+    dz = par[P_DZ]
+    has_x = nx > 1
+    xw = par[P_XWALL] >= 0.0
     rho_max = par[P_NUMAX] * 4.0 / PI
     Tfl = par[P_TFLOOR]
-    if ok:
-        for i in range(nx):
+    # 1. frozen columns and rows
+    col = np.zeros(nx, dtype=np.bool_)
+    for i in range(nx):
+        if cb_c[i] != cb_h[i] or cb_c[i] != con_bot[i] or ct_c[i] != ct_h[i] or ct_c[i] != con_top[i]:
+            col[i] = True
+        if con_bot[i] < 0.5 and 2.0 * w_n[i, 0] - w_c[i, 0] < 0.0:
+            col[i] = True
+        if con_top[i] < 0.5 and 2.0 * w_n[i, nz] - w_c[i, nz] > 0.0:
+            col[i] = True
+    row = np.zeros(nz, dtype=np.bool_)
+    for k in range(side.shape[1]):  # side walls: a contact switch of a wall row
+        for r in (SIDE_CON_LEFT, SIDE_CON_RIGHT):
+            if side_c[r, k] != side_h[r, k] or side_c[r, k] != side[r, k]:
+                row[k] = True
+    # 2. the density correction's FCT factors: r_out (of a donor), r_in (of a receiver)
+    r_out = np.empty((nx, nz))
+    r_in = np.empty((nx, nz))
+    fb = np.zeros((nx, nz))  # 1: the cell keeps (part of) its first-order result
+    for i in prange(nx):
+        ip = (i + 1) % nx
+        for k in range(nz):
+            if col[i] or row[k]:
+                r_out[i, k] = 0.0
+                r_in[i, k] = 0.0
+                fb[i, k] = 1.0
+                continue
+            p_out = (max(Dz[i, k + 1], 0.0) + max(-Dz[i, k], 0.0)) / dz
+            p_in = (max(-Dz[i, k + 1], 0.0) + max(Dz[i, k], 0.0)) / dz
+            if has_x:
+                p_out += (max(Dx[ip, k], 0.0) + max(-Dx[i, k], 0.0)) / dx
+                p_in += (max(-Dx[ip, k], 0.0) + max(Dx[i, k], 0.0)) / dx
+            have = rho_n[i, k] * (1.0 - 1e-12)
+            room = (rho_max - rho_n[i, k]) * (1.0 - 1e-12)
+            r_out[i, k] = 1.0
+            r_in[i, k] = 1.0
+            if p_out > have:
+                r_out[i, k] = max(have, 0.0) / p_out
+                fb[i, k] = 1.0
+            if p_in > room:
+                r_in[i, k] = max(room, 0.0) / p_in
+                fb[i, k] = 1.0
+    # limited correction fluxes, in place (each column its own faces)
+    for i in prange(nx):
+        im = (i - 1) % nx
+        for k in range(1, nz):
+            d = Dz[i, k]
+            if d > 0.0:  # from cell k-1 up to cell k
+                Dz[i, k] = d * min(r_out[i, k - 1], r_in[i, k])
+            else:
+                Dz[i, k] = d * min(r_out[i, k], r_in[i, k - 1])
+        if has_x and not (xw and i == 0):
             for k in range(nz):
-                r = 2.0 * rho_n[i, k] - rho_c[i, k]
+                d = Dx[i, k]
+                if d > 0.0:  # from cell i-1 (left) to cell i
+                    Dx[i, k] = d * min(r_out[im, k], r_in[i, k])
+                else:
+                    Dx[i, k] = d * min(r_out[i, k], r_in[im, k])
+    # 2b, 3. the new state
+    cnt = np.zeros((nx, 3))  # largest rho, fallback cells, round-off negative densities
+    for i in prange(nx):
+        ip = (i + 1) % nx
+        for k in range(nz):
+            r = rho_n[i, k] - (Dz[i, k + 1] - Dz[i, k]) / dz
+            if has_x:
+                r -= (Dx[ip, k] - Dx[i, k]) / dx
+            if r < 0.0:  # round-off only (the limiter keeps a 1e-12 margin)
+                r = 0.0
+                cnt[i, 2] += 1.0
+            rho_n[i, k] = r
+            if r > cnt[i, 0]:
+                cnt[i, 0] = r
+            if not (col[i] or row[k]):  # T: independent of the density's limiting
                 t = 2.0 * T_n[i, k] - T_c[i, k]
-                if not (r >= 0.0 and r <= rho_max and t >= Tfl):
-                    ok = False
-            if con_bot[i] < 0.5 and 2.0 * w_n[i, 0] - w_c[i, 0] < 0.0:
-                ok = False
-            if con_top[i] < 0.5 and 2.0 * w_n[i, nz] - w_c[i, nz] > 0.0:
-                ok = False
-    if not ok:
-        info[INFO_ORDER_FALLBACK] = 1.0
-        for i in range(nx):
-            S_bot[i] = 0.5 * (S_bot[i] + Sb_h[i])
-            S_top[i] = 0.5 * (S_top[i] + St_h[i])
-        for k in range(side.shape[1]):
-            for r in (SIDE_S_LEFT, SIDE_S_RIGHT):
-                side[r, k] = 0.5 * (side[r, k] + side_h[r, k])
-    else:
-        info[INFO_ORDER_FALLBACK] = 0.0
-        rmax = 0.0
-        for i in range(nx):
-            for k in range(nz):
-                r = 2.0 * rho_n[i, k] - rho_c[i, k]
-                rho_n[i, k] = r
-                if r > rmax:
-                    rmax = r
-                T_n[i, k] = 2.0 * T_n[i, k] - T_c[i, k]
+                if t >= Tfl:
+                    T_n[i, k] = t
+                else:
+                    fb[i, k] = 1.0
+            cnt[i, 1] += fb[i, k]
+        if not col[i]:
             for k in range(nz + 1):
-                w_n[i, k] = 2.0 * w_n[i, k] - w_c[i, k]
+                if not ((k > 0 and row[k - 1]) or (k < nz and row[k])):
+                    w_n[i, k] = 2.0 * w_n[i, k] - w_c[i, k]
             S_bot[i] = (S_bot[i] + Sb_h[i]) - Sb_c[i]
             S_top[i] = (S_top[i] + St_h[i]) - St_c[i]
-        for j in range(u_n.shape[0]):  # nx faces (periodic) or nx + 1 (side walls)
-            for k in range(nz):
+        else:
+            S_bot[i] = 0.5 * (S_bot[i] + Sb_h[i])
+            S_top[i] = 0.5 * (S_top[i] + St_h[i])
+    nu_faces = u_n.shape[0]  # nx faces (periodic) or nx + 1 (side walls)
+    for j in prange(nu_faces):
+        # the cells beside x-face j: j - 1 and j (periodic wrap; a side wall has one)
+        left_frozen = col[(j - 1) % nx] if (j > 0 or not xw) else False
+        right_frozen = col[j] if j < nx else False
+        if left_frozen or right_frozen:
+            continue
+        for k in range(nz):
+            if not row[k]:
                 u_n[j, k] = 2.0 * u_n[j, k] - u_c[j, k]
-        for k in range(side.shape[1]):
-            for r in (SIDE_S_LEFT, SIDE_S_RIGHT):
+    for k in range(side.shape[1]):
+        for r in (SIDE_S_LEFT, SIDE_S_RIGHT):
+            if row[k]:
+                side[r, k] = 0.5 * (side[r, k] + side_h[r, k])
+            else:
                 side[r, k] = (side[r, k] + side_h[r, k]) - side_c[r, k]
-        info[INFO_NU_MAX] = 0.25 * PI * rmax
+    rmax = 0.0
+    n_fb = 0.0
+    for i in range(nx):
+        if cnt[i, 0] > rmax:
+            rmax = cnt[i, 0]
+        n_fb += cnt[i, 1]
+        info[INFO_NEG_DENSITY] += cnt[i, 2]
+    info[INFO_ORDER_FALLBACK] = n_fb
+    info[INFO_NU_MAX] = 0.25 * PI * rmax
     wall_totals(S_bot, S_top, con_bot, con_top, par[P_DX], info, side, par[P_DZ])
     return OK

@@ -26,7 +26,7 @@ from .kernels import (
     extrap_step_parallel, imex_step,
     INFO_EMPTY, INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
     INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U, INFO_MUSCL_DROP_W,
-    INFO_X_UPWIND_IMPLICIT, INFO_VACUUM_SPEED, LIMITERS,
+    INFO_X_UPWIND_IMPLICIT, INFO_VACUUM_SPEED, INFO_ORDER_FALLBACK, LIMITERS,
     imex_step_parallel, stable_dt,
 )
 from .walls import JenkinsWall, NormalCondition
@@ -185,13 +185,14 @@ def resolve_threads(threads: int) -> int:
     return top if threads == 0 else min(int(threads), top)
 
 
+_NO_FLUXES = np.zeros((0, 0))  # imex_step's flux accumulators, unused by euler (acc = 0)
 # info slots that count cells or faces (scaled by nx when a step is taken on one column);
 # the others are extrema, flags, totals over the width or per-step values
 _COUNT_SLOTS = np.array([INFO_LIMITER, INFO_FLOOR_COUNT, INFO_CAP, INFO_EMPTY,
                          INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
                          INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U,
                          INFO_MUSCL_DROP_W, INFO_X_UPWIND_IMPLICIT,
-                         INFO_VACUUM_SPEED])
+                         INFO_VACUUM_SPEED, INFO_ORDER_FALLBACK])
 
 @njit(cache=True)
 def _x_uniform_fields(rho, u, w, T):
@@ -370,7 +371,7 @@ class ContinuumSolver:
         step = imex_step_parallel if parallel else imex_step
         return step(rho, u, w, T, dt, gx, gz, par, self.bottom.mode, self.top.mode,
                     b.rho, b.u, b.w, b.T, r.S_bot, r.S_top, r.contact_bot, r.contact_top, info,
-                    r.side)
+                    r.side, _NO_FLUXES, _NO_FLUXES, 0.0)
 
     def step(self, state: State, body_force: BodyForce, dt_cap: float = math.inf) -> float:
         """Advance ``state`` in place by one accepted step (retrying smaller); returns dt."""

@@ -45,7 +45,7 @@ _NET_LONG = {
     "empty_cell": "cells below rho_floor with zeroed closures (vacuum)",
     "inertia_floor": "faces whose inertia was raised to rho_floor (vacuum)",
     "rest_face": "interior z- and x-faces with no mass on either side set to rest (vacuum)",
-    "order_fallback": "second-order steps that kept the first-order result (contact switch or invalid extrapolation)",
+    "order_fallback": "cells of second-order steps that kept (part of) the first-order result (contact switch in their column or row, limited density correction, or T below the floor)",
     "limiter": "positivity-limiter activations (cells)",
     "muscl_drop": "cells whose T MUSCL correction was dropped",
     "muscl_drop_u": "u-faces whose MUSCL correction was dropped (mass-flux Courant number > 1)",

@@ -318,8 +318,9 @@ class Budgets:
     ``*_warn`` a warning, past ``*_fail`` a SolverError. ``net``: the nets that move mass,
     energy or momentum (group "net" of ``kernels.NETS``); ``fringe``: the positivity
     limiter and the dropped T MUSCL correction. Vacuum nets and the friction stick are
-    counted but not budgeted. ``order_fallback_warn``: a fraction of *steps* (extrap2's
-    steps that kept their first-order result; past it a warning, never an error)."""
+    counted but not budgeted. ``order_fallback_warn``: a fraction of the cell-*steps*
+    (extrap2's cells that kept their first-order result, counted once per step, not per
+    sub-step; past it a warning, never an error)."""
 
     net_warn: float = 1e-5
     net_fail: float = 1e-3
@@ -381,14 +382,16 @@ class NetBudget(BaseObserver):
             if lim is not None and f > lim[0]:
                 self.warnings.append(f"safety net '{name}' acted {int(tot)} times ({f:.3g} of the "
                                      f"cell-steps), past solver.{group}_budget_warn = {lim[0]:g}")
-        # second order in time: a fraction of the steps (one count per step), extrap2 only
+        # second order in time: a fraction of the cell-steps (one count per cell and step,
+        # not per sub-step), extrap2 only
         n_fb = float(self.totals[_ORDER_FALLBACK])
-        if self.substeps > 1 and self.steps > 0 and n_fb > self.budgets.order_fallback_warn * self.steps:
+        cell_steps = self.steps * self.n_cells
+        if self.substeps > 1 and cell_steps > 0 and n_fb > self.budgets.order_fallback_warn * cell_steps:
             self.warnings.append(
-                f"second order in time lost in {int(n_fb)} of {self.steps} steps "
-                f"({n_fb / self.steps:.3g}; order_fallback: a contact switch or an extrapolated "
-                f"state outside the model kept the first-order result), past "
-                f"solver.order_fallback_warn = {self.budgets.order_fallback_warn:g}")
+                f"second order in time lost in {int(n_fb)} of {cell_steps} cell-steps "
+                f"({n_fb / cell_steps:.3g}; order_fallback: a wall contact switch in the cell's "
+                f"column or row, or a correction limited to keep the state one the model has), "
+                f"past solver.order_fallback_warn = {self.budgets.order_fallback_warn:g}")
 
 
 def _last_cycle_and_lagged(nu: np.ndarray, n: int, per: float, lag: int) -> tuple[np.ndarray, np.ndarray]:
