@@ -10,7 +10,8 @@ flight included with the default 0.5) after a JIT warm-up. The wide cells are 10
                                         [--only-256 | --per-cycle] [--set KEY=VALUE ...]
 
 ``--per-cycle --fraction N`` runs N cycles at 256 x 161 and prints each cycle: its steps, the
-limit that set them and the steps that kept the first-order result of extrap2.
+limit that set them, and extrap2's first-order fallback (the cells that kept their first-order
+result, as a fraction of the cycle's cell-steps, and the steps with any such cell).
 
 The grid has nz = 161 rows (``NZ``; the vibrated preset's default is 321: before
 2026-12-22, fourth session, this script ran 321 rows while it printed 161, so its figures
@@ -96,8 +97,8 @@ def measure(nx: int, threads: int, fraction: float, walls: bool, extra: tuple[st
 def run_cycles(nx: int, threads: int, cycles: float, extra: tuple[str, ...] = ()) -> dict:
     """``cycles`` drive cycles at nx x NZ between side walls, printing each cycle: its steps,
     which limit set them (the CFL, acceleration, dt_max or growth limit of the solver's
-    step-size controller), the steps that kept the first-order result (extrap2's
-    order_fallback) and its wall time."""
+    step-size controller), extrap2's order_fallback (cells that kept their first-order
+    result: their fraction of the cell-steps, and the steps with any) and its wall time."""
     import math
     from granflow.continuum.kernels import INFO_ORDER_FALLBACK
 
@@ -106,11 +107,12 @@ def run_cycles(nx: int, threads: int, cycles: float, extra: tuple[str, ...] = ()
     steps0 = solver.steps
     w_all = time.perf_counter()
     c = 0
+    fb_all = 0
     while state.t < setup.t_start + cycles * setup.period - 1e-9:
         c += 1
         t_end = min(setup.t_start + c * setup.period, setup.t_start + cycles * setup.period)
         why = {"cfl": 0, "accel": 0, "dt_max": 0, "growth": 0}
-        n = fb = 0
+        n = fb = fb_steps = 0
         w0 = time.perf_counter()
         while state.t < t_end - 1e-12:
             lim = {"cfl": solver._dt_stable if solver._dt_stable is not None else math.inf,
@@ -119,15 +121,19 @@ def run_cycles(nx: int, threads: int, cycles: float, extra: tuple[str, ...] = ()
                 lim["accel"] = num.accel_c * math.sqrt(solver.grid.dz / solver.amax)
             why[min(lim, key=lim.get)] += 1
             solver.step(state, setup.body_force, t_end - state.t)
-            fb += int(solver._info[INFO_ORDER_FALLBACK])
+            k = int(solver._info[INFO_ORDER_FALLBACK])
+            fb += k
+            fb_steps += k > 0
             n += 1
+        fb_all += fb
         w = time.perf_counter() - w0
         print(f"cycle {c:3d}: {n:5d} steps (limit cfl {why['cfl']}, accel {why['accel']}, dt_max "
-              f"{why['dt_max']}, growth {why['growth']}), first-order fallbacks {fb}, {w:.1f} s, "
+              f"{why['dt_max']}, growth {why['growth']}), first-order cells "
+              f"{100 * fb / (n * nx * NZ):.2f} % of cell-steps ({fb_steps} steps with any), {w:.1f} s, "
               f"{1e6 * w / (n * nx * NZ):.3f} us/cell-step, load {os.getloadavg()[0]:.1f}", flush=True)
     wall = time.perf_counter() - w_all
     steps = solver.steps - steps0
-    return {"wall": wall, "steps": steps, "cells": nx * NZ, "cycles": cycles}
+    return {"wall": wall, "steps": steps, "cells": nx * NZ, "cycles": cycles, "fallback_cells": fb_all}
 
 
 def show(r: dict) -> None:
@@ -161,7 +167,8 @@ def main() -> None:
         print(f"{args.fraction:g} cycles at 256 x {NZ}: {r['wall'] / 60:.1f} min wall, {r['steps']} steps "
               f"({r['steps'] / args.fraction:.0f} per cycle), {1e6 * r['wall'] / (r['steps'] * r['cells']):.3f} "
               f"us/cell-step; 100 cycles at this rate: {100 * r['wall'] / args.fraction / 60:.1f} min "
-              f"(target <= 10 min)")
+              f"(target <= 10 min); first-order cells {100 * r['fallback_cells'] / (r['steps'] * r['cells']):.2f} % "
+              f"of cell-steps")
         return
     if args.only_256:
         r = measure(256, 2, args.fraction, walls=True, extra=tuple(args.set))

@@ -82,6 +82,18 @@ def test_density_correction_cannot_fill_a_cell_past_nu_max():
     assert info[K.INFO_ORDER_FALLBACK] == 1.0  # only the receiver was limited
 
 
+def test_a_cell_at_denormal_density_gives_no_correction():
+    # cell 0 at 1e-310 (denormal; the 1e-12 margin is below its precision) would give 1e-310
+    # to cell 1; below RHO_FCT_TINY = 1e-200 it gives nothing, and it is a fallback cell
+    rho_f = np.array([[1e-310, 0.5]])
+    Dz = np.array([[0.0, 1e-310, 0.0]])
+    rho, _, _, _, info, _ = _combine(rho_f, np.ones((1, 2)), np.ones((1, 2)),
+                                     np.zeros((1, 3)), np.zeros((1, 3)), Dz)
+    assert rho[0, 0] == 1e-310 and rho[0, 1] == 0.5
+    assert info[K.INFO_ORDER_FALLBACK] == 1.0
+    assert info[K.INFO_NEG_DENSITY] == 0.0
+
+
 def test_a_contact_switch_freezes_its_column_only():
     # two periodic columns; the floor contact of column 1 differs between the sub-steps
     rho_f = np.array([[0.6, 0.3], [0.6, 0.3]])

@@ -1934,6 +1934,9 @@ def extrap_step_parallel(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mo
                            rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
 
 
+RHO_FCT_TINY = 1e-200  # [m/sigma^2] below it a cell's density correction is not taken
+
+
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
                     Sb_h, St_h, cb_h, ct_h, info_h, side_h, Dz, Dx, par,
@@ -1950,7 +1953,8 @@ def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
        fluxes minus the full step's (so alpha = 1 everywhere is 2 rho_fine - rho_coarse);
        alpha per face is Zalesak's flux-corrected-transport limiter for the bounds
        0 <= rho <= rho_max (each cell's outgoing corrections at most its mass, incoming
-       at most its room), and 0 at the faces of frozen cells. Exact in mass.
+       at most its room; a cell below RHO_FCT_TINY gives none), and 0 at the faces of
+       frozen cells. Exact in mass.
     3. T: 2 T_fine - T_coarse where it is >= T_floor, else T_fine. u, w: extrapolated,
        except at the faces of frozen cells.
     INFO_ORDER_FALLBACK: the cells that kept (part of) their first-order result (frozen,
@@ -1999,7 +2003,10 @@ def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
             if has_x:
                 p_out += (max(Dx[ip, k], 0.0) + max(-Dx[i, k], 0.0)) / dx
                 p_in += (max(-Dx[ip, k], 0.0) + max(Dx[i, k], 0.0)) / dx
-            have = rho_n[i, k] * (1.0 - 1e-12)
+            # a cell below RHO_FCT_TINY gives no correction: at denormal densities the
+            # 1e-12 margin is lost to round-off (the nx columns and the x-uniform fast path
+            # then zeroed different round-off negatives)
+            have = rho_n[i, k] * (1.0 - 1e-12) if rho_n[i, k] > RHO_FCT_TINY else 0.0
             room = (rho_max - rho_n[i, k]) * (1.0 - 1e-12)
             r_out[i, k] = 1.0
             r_in[i, k] = 1.0
