@@ -8,7 +8,8 @@ worked out by hand below (dz = 1, so a face correction D [m/sigma] moves D of de
 - density: rho = rho_fine - div(alpha D) with Zalesak's FCT factors for 0 <= rho <= rho_max
   (rho_max = 0.8195 * 4 / pi = 1.0434, the default nu_max): a cell with no mass cannot give,
   a cell at rho_max cannot receive more than its room; mass is exact;
-- T: 2 T_fine - T_coarse unless that is below T_floor;
+- T: 2 T_fine - T_coarse unless that is below T_floor, or the cell's density correction was
+  limited, or the cell is empty; u, w: extrapolated except at the faces of such cells;
 - a column whose floor contact switched between the sub-steps keeps all of its first-order
   values (and its x faces get no correction).
 Then a step through the solver between side walls with vacuum above the layer: mass exact
@@ -22,7 +23,7 @@ from granflow.continuum.grid import StaggeredGrid, State
 from granflow.continuum.solver import ContinuumSolver, Model, Numerics, pack_params
 from granflow.continuum.walls import JenkinsWall, normal_condition
 
-RHO_MAX = 0.8195 * 4.0 / np.pi  # 1.043424...
+RHO_MAX = 0.8195 * 4.0 / np.pi  # 1.0434198...
 
 
 def _combine(rho_f, T_f, T_c, w_f, w_c, Dz, Dx=None, cb_c=None, cb_h=None, con_bot=None,
@@ -63,7 +64,9 @@ def test_density_correction_is_limited_to_the_models_states_and_exact_in_mass():
     # (cell 2 then only receives 0.2 from below: 0.01 + 0.2)
     np.testing.assert_allclose(rho[0], [0.9, 0.4, 0.21, 0.0], rtol=0, atol=1e-15)
     assert abs(rho.sum() - 1.51) < 1e-15
-    np.testing.assert_allclose(T[0], [1.5, 1.5, 1.0, 1.5], rtol=0, atol=1e-15)
+    # T: cell 3 (nothing to give: density factor 0) and cell 2 (below T_floor) keep T_fine
+    np.testing.assert_allclose(T[0], [1.5, 1.5, 1.0, 1.0], rtol=0, atol=1e-15)
+    # w: face 3 borders cell 3 (factor 0): w_fine 0.1 (its extrapolation is 0.1 as well)
     np.testing.assert_allclose(w[0], [0.0, 0.15, 0.3, 0.1, 0.0], rtol=0, atol=1e-15)
     assert info[K.INFO_ORDER_FALLBACK] == 2.0  # cell 3 (mass) and cell 2 (T)
     assert S_bot[0] == 2.0 + 4.0 - 1.0  # the wall force extrapolated: S_h1 + S_h2 - S_c
@@ -72,9 +75,11 @@ def test_density_correction_is_limited_to_the_models_states_and_exact_in_mass():
 def test_density_correction_cannot_fill_a_cell_past_nu_max():
     rho_f = np.array([[0.2, 1.0, 0.3]])
     Dz = np.array([[0.0, 0.1, 0.0, 0.0]])  # 0.1 from cell 0 into cell 1 (room 0.0434)
-    rho, _, _, _, info, _ = _combine(rho_f, np.ones((1, 3)), np.ones((1, 3)),
+    rho, T, _, _, info, _ = _combine(rho_f, np.ones((1, 3)), np.full((1, 3), 0.5),
                                      np.zeros((1, 4)), np.zeros((1, 4)), Dz)
     room = RHO_MAX - 1.0
+    # T: 2 * 1 - 0.5 except in the limited receiver, which keeps T_fine
+    np.testing.assert_allclose(T[0], [1.5, 1.0, 1.5], rtol=0, atol=1e-15)
     assert rho[0, 1] <= RHO_MAX and abs(rho[0, 1] - RHO_MAX) < 1e-12
     assert abs(rho[0, 0] - (0.2 - room)) < 1e-12
     assert rho[0, 2] == 0.3

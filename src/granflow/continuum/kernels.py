@@ -1955,8 +1955,12 @@ def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
        0 <= rho <= rho_max (each cell's outgoing corrections at most its mass, incoming
        at most its room; a cell below RHO_FCT_TINY gives none), and 0 at the faces of
        frozen cells. Exact in mass.
-    3. T: 2 T_fine - T_coarse where it is >= T_floor, else T_fine. u, w: extrapolated,
-       except at the faces of frozen cells.
+    3. T: 2 T_fine - T_coarse where it is >= T_floor, else T_fine. T_fine too in a cell that
+       is frozen, empty (rho <= RHO_FCT_TINY) or whose density correction was limited: the
+       expansion is not smooth there. From a state of a 256 x 161 run at t = 90 t0 the hot
+       vacuum gas beside a side wall went non-finite at 91.15 t0 when T and the velocities
+       were extrapolated there (in full, or weighted by the FCT factor), and stayed finite
+       without. u, w: extrapolated unless a cell beside the face keeps its T.
     INFO_ORDER_FALLBACK: the cells that kept (part of) their first-order result (frozen,
     a limited correction face, or T) in this step.
     """
@@ -1990,6 +1994,7 @@ def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
     r_out = np.empty((nx, nz))
     r_in = np.empty((nx, nz))
     fb = np.zeros((nx, nz))  # 1: the cell keeps (part of) its first-order result
+    beta = np.ones((nx, nz))  # 1: T and the velocities beside the cell are extrapolated
     for i in prange(nx):
         ip = (i + 1) % nx
         for k in range(nz):
@@ -1997,6 +2002,7 @@ def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
                 r_out[i, k] = 0.0
                 r_in[i, k] = 0.0
                 fb[i, k] = 1.0
+                beta[i, k] = 0.0
                 continue
             p_out = (max(Dz[i, k + 1], 0.0) + max(-Dz[i, k], 0.0)) / dz
             p_in = (max(-Dz[i, k + 1], 0.0) + max(Dz[i, k], 0.0)) / dz
@@ -2013,9 +2019,13 @@ def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
             if p_out > have:
                 r_out[i, k] = max(have, 0.0) / p_out
                 fb[i, k] = 1.0
+                beta[i, k] = 0.0
             if p_in > room:
                 r_in[i, k] = max(room, 0.0) / p_in
                 fb[i, k] = 1.0
+                beta[i, k] = 0.0
+            if rho_n[i, k] <= RHO_FCT_TINY:  # empty: no extrapolation whatever its (round-off)
+                beta[i, k] = 0.0             # corrections, so round-off cannot flip it
     # limited correction fluxes, in place (each column its own faces)
     for i in prange(nx):
         im = (i - 1) % nx
@@ -2046,17 +2056,21 @@ def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
             rho_n[i, k] = r
             if r > cnt[i, 0]:
                 cnt[i, 0] = r
-            if not (col[i] or row[k]):  # T: independent of the density's limiting
-                t = 2.0 * T_n[i, k] - T_c[i, k]
-                if t >= Tfl:
-                    T_n[i, k] = t
-                else:
-                    fb[i, k] = 1.0
+            # T: extrapolated unless the cell is frozen, empty or its density limited
+            t = T_n[i, k] + beta[i, k] * (T_n[i, k] - T_c[i, k])
+            if t >= Tfl:
+                T_n[i, k] = t
+            else:
+                fb[i, k] = 1.0
             cnt[i, 1] += fb[i, k]
         if not col[i]:
-            for k in range(nz + 1):
-                if not ((k > 0 and row[k - 1]) or (k < nz and row[k])):
-                    w_n[i, k] = 2.0 * w_n[i, k] - w_c[i, k]
+            for k in range(nz + 1):  # w: extrapolated unless a cell beside it is not
+                b = 1.0
+                if k > 0:
+                    b = min(b, beta[i, k - 1])
+                if k < nz:
+                    b = min(b, beta[i, k])
+                w_n[i, k] += b * (w_n[i, k] - w_c[i, k])
             S_bot[i] = (S_bot[i] + Sb_h[i]) - Sb_c[i]
             S_top[i] = (S_top[i] + St_h[i]) - St_c[i]
         else:
@@ -2065,13 +2079,16 @@ def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
     nu_faces = u_n.shape[0]  # nx faces (periodic) or nx + 1 (side walls)
     for j in prange(nu_faces):
         # the cells beside x-face j: j - 1 and j (periodic wrap; a side wall has one)
-        left_frozen = col[(j - 1) % nx] if (j > 0 or not xw) else False
-        right_frozen = col[j] if j < nx else False
-        if left_frozen or right_frozen:
-            continue
-        for k in range(nz):
-            if not row[k]:
-                u_n[j, k] = 2.0 * u_n[j, k] - u_c[j, k]
+        has_left = j > 0 or not xw
+        has_right = j < nx
+        jl = (j - 1) % nx
+        for k in range(nz):  # u: extrapolated unless a cell beside it is not
+            b = 1.0
+            if has_left:
+                b = min(b, beta[jl, k])
+            if has_right:
+                b = min(b, beta[j, k])
+            u_n[j, k] += b * (u_n[j, k] - u_c[j, k])
     for k in range(side.shape[1]):
         for r in (SIDE_S_LEFT, SIDE_S_RIGHT):
             if row[k]:
