@@ -1994,7 +1994,7 @@ def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
     r_out = np.empty((nx, nz))
     r_in = np.empty((nx, nz))
     fb = np.zeros((nx, nz))  # 1: the cell keeps (part of) its first-order result
-    beta = np.ones((nx, nz))  # 1: T and the velocities beside the cell are extrapolated
+    first = np.zeros((nx, nz), dtype=np.bool_)  # T and the faces beside keep first order
     for i in prange(nx):
         ip = (i + 1) % nx
         for k in range(nz):
@@ -2002,7 +2002,7 @@ def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
                 r_out[i, k] = 0.0
                 r_in[i, k] = 0.0
                 fb[i, k] = 1.0
-                beta[i, k] = 0.0
+                first[i, k] = True
                 continue
             p_out = (max(Dz[i, k + 1], 0.0) + max(-Dz[i, k], 0.0)) / dz
             p_in = (max(-Dz[i, k + 1], 0.0) + max(Dz[i, k], 0.0)) / dz
@@ -2012,20 +2012,19 @@ def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
             # a cell below RHO_FCT_TINY gives no correction: at denormal densities the
             # 1e-12 margin is lost to round-off (the nx columns and the x-uniform fast path
             # then zeroed different round-off negatives)
-            have = rho_n[i, k] * (1.0 - 1e-12) if rho_n[i, k] > RHO_FCT_TINY else 0.0
+            empty = rho_n[i, k] <= RHO_FCT_TINY
+            have = 0.0 if empty else rho_n[i, k] * (1.0 - 1e-12)
             room = (rho_max - rho_n[i, k]) * (1.0 - 1e-12)
             r_out[i, k] = 1.0
             r_in[i, k] = 1.0
             if p_out > have:
                 r_out[i, k] = max(have, 0.0) / p_out
                 fb[i, k] = 1.0
-                beta[i, k] = 0.0
             if p_in > room:
                 r_in[i, k] = max(room, 0.0) / p_in
                 fb[i, k] = 1.0
-                beta[i, k] = 0.0
-            if rho_n[i, k] <= RHO_FCT_TINY:  # empty: no extrapolation whatever its (round-off)
-                beta[i, k] = 0.0             # corrections, so round-off cannot flip it
+            # limited, or empty whatever its (round-off) corrections, so round-off cannot flip it
+            first[i, k] = fb[i, k] != 0.0 or empty
     # limited correction fluxes, in place (each column its own faces)
     for i in prange(nx):
         im = (i - 1) % nx
@@ -2057,20 +2056,17 @@ def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
             if r > cnt[i, 0]:
                 cnt[i, 0] = r
             # T: extrapolated unless the cell is frozen, empty or its density limited
-            t = T_n[i, k] + beta[i, k] * (T_n[i, k] - T_c[i, k])
-            if t >= Tfl:
-                T_n[i, k] = t
-            else:
-                fb[i, k] = 1.0
+            if not first[i, k]:
+                t = T_n[i, k] + (T_n[i, k] - T_c[i, k])
+                if t >= Tfl:
+                    T_n[i, k] = t
+                else:
+                    fb[i, k] = 1.0
             cnt[i, 1] += fb[i, k]
         if not col[i]:
             for k in range(nz + 1):  # w: extrapolated unless a cell beside it is not
-                b = 1.0
-                if k > 0:
-                    b = min(b, beta[i, k - 1])
-                if k < nz:
-                    b = min(b, beta[i, k])
-                w_n[i, k] += b * (w_n[i, k] - w_c[i, k])
+                if not ((k > 0 and first[i, k - 1]) or (k < nz and first[i, k])):
+                    w_n[i, k] += w_n[i, k] - w_c[i, k]
             S_bot[i] = (S_bot[i] + Sb_h[i]) - Sb_c[i]
             S_top[i] = (S_top[i] + St_h[i]) - St_c[i]
         else:
@@ -2083,12 +2079,8 @@ def _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
         has_right = j < nx
         jl = (j - 1) % nx
         for k in range(nz):  # u: extrapolated unless a cell beside it is not
-            b = 1.0
-            if has_left:
-                b = min(b, beta[jl, k])
-            if has_right:
-                b = min(b, beta[j, k])
-            u_n[j, k] += b * (u_n[j, k] - u_c[j, k])
+            if not ((has_left and first[jl, k]) or (has_right and first[j, k])):
+                u_n[j, k] += u_n[j, k] - u_c[j, k]
     for k in range(side.shape[1]):
         for r in (SIDE_S_LEFT, SIDE_S_RIGHT):
             if row[k]:
