@@ -10,8 +10,10 @@ flight included with the default 0.5) after a JIT warm-up. The wide cells are 10
                                         [--only-256 | --per-cycle] [--set KEY=VALUE ...]
 
 ``--per-cycle --fraction N`` runs N cycles at 256 x 161 and prints each cycle: its steps, the
-limit that set them, and extrap2's first-order fallback (the cells that kept their first-order
-result, as a fraction of the cycle's cell-steps, and the steps with any such cell).
+limit that set them, extrap2's first-order fallback (the cells that kept their first-order
+result, as a fraction of the cycle's cell-steps, and the steps with any such cell), and the
+nets stress_bound (a fraction of the cell-sub-steps), vacuum_speed (faces) and vacuum_T
+(cells), and the largest T at the cycle's end.
 
 The grid has nz = 161 rows (``NZ``; the vibrated preset's default is 321: before
 2026-12-22, fourth session, this script ran 321 rows while it printed 161, so its figures
@@ -100,7 +102,7 @@ def run_cycles(nx: int, threads: int, cycles: float, extra: tuple[str, ...] = ()
     step-size controller), extrap2's order_fallback (cells that kept their first-order
     result: their fraction of the cell-steps, and the steps with any) and its wall time."""
     import math
-    from granflow.continuum.kernels import INFO_ORDER_FALLBACK
+    from granflow.continuum.kernels import INFO_ORDER_FALLBACK, INFO_STRESS_BOUND, INFO_VACUUM_SPEED, INFO_VACUUM_T
 
     _, solver, setup, state = prepare(nx, threads, True, extra)
     num = solver.num
@@ -112,7 +114,7 @@ def run_cycles(nx: int, threads: int, cycles: float, extra: tuple[str, ...] = ()
         c += 1
         t_end = min(setup.t_start + c * setup.period, setup.t_start + cycles * setup.period)
         why = {"cfl": 0, "accel": 0, "dt_max": 0, "growth": 0}
-        n = fb = fb_steps = 0
+        n = fb = fb_steps = sb = vs = vt = 0
         w0 = time.perf_counter()
         while state.t < t_end - 1e-12:
             lim = {"cfl": solver._dt_stable if solver._dt_stable is not None else math.inf,
@@ -123,13 +125,18 @@ def run_cycles(nx: int, threads: int, cycles: float, extra: tuple[str, ...] = ()
             solver.step(state, setup.body_force, t_end - state.t)
             k = int(solver._info[INFO_ORDER_FALLBACK])
             fb += k
+            sb += solver._info[INFO_STRESS_BOUND]
+            vs += solver._info[INFO_VACUUM_SPEED]
+            vt += solver._info[INFO_VACUUM_T]
             fb_steps += k > 0
             n += 1
         fb_all += fb
         w = time.perf_counter() - w0
         print(f"cycle {c:3d}: {n:5d} steps (limit cfl {why['cfl']}, accel {why['accel']}, dt_max "
               f"{why['dt_max']}, growth {why['growth']}), first-order cells "
-              f"{100 * fb / (n * nx * NZ):.2f} % of cell-steps ({fb_steps} steps with any), {w:.1f} s, "
+              f"{100 * fb / (n * nx * NZ):.2f} % of cell-steps ({fb_steps} steps with any), stress_bound "
+              f"{100 * sb / (3 * n * nx * NZ):.1f} % of cell-sub-steps, vacuum_speed {int(vs)}, vacuum_T {int(vt)}, "
+              f"T max {state.T.max():.3g}, {w:.1f} s, "
               f"{1e6 * w / (n * nx * NZ):.3f} us/cell-step, load {os.getloadavg()[0]:.1f}", flush=True)
     wall = time.perf_counter() - w_all
     steps = solver.steps - steps0

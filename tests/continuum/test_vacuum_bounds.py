@@ -1,6 +1,6 @@
 """Near-vacuum faces (both cells below nu_vacuum = 1e-3) cannot run away: their speed is
 bounded by 10 x max(the fastest face with mass, sqrt(2 g H)) and counted (vacuum_speed).
-Faces with mass, and T anywhere, are never touched.
+Faces with mass are never touched; T is bounded only in near-vacuum cells (VACUUM_BOUND^2).
 
 Reference numbers by hand: the cell is H = 20 sigma tall (g = 1), so sqrt(2 g H) =
 sqrt(40) = 6.32456 sqrt(g sigma) and the bound of a layer at rest is 63.2456.
@@ -60,15 +60,20 @@ def test_runaway_vacuum_speed_is_bounded_and_counted():
     assert info[K.INFO_VACUUM_SPEED] == 0
 
 
-def test_no_bound_acts_on_a_quiet_gas_or_on_temperature():
-    """The bound is far from a gas that has not run away: nothing counted; a run-away
-    temperature of a near-vacuum cell is left as it is (T is not bounded)."""
+def test_no_speed_bound_acts_on_a_quiet_gas_and_a_runaway_T_is_bounded():
+    """The speed bound is far from a gas that has not run away: nothing counted. A run-away
+    temperature of a near-vacuum cell (1e12) is lowered to 100 x max(the layer's T = 0.5,
+    2 g H = 40) = 4000 and counted (vacuum_T); the gas at T = 1 is not touched."""
     s = make_solver(nz=NZ, height=20.0)
     st = _gas_over_layer(s)
     st.T[0, 30] = 1e12
     b, info = _step(s, st)
     assert info[K.INFO_VACUUM_SPEED] == 0
-    assert b.T[0, 30] > 1e11
+    assert b.T[0, 30] == pytest.approx(4000.0, rel=1e-12)
+    assert info[K.INFO_VACUUM_T] >= 1
+    st = _gas_over_layer(s)
+    b, info = _step(s, st)
+    assert info[K.INFO_VACUUM_T] == 0 and b.T[0, 20] < 2.0
 
 
 # --- the draining cell's T correction (energy_update) -------------------------------------
@@ -101,7 +106,7 @@ def _drain(r):
     side = np.zeros((4, 4))
     status, _, _ = K.energy_update(rho_n, np.zeros((2, 4)), np.zeros((1, 5)), T, dt, par,
                                    z, z, z, z, z, Fz, z.copy(), np.zeros(1), np.zeros(1), T_n,
-                                   info, side)
+                                   info, side, rho_n)
     assert status == K.OK
     return T_n[0, 2], info[K.INFO_MUSCL_DROP]
 
@@ -116,3 +121,61 @@ def test_draining_cell_correction_cannot_heat_past_the_neighbourhood_maximum(r, 
     t2, drops = _drain(r)
     assert t2 == pytest.approx(expected, rel=1e-12)
     assert drops == (1.0 if capped else 0.0)
+
+
+# --- the explicit heating of a cell that loses mass (energy_update) ------------------------
+# One column of 4 cells (dz = 1), T = 1, no advection (Fz = 0), no conduction or cooling.
+# Cell 2 has mu = 1 and p = 1 and is compressed: w = -1 at its top face, 0 elsewhere below,
+# so dw/dz = div = -1: viscous heating mu (dw/dz)^2 = 1 plus compression heating
+# -p div = 1 per unit area and time, 2 in all. Over dt = 0.01 the heating per unit mass is
+# 0.02 / max(rho^n, rho^{n+1}) with rho^{n+1} = 1e-3: by hand T' = 1 + 0.02 / 1e-3 = 21 for a
+# cell that keeps or gains mass (rho^n <= 1e-3), and 1 + 0.02 / 1e-2 = 3 for one that had
+# rho^n = 1e-2 and keeps a tenth of it (the departed mass's share of the heating is not
+# given to the mass that stays).
+@pytest.mark.parametrize("rho_old, expected", [(1e-4, 21.0), (1e-3, 21.0), (1e-2, 3.0)])
+def test_heating_of_a_draining_cell_is_per_unit_of_the_mass_that_had_it(rho_old, expected):
+    s = make_solver(nz=4, height=4.0)  # dz = 1
+    par = s.par
+    dt = 0.01
+    rho_n = np.full((1, 4), 1e-3)
+    rho = rho_n.copy()
+    rho[0, 2] = rho_old
+    z = np.zeros((1, 4))
+    mu = z.copy()
+    mu[0, 2] = 1.0
+    p = mu.copy()
+    w_n = np.zeros((1, 5))
+    w_n[0, 3:] = -1.0  # cell 2: dw/dz = -1; cell 3: 0
+    T = np.ones((1, 4))
+    T_n = np.empty((1, 4))
+    info = np.zeros(K.INFO_SIZE)
+    status, _, _ = K.energy_update(rho_n, np.zeros((2, 4)), w_n, T, dt, par, p, z, mu, z, z,
+                                   np.zeros((1, 5)), z.copy(), np.zeros(1), np.zeros(1), T_n,
+                                   info, np.zeros((4, 4)), rho)
+    assert status == K.OK
+    assert T_n[0, 2] == pytest.approx(expected, rel=1e-12)
+
+
+# --- the bound of T in near-vacuum cells (energy_update, VACUUM_BOUND^2) -------------------
+# One column of 4 cells (dz = 1, H = 4: 2 g H = 8), no closures, no fluxes (T' = T but for
+# the bound). Cells 0 and 1 have mass (nu ~ 0.008 > nu_vacuum = 1e-3), cells 2 and 3 are
+# near vacuum (nu ~ 8e-7). By hand: the bound is 100 x max(hottest cell with mass, 8).
+@pytest.mark.parametrize("T_mass, T_gas, expected, count", [
+    ((0.5, 0.5), (1e6, 100.0), (800.0, 100.0), 1),     # 100 x 8: the free-fall scale
+    ((20.0, 0.5), (1e6, 100.0), (2000.0, 100.0), 1),   # 100 x 20: the hottest cell with mass
+    ((0.5, 1e6), (1e6, 3e7), (1e6, 3e7), 0),           # bound 1e8: nothing lowered
+])
+def test_near_vacuum_temperature_is_bounded_and_counted(T_mass, T_gas, expected, count):
+    s = make_solver(nz=4, height=4.0)  # dz = 1
+    rho_n = np.array([[0.01, 0.01, 1e-6, 1e-6]])
+    z = np.zeros((1, 4))
+    T = np.array([[*T_mass, *T_gas]])
+    T_n = np.empty((1, 4))
+    info = np.zeros(K.INFO_SIZE)
+    status, _, _ = K.energy_update(rho_n, np.zeros((2, 4)), np.zeros((1, 5)), T, 0.01, s.par,
+                                   z, z, z, z, z, np.zeros((1, 5)), z.copy(), np.zeros(1),
+                                   np.zeros(1), T_n, info, np.zeros((4, 4)), rho_n.copy())
+    assert status == K.OK
+    assert T_n[0, :2] == pytest.approx(T_mass, rel=1e-12)  # cells with mass: never lowered
+    assert T_n[0, 2:] == pytest.approx(expected, rel=1e-12)
+    assert info[K.INFO_VACUUM_T] == count

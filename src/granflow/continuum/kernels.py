@@ -418,7 +418,9 @@ INFO_MUSCL_DROP_U = 30  # u-faces whose deferred MUSCL correction was dropped (C
 INFO_MUSCL_DROP_W = 31  # w-faces whose deferred x-MUSCL correction was dropped (Courant > 1)
 INFO_X_UPWIND_IMPLICIT = 32  # u-, w-faces and T cells whose x-upwind advection was point-implicit
 INFO_VACUUM_SPEED = 33  # faces with both sides below nu_vacuum whose speed was bounded
-INFO_SIZE = 34
+INFO_STRESS_BOUND = 34  # cells whose shear viscosity was bounded by mu |S| <= p (realizability)
+INFO_VACUUM_T = 35      # cells below nu_vacuum whose T was bounded (VACUUM_BOUND^2 x the scale)
+INFO_SIZE = 36
 
 # Below nu_vacuum (a cell with a thousandth of a grain per grain area and less) the continuum
 # has no state to speak of (the pressure is cut off, docs/continuum.md), and in x-resolved
@@ -426,9 +428,28 @@ INFO_SIZE = 34
 # sqrt(g sigma) over ~9 cycles, then a non-finite value: the new wall's waves point at
 # Gamma = 2, issue 15). Face speeds there are bounded by VACUUM_BOUND times the larger of
 # the fastest face with mass and the free-fall speed of the cell sqrt(2 g H), counted as
-# vacuum_speed (group "fringe"). T is not bounded: the column's dilute gas is routinely
-# hotter than 100x the layer (docs/decisions.md), and the speeds were what ran away.
+# vacuum_speed (group "fringe"). T was left unbounded then (the column's dilute gas is
+# routinely hotter than 100x the layer, docs/decisions.md); it is bounded since 2026-12-25:
 VACUUM_BOUND = 10.0
+# The same for T (2026-12-25): in x-resolved runs the near-vacuum gas's T still ran away
+# (1e2 -> 1e8 g sigma within a cycle at nu ~ 1e-9 - 1e-5, 256 x 161 with side walls; the
+# stress bound and the draining cell's heating below did not stop it: the run lost its step
+# size, 1 000 - 4 000 steps per cycle). Cells below nu_vacuum (rho^{n+1}) get
+# T <= VACUUM_BOUND^2 max(the hottest cell with mass at n, 2 g H), counted as vacuum_T
+# (group "fringe").
+
+# The Navier-Stokes deviatoric stress tau = mu (2 S - div I) has the eigenvalues +-mu |S|,
+# |S|^2 = (du/dx - dw/dz)^2 + (du/dz + dw/dx)^2; the pressure tensor P I - tau of a gas
+# (any velocity distribution: its second moment) has non-negative eigenvalues, so
+# mu |S| <= P, with P = p + p_jam the model's isotropic pressure. In the Knudsen regime of
+# the rarefied gas (mean free path above the cell size) mu ~ sqrt(T) does not fall with
+# the density, and the viscous stress passed P there (in nearly every cell below
+# nu = 1e-2 of a 256 x 161 run, none above nu = 0.1). mu is bounded to STRESS_BOUND P / |S|
+# at the cells (``velocity_gradients``), in the momentum and energy equations alike (the
+# heating stays the work of the same stress), counted as stress_bound (group "model": the
+# model's viscosity is min(mu, P / |S|), a constitutive bound of the Knudsen regime that acts
+# in ~10-15 % of the cells of a wide run's dilute gas, not a repair of the step).
+STRESS_BOUND = 1.0
 
 # rows of the side-wall array ``side`` (4, nz) that imex_step fills
 SIDE_S_LEFT, SIDE_S_RIGHT, SIDE_CON_LEFT, SIDE_CON_RIGHT = 0, 1, 2, 3
@@ -441,6 +462,8 @@ SIDE_S_LEFT, SIDE_S_RIGHT, SIDE_CON_LEFT, SIDE_CON_RIGHT = 0, 1, 2, 3
 # "net": moves mass, energy or momentum where there is matter - zero in the default runs;
 # "model": friction_cap is the stick branch of Coulomb friction (the traction stops the
 #   slip, never reverses it), part of the wall model, counted but not budgeted;
+#   stress_bound: the realizability bound mu |S| <= p + p_jam of the viscosity (STRESS_BOUND),
+#   part of the constitutive model in the rarefied gas, counted but not budgeted;
 #   order_fallback: cells of the second-order scheme (``extrap_step``) that kept (part of)
 #   their first-order result (a wall contact switch in their column or row, a density
 #   correction limited to keep 0 <= rho <= rho_max, or an extrapolated T below the floor):
@@ -457,11 +480,13 @@ NETS = (
     ("x_upwind_implicit", INFO_X_UPWIND_IMPLICIT, "fringe"),
     ("limiter_dense", INFO_LIMITER_DENSE, "fringe"),
     ("vacuum_speed", INFO_VACUUM_SPEED, "fringe"),
+    ("vacuum_T", INFO_VACUUM_T, "fringe"),
     ("cap", INFO_CAP, "net"),
     ("negative_density", INFO_NEG_DENSITY, "net"),
     ("T_rhs_clip", INFO_T_RHS_CLIP, "net"),
     ("T_floor", INFO_FLOOR_COUNT, "net"),
     ("friction_cap", INFO_FRICTION_CAP, "model"),
+    ("stress_bound", INFO_STRESS_BOUND, "model"),
     ("order_fallback", INFO_ORDER_FALLBACK, "model"),
 )
 
@@ -524,12 +549,17 @@ def closure_fields(rho, T, par, cl, info):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c):
-    """Velocity gradients of step n [1/t0] and corner viscosities [m/t0].
+def velocity_gradients(u, w, mu, p, pj, par, dudx, dwdz, mu_c, dudz_c, dwdx_c, info):
+    """Velocity gradients of step n [1/t0], the realizability bound of the shear viscosity
+    and the corner viscosities [m/t0].
 
-    dudx, dwdz at cells (nx, nz); mu_c (harmonic mean of the four cells), du/dz and dw/dx
-    at the corners (i-1/2, k-1/2), shape (nx, nz+1), left untouched (zero) at the walls
-    k = 0, nz. dudx and dwdx_c are left untouched (zero) when nx == 1.
+    dudx, dwdz at cells (nx, nz); du/dz and dw/dx at the corners (i-1/2, k-1/2), shape
+    (nx, nz+1), left untouched (zero) at the walls k = 0, nz. dudx and dwdx_c are left
+    untouched (zero) when nx == 1. Then mu (cells, in place) is bounded so that the
+    deviatoric stress mu |S| (|S|^2 = (du/dx - dw/dz)^2 + the mean over the cell's four
+    corners of (du/dz + dw/dx)^2) does not exceed the pressure p + p_jam: the pressure
+    tensor (p + p_jam) I - tau keeps non-negative eigenvalues (``STRESS_BOUND``; counted in
+    INFO_STRESS_BOUND). mu_c is the harmonic mean of the (bounded) four cells.
     """
     nx, nz = mu.shape
     dx = par[P_DX]
@@ -550,12 +580,38 @@ def velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c):
         if xw and i == 0:
             continue
         for k in range(1, nz):
-            m1 = _harm(mu[im, k - 1], mu[i, k - 1])
-            m2 = _harm(mu[im, k], mu[i, k])
-            mu_c[i, k] = _harm(m1, m2) if has_x else _harm(mu[i, k - 1], mu[i, k])
             dudz_c[i, k] = (u[i, k] - u[i, k - 1]) / dz
             if has_x:
                 dwdx_c[i, k] = (w[i, k] - w[im, k]) / dx
+    # realizability: mu |S| <= p at every cell (the corners of cell i are i and i + 1, the
+    # right side wall's corner i + 1 = nx not stored: zero, as corner 0 of the left wall)
+    cnt = np.zeros(nx)
+    for i in prange(nx):
+        ip = (i + 1) % nx
+        for k in range(nz):
+            m = mu[i, k]
+            if m <= 0.0:
+                continue
+            g1 = dudz_c[i, k] + dwdx_c[i, k]
+            g2 = dudz_c[ip, k] + dwdx_c[ip, k]
+            g3 = dudz_c[i, k + 1] + dwdx_c[i, k + 1]
+            g4 = dudz_c[ip, k + 1] + dwdx_c[ip, k + 1]
+            e = dudx[i, k] - dwdz[i, k]
+            s2 = e * e + 0.25 * (g1 * g1 + g2 * g2 + g3 * g3 + g4 * g4)
+            pb = STRESS_BOUND * (p[i, k] + pj[i, k])
+            if m * m * s2 > pb * pb:
+                mu[i, k] = pb / math.sqrt(s2)
+                cnt[i] += 1.0
+    for i in range(nx):
+        info[INFO_STRESS_BOUND] += cnt[i]
+    for i in prange(nx):
+        im = (i - 1) % nx
+        if xw and i == 0:
+            continue
+        for k in range(1, nz):
+            m1 = _harm(mu[im, k - 1], mu[i, k - 1])
+            m2 = _harm(mu[im, k], mu[i, k])
+            mu_c[i, k] = _harm(m1, m2) if has_x else _harm(mu[i, k - 1], mu[i, k])
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -1359,7 +1415,7 @@ def mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc, rho_n, info):
 # ------------------------------------------------------------------------- 5. temperature
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
-                  con_bot, con_top, T_n, info, side):
+                  con_bot, con_top, T_n, info, side, rho):
     """Granular temperature: T [g sigma] -> T_n over dt [t0].
 
     Implicit: z-conduction (harmonic face conductivities, no flux through the walls),
@@ -1371,7 +1427,13 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     right-hand side negative and, in a cell that drains more mass than it keeps, capped so
     it makes no new maximum of T; counted as muscl_drop).
     Between side walls: no x-conduction through them, and their Jenkins energy loss in the
-    rows in contact (``side``). Values below T_floor are raised to it.
+    rows in contact (``side``). Values below T_floor are raised to it; in cells below
+    nu_vacuum, values above VACUUM_BOUND^2 max(the hottest cell with mass, 2 g H) are
+    lowered to it (counted in INFO_VACUUM_T).
+    The explicit heating (viscous, compression) is computed from the state at n and acts
+    on the mass that had it: per unit mass it is divided by max(rho^n, rho^{n+1}) (``rho``
+    = rho^n), not by the mass a draining cell keeps (docs/continuum.md, "The dilute
+    fringe").
     On a negative or non-finite T writes status, i, k to info.
     Returns (status, floor activations, energy added by the floor [m g sigma]).
     """
@@ -1388,7 +1450,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     floor_energy = 0.0
     # columns in parallel with their own work arrays; per-column counters, the floor's
     # energy and the first failing cell, combined serially afterwards
-    cnt = np.zeros((nx, 6))  # T rhs clip, MUSCL drop, MUSCL nu max, floor count, floor energy, implicit upwind
+    cnt = np.zeros((nx, 7))  # T rhs clip, MUSCL drop, MUSCL nu max, floor count, floor energy, implicit upwind, vacuum T
     bad = np.full(nx, -1, dtype=np.int64)
     why = np.zeros(nx, dtype=np.int64)
     # work rows, one per column (allocated once per step, not per column)
@@ -1436,7 +1498,10 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             # shear rate at the four corners (n+1), free-slip walls give zero
             # (a side-wall corner: ci = 0, zero in shc; the right wall's ip is 0)
             sh = 0.25 * (shc[i, k] + shc[ip, k] + shc[i, k + 1] + shc[ip, k + 1])
-            phi = lam[i, k] * div * div + mu[i, k] * ((exx - ezz) * (exx - ezz) + sh)
+            # the heating of the step's mass: in a cell that loses mass (rho^n > rn) the
+            # part of the departed mass is not given to the mass that stays
+            hw = rn / rho[i, k] if rho[i, k] > rn else 1.0
+            phi = hw * (lam[i, k] * div * div + mu[i, k] * ((exx - ezz) * (exx - ezz) + sh))
             # advection with the step's own (limited) mass fluxes, upwind: implicit in z
             # (M-matrix, keeps T > 0), in x explicit donor cell, point-implicit where unstable
             rhs = rn / dt * TT + phi
@@ -1503,7 +1568,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
                     cnt[i, 2] = 0.25 * PI * rho_n[i, k]
             diag = rn / dt + gamT[i, k] + xdiag
             if div < 0.0:
-                rhs += -p[i, k] * div
+                rhs += -hw * p[i, k] * div
             else:
                 diag += p[i, k] / TT * div if TT > 0.0 else 0.0
             # explicit x conduction (implicit per row below with par[P_XIMP])
@@ -1549,9 +1614,24 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
         for i in prange(nx):
             for k in range(nz):
                 T_n[i, k] += dT[i, k]
+    # the bound of T in the near-vacuum cells (VACUUM_BOUND): the hottest cell with mass
+    # at step n, per column, then over the columns (serial: no thread-dependent result)
+    rho_v = par[P_NUV] * 4.0 / PI
+    tm = np.zeros(nx)
+    for i in prange(nx):
+        for k in range(nz):
+            if rho[i, k] >= rho_v and T[i, k] > tm[i]:
+                tm[i] = T[i, k]
+    Tvac = 2.0 * nz * dz  # 2 g H (g = 1): the free-fall speed squared over the cell height
+    for i in range(nx):
+        Tvac = max(Tvac, tm[i])
+    Tvac *= VACUUM_BOUND * VACUUM_BOUND
     for i in prange(nx):
         for k in range(nz):
             t = T_n[i, k]
+            if rho_n[i, k] < rho_v and t > Tvac:
+                t = Tvac
+                cnt[i, 6] += 1.0
             if not (t == t) or abs(t) > 1e300:
                 bad[i] = k
                 why[i] = NOT_FINITE
@@ -1573,6 +1653,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             return why[i], floor_count, floor_energy
         info[INFO_T_RHS_CLIP] += cnt[i, 0]
         info[INFO_X_UPWIND_IMPLICIT] += cnt[i, 5]
+        info[INFO_VACUUM_T] += cnt[i, 6]
         info[INFO_MUSCL_DROP] += cnt[i, 1]
         if cnt[i, 2] > info[INFO_MUSCL_NU]:
             info[INFO_MUSCL_NU] = cnt[i, 2]
@@ -1742,7 +1823,7 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     mu_c = faces[0]
     dudz_c = faces[1]
     dwdx_c = faces[2]
-    velocity_gradients(u, w, mu, par, dudx, dwdz, mu_c, dudz_c, dwdx_c)
+    velocity_gradients(u, w, mu, p, pj, par, dudx, dwdz, mu_c, dudz_c, dwdx_c, info)
     # side walls (x_boundary "walls"): contact per row, wall faces of u_n
     x_walls(rho, u, dt, gx, par, p, pj, lam, mu, dudx, dwdz, side, u_n, info)
     # 2. w and the walls (first: the contact state of this step decides the friction)
@@ -1778,7 +1859,7 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     # 5. temperature
     status, floor_count, floor_energy = energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu,
                                                       kap, gamT, Fz, Fx, con_bot, con_top,
-                                                      T_n, info, side)
+                                                      T_n, info, side, rho)
     if status != OK:
         return status
     status = check_velocity(w_n, info)
@@ -1837,7 +1918,8 @@ def stable_dt(rho, u, w, T, par):
 _SUM_SLOTS = (INFO_LIMITER, INFO_FLOOR_COUNT, INFO_FLOOR_ENERGY, INFO_CAP, INFO_EMPTY,
               INFO_INERTIA_FLOOR, INFO_REST, INFO_FRICTION_CAP, INFO_LIMITER_DENSE,
               INFO_NEG_DENSITY, INFO_T_RHS_CLIP, INFO_MUSCL_DROP, INFO_MUSCL_DROP_U,
-              INFO_MUSCL_DROP_W, INFO_X_UPWIND_IMPLICIT, INFO_VACUUM_SPEED)
+              INFO_MUSCL_DROP_W, INFO_X_UPWIND_IMPLICIT, INFO_VACUUM_SPEED, INFO_STRESS_BOUND,
+              INFO_VACUUM_T)
 _MAX_SLOTS = (INFO_AMAX, INFO_LIMITER_NU, INFO_MUSCL_NU, INFO_CAP_PASSES)
 
 
