@@ -129,8 +129,11 @@ def test_wide_step_with_vacuum_keeps_mass_and_falls_back_locally():
     rng = np.random.default_rng(3)
     st = State.uniform_layer(g, 6.0, nu_layer=0.5, T=0.8)  # layer of 12 D, vacuum above
     st.rho *= 1 + 0.3 * rng.uniform(size=st.rho.shape)
-    st.u[1:-1] = rng.normal(0, 0.3, (nx - 1, nz))
-    st.w[:, 1:-1] = rng.normal(0, 0.3, (nx, nz - 1))
+    # velocity noise of 1 sqrt(g sigma): with 0.3 (before the stress bound of 2026-12-25 it
+    # triggered the fallback) no cell falls back in 150 steps any more (measured: 0); with
+    # 1.0 the layer's edge does in 8 steps, at most 40 cells
+    st.u[1:-1] = rng.normal(0, 1.0, (nx - 1, nz))
+    st.w[:, 1:-1] = rng.normal(0, 1.0, (nx, nz - 1))
     cond = normal_condition("new")
     s = ContinuumSolver(g, Model(wall=JenkinsWall(e_w=0.5)),
                         Numerics(time_scheme="extrap2"), cond, cond, side=cond)

@@ -21,6 +21,7 @@ def _par(nx, nz, dx=1.0, dz=1.0):
     par[K.P_DX] = dx
     par[K.P_DZ] = dz
     par[K.P_XWALL] = -1.0  # periodic x
+    par[K.P_SBOUND] = 1.0  # material.stress_bound = true (off by default)
     return par
 
 
@@ -101,9 +102,12 @@ def test_sheared_rarefied_gas_heats_at_the_bound():
     0.8 at nu_v = 1e-3), so the bound acts in every cell. The heating per unit mass in the
     interior is then p |S| / rho = T x 0.8 x (1 + (1 + e) nu g) ~ 0.8027 (e in 0.7..1,
     g ~ 1.005): dT = 0.8027e-3 (+-0.3 %, collisional cooling ~2e-6 aside). Without the
-    bound it would be mu gamma^2 / rho ~ 14.5 per t0, dT ~ 1.45e-2."""
+    bound (the default, material.stress_bound = false) it is mu gamma^2 / rho: mu =
+    sqrt(pi)/8 sqrt(T) (4/(pi g) + 2 rho + (1 + 8/pi) rho nu g) chi = 0.2215567 x 1.274411 x
+    0.103380 = 0.029190 (g = (1 - 7 nu/16)/(1 - nu)^2 = 1.003134, chi = nu^2/(nu0^2 + nu^2)),
+    over rho = 2.54648e-3: 11.463 per t0, dT = 1.1463e-2 (+-0.5 %), nothing counted."""
     nz = 40
-    s = make_solver(nx=2, nz=nz, height=20.0)
+    s = make_solver(nx=2, nz=nz, height=20.0, stress_bound=True)
     nu = 2e-3
     rho = np.full((2, nz), nu * 4 / math.pi)
     z = (np.arange(nz) + 0.5) * 0.5
@@ -115,3 +119,7 @@ def test_sheared_rarefied_gas_heats_at_the_bound():
     assert s._info[K.INFO_STRESS_BOUND] >= 60
     # the bounded stress p (uniform) has no divergence: the linear profile stays
     assert s._buf.u[:, 5:35] == pytest.approx(np.tile(z[5:35] - 10.0, (2, 1)), abs=1e-9)
+    off = make_solver(nx=2, nz=nz, height=20.0)
+    assert off.try_step(st, 1e-3, 0.0, 0.0) == K.OK
+    assert off._buf.T[:, 5:35] - 1.0 == pytest.approx(np.full((2, 30), 1.1463e-2), rel=5e-3)
+    assert off._info[K.INFO_STRESS_BOUND] == 0

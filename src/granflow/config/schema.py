@@ -72,6 +72,10 @@ class Material(_Section):
     nu_c: float = q(0.82, "1", "random close packing of the Torquato g(nu)", gt=0.1, lt=0.9069)
     jam_nu: float = q(0.78, "1", "onset nu_j of the jammed-state pressure", gt=0.1, lt=0.9)
     jam_stiffness: float = q(100.0, "m*g/D", "K of p_jam = K (nu-nu_j)^2/(nu_c-nu)", ge=0.0, le=1e8)
+    stress_bound: bool = Field(False, description="bound the viscous stress by the pressure, "
+                               "mu |S| <= p + p_jam (realizability; off: the paper's Navier-Stokes "
+                               "stress, which carries the old wall's tension; docs/continuum.md)",
+                               json_schema_extra={"unit": "choice"})
 
     @property
     def nu0(self) -> float:

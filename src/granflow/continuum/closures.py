@@ -35,7 +35,9 @@ P_RLIM, P_WALLUP = 20, 21
 # x stepping: 1 = x-pressure, x-viscous stress and x-conduction implicit (a tridiagonal
 # per row after the column solves), 0 = explicit with the x-acoustic / x-diffusive limits
 P_XIMP = 22
-N_PARAMS = 23
+# 1: the viscous stress is bounded by the pressure (Model.stress_bound, kernels.STRESS_BOUND)
+P_SBOUND = 23
+N_PARAMS = 24
 
 # fast-math without 'nnan'/'ninf', so NaN checks survive
 FASTMATH = {"contract", "arcp", "reassoc", "nsz", "afn"}

@@ -38,7 +38,7 @@ from numba import njit, prange
 
 from .closures import (
     FASTMATH, P_CFL, P_CW, P_DX, P_DZ, P_EW, P_MUW, P_NUC, P_NUMAX, P_NUV, P_RHOFLOOR, P_TFLOOR,
-    P_XWALL, P_RLIM, P_WALLUP, P_XIMP, closures_of_cell,
+    P_XWALL, P_RLIM, P_WALLUP, P_XIMP, P_SBOUND, closures_of_cell,
 )
 
 PI = math.pi
@@ -447,8 +447,10 @@ VACUUM_BOUND = 10.0
 # nu = 1e-2 of a 256 x 161 run, none above nu = 0.1). mu is bounded to STRESS_BOUND P / |S|
 # at the cells (``velocity_gradients``), in the momentum and energy equations alike (the
 # heating stays the work of the same stress), counted as stress_bound (group "model": the
-# model's viscosity is min(mu, P / |S|), a constitutive bound of the Knudsen regime that acts
-# in ~10-15 % of the cells of a wide run's dilute gas, not a repair of the step).
+# model's viscosity is then min(mu, P / |S|), a constitutive bound that acts in ~10-15 % of
+# the cells of a wide run's dilute gas, not a repair of the step). Off by default
+# (material.stress_bound, par[P_SBOUND]): it removes the old wall's tension, a viscous normal
+# stress above the pressure, and so changes the paper's comparison (docs/continuum.md).
 STRESS_BOUND = 1.0
 
 # rows of the side-wall array ``side`` (4, nz) that imex_step fills
@@ -583,10 +585,14 @@ def velocity_gradients(u, w, mu, p, pj, par, dudx, dwdz, mu_c, dudz_c, dwdx_c, i
             dudz_c[i, k] = (u[i, k] - u[i, k - 1]) / dz
             if has_x:
                 dwdx_c[i, k] = (w[i, k] - w[im, k]) / dx
-    # realizability: mu |S| <= p at every cell (the corners of cell i are i and i + 1, the
-    # right side wall's corner i + 1 = nx not stored: zero, as corner 0 of the left wall)
+    # realizability (Model.stress_bound): mu |S| <= p + p_jam at every cell (the corners of
+    # cell i are i and i + 1, the right side wall's corner i + 1 = nx not stored: zero, as
+    # corner 0 of the left wall)
     cnt = np.zeros(nx)
+    sbound = par[P_SBOUND] > 0.0
     for i in prange(nx):
+        if not sbound:
+            continue
         ip = (i + 1) % nx
         for k in range(nz):
             m = mu[i, k]

@@ -114,6 +114,7 @@ class Model:
     nu_c: float = 0.82
     nu_jam: float = 0.78
     K_jam: float = 100.0
+    stress_bound: bool = False  # mu <= (p + p_jam) / |S| (realizability; kernels.STRESS_BOUND)
     wall: JenkinsWall = field(default_factory=JenkinsWall)
 
 
@@ -144,6 +145,7 @@ def pack_params(grid: StaggeredGrid, model: Model, num: Numerics, side_mode: int
     par[C.P_RLIM] = float(LIMITERS[num.density_limiter])
     par[C.P_WALLUP] = 1.0 if num.wall_face_density == "upwind" else 0.0
     par[C.P_XIMP] = 1.0 if num.x_implicit else 0.0
+    par[C.P_SBOUND] = 1.0 if model.stress_bound else 0.0
     return par
 
 

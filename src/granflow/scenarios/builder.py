@@ -25,6 +25,7 @@ def model_of(cfg: RunConfig) -> Model:
     m = cfg.material
     return Model(e0=m.e0, T0=m.T0, e_exponent=m.e_exponent, nu0=m.nu0, nu_vacuum=m.nu_vacuum,
                  nu_f=m.nu_f, nu_c=m.nu_c, nu_jam=m.jam_nu, K_jam=m.jam_stiffness,
+                 stress_bound=m.stress_bound,
                  wall=JenkinsWall(cfg.wall.e_w, cfg.wall.mu_w, cfg.wall.energy_constant))
 
 
