@@ -54,7 +54,7 @@ _NET_LONG = {
     "limiter_dense": "positivity-limiter activations in cells with nu >= 0.01",
     "vacuum_speed": "faces between two cells below nu_vacuum whose speed was bounded (10 x max(fastest face with mass, sqrt(2 g H)))",
     "vacuum_T": "cells below nu_vacuum whose T was bounded (100 x max(hottest cell with mass, 2 g H))",
-    "stress_bound": "cells whose shear viscosity was bounded so that the deviatoric stress mu |S| stays <= p (realizability of the pressure tensor)",
+    "stress_bound": "cells whose shear viscosity was bounded so that the deviatoric stress mu |S| stays <= p + p_jam (realizability of the pressure tensor; material.stress_bound)",
     "cap": "dense-cap (nu <= solver.nu_max) activations (cells, summed over passes)",
     "negative_density": "round-off negative densities set to 0",
     "T_rhs_clip": "cells whose explicit T right-hand side was clipped to 0",
