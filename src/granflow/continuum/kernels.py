@@ -551,6 +551,15 @@ def closure_fields(rho, T, par, cl, info):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
+def _corner_viscosity(mu, i, im, k, has_x):
+    """The viscosity at the corner (i-1/2, k-1/2) [m/t0]: the harmonic mean of its four cells
+    (im = the column left of i), of its two cells when nx == 1."""
+    if has_x:
+        return _harm(_harm(mu[im, k - 1], mu[i, k - 1]), _harm(mu[im, k], mu[i, k]))
+    return _harm(mu[i, k - 1], mu[i, k])
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def velocity_gradients(u, w, mu, p, pj, par, dudx, dwdz, mu_c, dudz_c, dwdx_c, info):
     """Velocity gradients of step n [1/t0], the realizability bound of the shear viscosity
     and the corner viscosities [m/t0].
@@ -577,6 +586,8 @@ def velocity_gradients(u, w, mu, p, pj, par, dudx, dwdz, mu_c, dudz_c, dwdx_c, i
 
     # corner quantities at (i-1/2, k-1/2): shape (nx, nz+1); walls at k = 0, nz, and with
     # side walls at i = 0 (left; the right wall's corners i = nx are not stored): zero there
+    # (mu_c in the same pass when the viscosity is not bounded; after the bound when it is)
+    sbound = par[P_SBOUND] > 0.0
     for i in prange(nx):
         im = (i - 1) % nx
         if xw and i == 0:
@@ -585,39 +596,37 @@ def velocity_gradients(u, w, mu, p, pj, par, dudx, dwdz, mu_c, dudz_c, dwdx_c, i
             dudz_c[i, k] = (u[i, k] - u[i, k - 1]) / dz
             if has_x:
                 dwdx_c[i, k] = (w[i, k] - w[im, k]) / dx
-    # realizability (Model.stress_bound): mu |S| <= p + p_jam at every cell (the corners of
-    # cell i are i and i + 1, the right side wall's corner i + 1 = nx not stored: zero, as
-    # corner 0 of the left wall)
-    cnt = np.zeros(nx)
-    sbound = par[P_SBOUND] > 0.0
-    for i in prange(nx):
-        if not sbound:
-            continue
-        ip = (i + 1) % nx
-        for k in range(nz):
-            m = mu[i, k]
-            if m <= 0.0:
+            if not sbound:
+                mu_c[i, k] = _corner_viscosity(mu, i, im, k, has_x)
+    if sbound:
+        # realizability (Model.stress_bound): mu |S| <= p + p_jam at every cell (the
+        # corners of cell i are i and i + 1, the right side wall's corner i + 1 = nx not
+        # stored: zero, as corner 0 of the left wall)
+        cnt = np.zeros(nx)
+        for i in prange(nx):
+            ip = (i + 1) % nx
+            for k in range(nz):
+                m = mu[i, k]
+                if m <= 0.0:
+                    continue
+                g1 = dudz_c[i, k] + dwdx_c[i, k]
+                g2 = dudz_c[ip, k] + dwdx_c[ip, k]
+                g3 = dudz_c[i, k + 1] + dwdx_c[i, k + 1]
+                g4 = dudz_c[ip, k + 1] + dwdx_c[ip, k + 1]
+                e = dudx[i, k] - dwdz[i, k]
+                s2 = e * e + 0.25 * (g1 * g1 + g2 * g2 + g3 * g3 + g4 * g4)
+                pb = STRESS_BOUND * (p[i, k] + pj[i, k])
+                if m * m * s2 > pb * pb:
+                    mu[i, k] = pb / math.sqrt(s2)
+                    cnt[i] += 1.0
+        for i in range(nx):
+            info[INFO_STRESS_BOUND] += cnt[i]
+        for i in prange(nx):
+            im = (i - 1) % nx
+            if xw and i == 0:
                 continue
-            g1 = dudz_c[i, k] + dwdx_c[i, k]
-            g2 = dudz_c[ip, k] + dwdx_c[ip, k]
-            g3 = dudz_c[i, k + 1] + dwdx_c[i, k + 1]
-            g4 = dudz_c[ip, k + 1] + dwdx_c[ip, k + 1]
-            e = dudx[i, k] - dwdz[i, k]
-            s2 = e * e + 0.25 * (g1 * g1 + g2 * g2 + g3 * g3 + g4 * g4)
-            pb = STRESS_BOUND * (p[i, k] + pj[i, k])
-            if m * m * s2 > pb * pb:
-                mu[i, k] = pb / math.sqrt(s2)
-                cnt[i] += 1.0
-    for i in range(nx):
-        info[INFO_STRESS_BOUND] += cnt[i]
-    for i in prange(nx):
-        im = (i - 1) % nx
-        if xw and i == 0:
-            continue
-        for k in range(1, nz):
-            m1 = _harm(mu[im, k - 1], mu[i, k - 1])
-            m2 = _harm(mu[im, k], mu[i, k])
-            mu_c[i, k] = _harm(m1, m2) if has_x else _harm(mu[i, k - 1], mu[i, k])
+            for k in range(1, nz):
+                mu_c[i, k] = _corner_viscosity(mu, i, im, k, has_x)
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -886,6 +895,14 @@ def rest_empty_x_faces(rho, u_n, par, info):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
+def free_fall_T(nz, dz):
+    """2 g H [g sigma] (g = 1), H = nz dz the cell height [sigma]: the square of the free-fall
+    speed over the cell, the scale of the near-vacuum bounds (VACUUM_BOUND) of the face speeds
+    (its square root) and of T."""
+    return 2.0 * nz * dz
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def bound_vacuum_speeds(rho, u_n, w_n, par, info):
     """Faces whose two cells are both below nu_vacuum (rho^n; the side-wall faces and the
     floor and lid faces excluded, they have one cell) get |u_n|, |w_n| bounded by
@@ -894,7 +911,7 @@ def bound_vacuum_speeds(rho, u_n, w_n, par, info):
     nx, nz = rho.shape
     rho_v = par[P_NUV] * 4.0 / PI
     walls = par[P_XWALL] >= 0.0
-    vfree = math.sqrt(2.0 * nz * par[P_DZ])  # free-fall speed over the cell height (g = 1)
+    vfree = math.sqrt(free_fall_T(nz, par[P_DZ]))  # free-fall speed over the cell height
     wm = np.zeros(nx)
     um = np.zeros(nx)
     for i in prange(nx):
@@ -1151,7 +1168,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     amx = np.zeros(nx)  # over the faces with mass
     # work rows, one per column (allocated once per step, not per column)
     wk = np.empty((11, nx, nf))
-    sws = np.zeros((nx, nf))
+    sws = np.empty((nx, nf))  # written in full (faces 0..nz)
     swx = np.empty((nx, nf))  # van Leer x-slopes of w at the z-faces, once (four uses per face)
     if has_x:
         _x_slopes(w, swx, not xw)
@@ -1461,7 +1478,7 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     why = np.zeros(nx, dtype=np.int64)
     # work rows, one per column (allocated once per step, not per column)
     wk = np.empty((4, nx, nz))
-    sTs = np.zeros((nx, nz))
+    sTs = np.empty((nx, nz))  # written in full (cells 0..nz-1)
     sTx = np.empty((nx, nz))  # van Leer x-slopes of T at the cells, once (four uses per cell)
     if has_x:
         _x_slopes(T, sTx, not xw)
@@ -1469,6 +1486,10 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
     # (each corner serves four cells): zero at the floor and lid (free slip) and, between
     # side walls, at the wall corners ci = 0 (the right wall's corners are not stored)
     shc = np.zeros((nx, nz + 1))
+    # the hottest cell with mass at step n per column (the bound of T in the near-vacuum
+    # cells, VACUUM_BOUND, below), found in the cell pass
+    rho_v = par[P_NUV] * 4.0 / PI
+    tm = np.zeros(nx)
     for ci in prange(nx):
         if xw and ci == 0:
             continue
@@ -1497,6 +1518,8 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
         for k in range(nz):
             rn = rho_n[i, k] if rho_n[i, k] > rfl else rfl
             TT = T[i, k]
+            if rho[i, k] >= rho_v and TT > tm[i]:
+                tm[i] = TT
             # velocity gradients at n+1
             exx = (u_n[ipf, k] - u_n[i, k]) / dx if has_x else 0.0
             ezz = (w_n[i, k + 1] - w_n[i, k]) / dz
@@ -1621,14 +1644,8 @@ def energy_update(rho_n, u_n, w_n, T, dt, par, p, lam, mu, kap, gamT, Fz, Fx,
             for k in range(nz):
                 T_n[i, k] += dT[i, k]
     # the bound of T in the near-vacuum cells (VACUUM_BOUND): the hottest cell with mass
-    # at step n, per column, then over the columns (serial: no thread-dependent result)
-    rho_v = par[P_NUV] * 4.0 / PI
-    tm = np.zeros(nx)
-    for i in prange(nx):
-        for k in range(nz):
-            if rho[i, k] >= rho_v and T[i, k] > tm[i]:
-                tm[i] = T[i, k]
-    Tvac = 2.0 * nz * dz  # 2 g H (g = 1): the free-fall speed squared over the cell height
+    # at step n over the columns (serial: no thread-dependent result)
+    Tvac = free_fall_T(nz, dz)
     for i in range(nx):
         Tvac = max(Tvac, tm[i])
     Tvac *= VACUUM_BOUND * VACUUM_BOUND
@@ -1785,9 +1802,47 @@ def wall_totals(S_bot, S_top, con_bot, con_top, dx, info, side, dz):
 
 # ------------------------------------------------------------------------- the step
 @njit(cache=True, inline="always", fastmath=FASTMATH)
+def _state_terms(rho, u, w, T, par, info):
+    """The terms of a step that depend on the state (rho, u, w, T) alone, not on dt or the
+    body force: the closures, the velocity gradients (with the optional stress bound) and the
+    x-face densities. ``extrap_step``'s full and first half steps start from the same state
+    and share them. info: its counters (INFO_EMPTY on) are zeroed, then the closures' DENSE
+    failure (status, i, k, nu) is written to it. Returns (status, empty cells, stress-bound
+    cells, cl (8, nx, nz) as ``closure_fields``, gc (2, nx, nz): du/dx, dw/dz, gf (3, nx,
+    nz+1): mu_c, du/dz, dw/dx at the corners, rhx (nx or nx+1, nz): the x-face densities)."""
+    nx, nz = rho.shape
+    for q in range(INFO_EMPTY, INFO_SIZE):  # counters accumulate over the phases
+        info[q] = 0.0
+    cl = np.empty((8, nx, nz))
+    gc = np.zeros((2, nx, nz))
+    gf = np.zeros((3, nx, nz + 1))
+    rhx = np.empty((u.shape[0], nz))
+    status, n_empty = closure_fields(rho, T, par, cl, info)
+    if status != OK:
+        return status, n_empty, 0.0, cl, gc, gf, rhx
+    velocity_gradients(u, w, cl[4], cl[0], cl[1], par, gc[0], gc[1], gf[0], gf[1], gf[2], info)
+    x_face_densities(rho, u, par, rhx)
+    return OK, n_empty, info[INFO_STRESS_BOUND], cl, gc, gf, rhx
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def state_terms(rho, u, w, T, par, info):
+    """``_state_terms`` on one thread."""
+    return _state_terms(rho, u, w, T, par, info)
+
+
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def state_terms_parallel(rho, u, w, T, par, info):
+    """``_state_terms`` with its column loops on numba's threads (same bits)."""
+    return _state_terms(rho, u, w, T, par, info)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
-          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side, Fz_acc, Fx_acc, acc):
-    """Advance (rho, u, w, T) by dt [t0] into (rho_n, u_n, w_n, T_n).
+          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side, Fz_acc, Fx_acc, acc,
+          n_empty, n_sbound, cl, gc, gf, rhx, limit):
+    """Advance (rho, u, w, T) by dt [t0] into (rho_n, u_n, w_n, T_n), from the state's terms
+    (n_empty ... rhx: ``_state_terms`` of the same state).
 
     gx, gz: body force per unit mass [g]. mode_bot/top: WALL_NO_PENETRATION or
     WALL_CAVITATION. Outputs per column i: S_bot/S_top = normal force of each wall on the
@@ -1799,21 +1854,21 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     as given, zeros, when x is periodic). Fz_acc (nx, nz+1), Fx_acc (nx, nz): when acc != 0,
     acc dt times the step's final face mass fluxes (z and x faces, as ``mass_update``'s Fz,
     Fx) is added to them, the time-integrated fluxes [m/sigma] with which ``extrap_step``
-    limits its correction (any shape, e.g. (0, 0), when acc == 0). Returns the status code.
+    limits its correction (any shape, e.g. (0, 0), when acc == 0). limit: compute the
+    stable dt of the next step (INFO_DT_STABLE; +inf without: ``extrap_step``'s first half
+    step, whose limit is not used). Returns the status code.
 
-    Phases: closure_fields, velocity_gradients, z_momentum (with wall_projection_cols),
-    x_momentum (friction where in contact), mass_update, energy_update, check_velocity, step_limit, wall_totals.
+    Phases (after ``_state_terms``: closure_fields, velocity_gradients, x_face_densities):
+    x_walls, z_momentum (with wall_projection_cols), x_implicit_w, x_momentum (friction
+    where in contact), x_implicit_u, mass_update, energy_update, check_velocity,
+    step_limit, wall_totals.
     """
     nx, nz = rho.shape
     nf = nz + 1
     for q in range(INFO_EMPTY, INFO_SIZE):  # counters accumulate over the phases
         info[q] = 0.0
-    # 1. closures at cells from (rho, T)^n, gradients of step n
-    cl = np.empty((8, nx, nz))
-    status, n_empty = closure_fields(rho, T, par, cl, info)
-    if status != OK:
-        return status
     info[INFO_EMPTY] = n_empty
+    info[INFO_STRESS_BOUND] = n_sbound
     p = cl[0]
     pj = cl[1]
     c2 = cl[2]
@@ -1821,35 +1876,32 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     mu = cl[4]
     kap = cl[5]
     gamT = cl[6]
-    # the step's cell and face arrays in two blocks (few allocations per step)
-    cells = np.zeros((4, nx, nz))  # dudx, dwdz, Fx (zeros), sc (ones)
-    faces = np.zeros((5, nx, nf))  # mu_c, dudz_c, dwdx_c, Rh, Fz (zeros)
-    dudx = cells[0]
-    dwdz = cells[1]
-    mu_c = faces[0]
-    dudz_c = faces[1]
-    dwdx_c = faces[2]
-    velocity_gradients(u, w, mu, p, pj, par, dudx, dwdz, mu_c, dudz_c, dwdx_c, info)
+    dudx = gc[0]
+    dwdz = gc[1]
+    mu_c = gf[0]
+    dudz_c = gf[1]
+    dwdx_c = gf[2]
+    # the step's own cell and face arrays in two blocks (few allocations per step)
+    cells = np.zeros((2, nx, nz))  # Fx (zeros), sc (ones)
+    faces = np.zeros((2, nx, nf))  # Rh, Fz (zeros)
     # side walls (x_boundary "walls"): contact per row, wall faces of u_n
     x_walls(rho, u, dt, gx, par, p, pj, lam, mu, dudx, dwdz, side, u_n, info)
     # 2. w and the walls (first: the contact state of this step decides the friction)
-    Rh = faces[3]
+    Rh = faces[0]
     amax = z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, dudx,
                       mu_c, dudz_c, dwdx_c, Rh, w_n, S_bot, S_top, con_bot, con_top,
                       info, side)
     x_implicit_w(rho, dt, par, mu_c, w_n)  # x-shear of w, implicit per row (par[P_XIMP])
     # 3. u (wall friction only where in contact)
-    rhx = np.empty((u.shape[0], nz))
-    x_face_densities(rho, u, par, rhx)
     x_momentum(rho, u, w, dt, gx, par, p, pj, lam, mu, dudx, dwdz, mu_c, dwdx_c,
                con_bot, con_top, u_n, info, rhx)
     x_implicit_u(rho, u, w_n, Rh, dt, par, c2, lam, mu, u_n, side, rhx)  # x-pressure, x-viscous (par[P_XIMP])
     rest_empty_x_faces(rho, u_n, par, info)  # vacuum x-faces at rest (as z_momentum's)
     bound_vacuum_speeds(rho, u_n, w_n, par, info)  # near-vacuum faces: no run-away speeds
     # 4. mass
-    Fz = faces[4]
-    Fx = cells[2]
-    sc = cells[3]
+    Fz = faces[1]
+    Fx = cells[0]
+    sc = cells[1]
     sc[:] = 1.0
     status, lim_count, cap_count = mass_update(rho, u_n, w_n, dt, par, Rh, Fz, Fx, sc,
                                                rho_n, info)
@@ -1877,32 +1929,60 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     info[INFO_FLOOR_COUNT] = floor_count
     info[INFO_FLOOR_ENERGY] = floor_energy
     # 6. step limit for the next step: on the new velocities, closures at n
-    info[INFO_DT_STABLE] = step_limit(rho_n, u_n, w_n, c2, lam, mu, kap, par)
+    info[INFO_DT_STABLE] = step_limit(rho_n, u_n, w_n, c2, lam, mu, kap, par) if limit else math.inf
     wall_totals(S_bot, S_top, con_bot, con_top, par[P_DX], info, side, par[P_DZ])
     info[INFO_CAP] = cap_count
     return OK
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+def imex_core(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
               rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-              Fz_acc, Fx_acc, acc):
-    """One step on one thread (the phases' prange loops run as plain loops): ``_step``."""
+              Fz_acc, Fx_acc, acc, n_empty, n_sbound, cl, gc, gf, rhx, limit):
+    """``_step`` on one thread (the phases' prange loops run as plain loops)."""
     return _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                  rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                 Fz_acc, Fx_acc, acc)
+                 Fz_acc, Fx_acc, acc, n_empty, n_sbound, cl, gc, gf, rhx, limit)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+def imex_core_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                        rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                       Fz_acc, Fx_acc, acc):
+                       Fz_acc, Fx_acc, acc, n_empty, n_sbound, cl, gc, gf, rhx, limit):
     """The same step with the phases' column (row) loops on numba's threads
     (``numba.set_num_threads``). No floating-point reduction crosses columns: per-column
     partial results are combined serially, so any thread count gives the same bits."""
     return _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                  rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                 Fz_acc, Fx_acc, acc)
+                 Fz_acc, Fx_acc, acc, n_empty, n_sbound, cl, gc, gf, rhx, limit)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+              rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+              Fz_acc, Fx_acc, acc):
+    """One IMEX Euler step on one thread: ``state_terms``, then ``imex_core`` (arguments and
+    outputs as ``_step``). Returns the status code."""
+    status, n_e, n_sb, cl, gc, gf, rhx = state_terms(rho, u, w, T, par, info)
+    if status != OK:
+        return status
+    return imex_core(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                     rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                     Fz_acc, Fx_acc, acc, n_e, n_sb, cl, gc, gf, rhx, True)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                       rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                       Fz_acc, Fx_acc, acc):
+    """``imex_step`` on numba's threads (``state_terms_parallel``, ``imex_core_parallel``):
+    the same bits for any thread count."""
+    status, n_e, n_sb, cl, gc, gf, rhx = state_terms_parallel(rho, u, w, T, par, info)
+    if status != OK:
+        return status
+    return imex_core_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+                              rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
+                              Fz_acc, Fx_acc, acc, n_e, n_sb, cl, gc, gf, rhx, True)
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -1958,28 +2038,38 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
     density is applied as the divergence of face fluxes (the half steps' time-integrated
     fluxes minus the full step's), each limited so that 0 <= rho <= rho_max: exact in mass.
     The cells that keep (part of) their first-order result are counted as
-    INFO_ORDER_FALLBACK. Its sub-steps are ``imex_step``; ``extrap_step_parallel`` is the
-    same with ``imex_step_parallel``.
+    INFO_ORDER_FALLBACK. Its sub-steps are ``imex_core`` after ``state_terms`` (the full
+    step and the first half step start from the same state and share its terms: one
+    closure pass less per step, the same bits); ``extrap_step_parallel`` is the same with
+    ``state_terms_parallel`` and ``imex_core_parallel``.
     """
     (rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
      rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h,
      Dz, Dx) = _extrap_scratch(rho, u, w, T, side)
-    status = imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+    # the full step and the first half step start from the same state: its terms once
+    status, n_e, n_sb, cl, gc, gf, rhx = state_terms(rho, u, w, T, par, info_c)
+    if status != OK:
+        info[:] = info_c
+        return status
+    status = imex_core(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                        rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
-                       Dz, Dx, -1.0)
+                       Dz, Dx, -1.0, n_e, n_sb, cl, gc, gf, rhx, True)
     if status != OK:
         info[:] = info_c
         return status
     h = 0.5 * dt
-    status = imex_step(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
+    status = imex_core(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
                        rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h,
-                       Dz, Dx, 1.0)
+                       Dz, Dx, 1.0, n_e, n_sb, cl, gc, gf, rhx, False)
     if status != OK:
         info[:] = info_h
         return status
-    status = imex_step(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
+    status, n_e, n_sb, cl, gc, gf, rhx = state_terms(rho_h, u_h, w_h, T_h, par, info)
+    if status != OK:
+        return status
+    status = imex_core(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
                        rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                       Dz, Dx, 1.0)
+                       Dz, Dx, 1.0, n_e, n_sb, cl, gc, gf, rhx, True)
     if status != OK:
         return status
     return _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
@@ -1990,7 +2080,7 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
 @njit(cache=True, fastmath=FASTMATH)
 def extrap_step_parallel(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
                          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
-    """``extrap_step`` with its sub-steps on numba's threads (``imex_step_parallel``); the
+    """``extrap_step`` with its sub-steps on numba's threads (``imex_core_parallel``); the
     combination works column by column with no reduction across columns, so any thread
     count gives the same bits. Two functions, not one with a flag: with a flag the
     one-column default run also compiled the parallel build (cold compile of the default
@@ -1999,22 +2089,30 @@ def extrap_step_parallel(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mo
     (rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
      rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h,
      Dz, Dx) = _extrap_scratch(rho, u, w, T, side)
-    status = imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
+    # the full step and the first half step start from the same state: its terms once
+    status, n_e, n_sb, cl, gc, gf, rhx = state_terms_parallel(rho, u, w, T, par, info_c)
+    if status != OK:
+        info[:] = info_c
+        return status
+    status = imex_core_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                                 rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
-                                Dz, Dx, -1.0)
+                                Dz, Dx, -1.0, n_e, n_sb, cl, gc, gf, rhx, True)
     if status != OK:
         info[:] = info_c
         return status
     h = 0.5 * dt
-    status = imex_step_parallel(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
+    status = imex_core_parallel(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
                                 rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h,
-                                Dz, Dx, 1.0)
+                                Dz, Dx, 1.0, n_e, n_sb, cl, gc, gf, rhx, False)
     if status != OK:
         info[:] = info_h
         return status
-    status = imex_step_parallel(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
+    status, n_e, n_sb, cl, gc, gf, rhx = state_terms_parallel(rho_h, u_h, w_h, T_h, par, info)
+    if status != OK:
+        return status
+    status = imex_core_parallel(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
                                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                                Dz, Dx, 1.0)
+                                Dz, Dx, 1.0, n_e, n_sb, cl, gc, gf, rhx, True)
     if status != OK:
         return status
     return _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,

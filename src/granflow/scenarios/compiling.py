@@ -14,10 +14,12 @@ def _dispatchers():
     """Kernels every run compiles, with the non-inlined solvers they call (each has its own
     cache index). Only functions a run compiles belong here: one a run never calls (as
     ``thomas`` and ``cell_closures`` since the solves were batched, 2026-12-22) would make
-    every run announce a compile."""
+    every run announce a compile; ``imex_step`` is a thin caller of ``state_terms`` and
+    ``imex_core`` since 2026-12-25, and the default extrap2 run does not call it)."""
     from ..continuum import kernels
 
-    return [kernels.imex_step, kernels.stable_dt, kernels.thomas_cols, kernels.thomas_rows]
+    return [kernels.state_terms, kernels.imex_core, kernels.stable_dt, kernels.thomas_cols,
+            kernels.thomas_rows]
 
 
 def kernels_will_compile() -> bool:
