@@ -27,7 +27,10 @@ than cores every parallel region waits for a time slice). A load-insensitive bou
 printed too: the CPU time of each thread of the process (/proc/self/task) is read, and
 the 1-thread CPU time over the busiest thread's CPU time of the 2-thread run is the
 speed-up the work split allows (the waits at the ends of the parallel regions, which
-the load inflates, not counted; libgomp's spin-waiting counts as busy).
+the load inflates, not counted; libgomp's spin-waiting counts as busy). A host check runs
+first: the same cache-resident arithmetic on one thread and on each of two at once; its
+ratio (1.0 with two free cores; 1.3-1.5 on 2026-12-25) bounds the speed-up any 2-thread
+figure below can show at that hour.
 """
 
 from __future__ import annotations
@@ -53,6 +56,46 @@ def thread_cpu() -> dict[int, float]:
         except OSError:
             pass
     return out
+
+
+def host_check(reps: int = 400_000) -> tuple[float, float]:
+    """How much of a second core this machine gives now: the same arithmetic (a cache-resident
+    multiply-add loop, no memory traffic, no barrier inside) on one thread, then on each of
+    two threads at once. Returns (one-thread seconds, the ratio of the 2-thread wall time to
+    it): ~1.0 when the two vCPUs are two idle cores; 1.3-1.5 was measured on 2026-12-25 (the
+    hypervisor's two vCPUs then share one core's throughput, or the host is loaded), which
+    caps any 2-thread speed-up at ~2/ratio."""
+    import numba
+    import numpy as np
+    from numba import njit, prange
+
+    @njit(fastmath=True)
+    def work(a, b, n):
+        for _ in range(n):
+            for i in range(a.size):
+                a[i] = a[i] * b[i] + 0.5 * b[i]
+
+    @njit(parallel=True)
+    def both(A, B, n):
+        for t in prange(2):
+            work(A[t], B[t], n)
+
+    rng = np.random.default_rng(0)
+    A, B = 0.5 * rng.random((2, 1024)), 0.5 * rng.random((2, 1024))
+    work(A[0], B[0], 1)
+    old = numba.get_num_threads()
+    numba.set_num_threads(2)
+    both(A, B, 1)
+    one, two = [], []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        work(A[0], B[0], reps)
+        one.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        both(A, B, reps)
+        two.append(time.perf_counter() - t0)
+    numba.set_num_threads(old)
+    return min(one), min(two) / min(one)
 
 
 NZ = 161  # the grid of the issue's targets; the vibrated preset's own default is nz = 321
@@ -169,6 +212,10 @@ def main() -> None:
     if args.set:
         print(f"configuration changes: {', '.join(args.set)}")
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
+    t1, ratio = host_check()
+    print(f"host check: the same arithmetic on each of 2 threads takes {ratio:.2f}x the time of 1 thread "
+          f"({t1 * 1e3:.0f} ms; 1.0 = two free cores; the 2-thread speed-up is at most ~{2 / ratio:.2f})",
+          flush=True)
     if args.per_cycle:
         r = run_cycles(256, 2, args.fraction, extra=tuple(args.set))
         print(f"{args.fraction:g} cycles at 256 x {NZ}: {r['wall'] / 60:.1f} min wall, {r['steps']} steps "

@@ -347,6 +347,48 @@ def thomas_cols(a, b, c, d, x, n, i0, i1):
             x[i, k] = d[i, k] - c[i, k] * x[i, k + 1]
 
 
+@njit(cache=True, fastmath=FASTMATH)
+def thomas_cols_clamped(a, b, c, d, x, n, i0, i1, clamp, cb, ct, cw, dw):
+    """``thomas_cols`` that leaves a, b, c, d as they are (the eliminated c and d go to the
+    work arrays cw, dw, shaped as them) and, with clamp, replaces node 0 of system i by
+    x = 0 where cb[i] > 0.5 and node n-1 where ct[i] > 0.5 (b = 1, the other coefficients
+    and the right-hand side 0: the arithmetic, and so the bits, of those rows written into
+    a copy, without the copy)."""
+    for i in range(i0, i1):
+        c0 = c[i, 0]
+        d0 = d[i, 0]
+        b0 = b[i, 0]
+        if clamp and cb[i] > 0.5:
+            b0 = 1.0
+            c0 = 0.0
+            d0 = 0.0
+        r = 1.0 / b0
+        cw[i, 0] = c0 * r
+        dw[i, 0] = d0 * r
+    for k in range(1, n - 1):
+        for i in range(i0, i1):
+            r = 1.0 / (b[i, k] - a[i, k] * cw[i, k - 1])
+            cw[i, k] = c[i, k] * r
+            dw[i, k] = (d[i, k] - a[i, k] * dw[i, k - 1]) * r
+    k = n - 1
+    for i in range(i0, i1):
+        ak = a[i, k]
+        bk = b[i, k]
+        dk = d[i, k]
+        if clamp and ct[i] > 0.5:
+            ak = 0.0
+            bk = 1.0
+            dk = 0.0
+        r = 1.0 / (bk - ak * cw[i, k - 1])
+        cw[i, k] = c[i, k] * r
+        dw[i, k] = (dk - ak * dw[i, k - 1]) * r
+    for i in range(i0, i1):
+        x[i, n - 1] = dw[i, n - 1]
+    for k in range(n - 2, -1, -1):
+        for i in range(i0, i1):
+            x[i, k] = dw[i, k] - cw[i, k] * x[i, k + 1]
+
+
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def _solve_cols(ta, tb, tc, td, tx, n, i0, i1):
     """The column systems i0 <= i < i1 (``thomas_cols`` layout, a[i, 0] and c[i, n-1]
@@ -1082,20 +1124,21 @@ def wall_projection_cols(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top,
     [m g / sigma] is the residual of the free wall row times dz/2, written to S_bot[i] /
     S_top[i] along the inward normal (0 when released); con_bot[i] / con_top[i] = 1 in
     contact, 0 released. a_..d_ are left as assembled; A..D (shaped as them) are work
-    arrays. The free systems are solved in batches (``_solve_cols``), then, if any column
-    is clamped, all systems again with their columns' clamps (a column without one gets
-    the bits of its free solve again)."""
+    arrays. The free systems are solved in batches of COL_BLOCK columns
+    (``thomas_cols_clamped``, the blocks in parallel), then, if any column is clamped, all
+    systems again with their columns' clamps (a column without one gets the bits of its
+    free solve again); the assembled systems are not copied (A, B: the eliminated
+    coefficients)."""
     nx = a_.shape[0]
     nf = nz + 1
     fix_b = mode_bot == WALL_NO_PENETRATION
     fix_t = mode_top == WALL_NO_PENETRATION
     free = not (fix_b and fix_t)
+    nb = (nx + COL_BLOCK - 1) // COL_BLOCK
     if free:
-        A[:] = a_
-        B[:] = b_
-        C[:] = c_
-        D[:] = d_
-        _solve_cols(A, B, C, D, x_, nf, 0, nx)
+        for bl in prange(nb):
+            thomas_cols_clamped(a_, b_, c_, d_, x_, nf, bl * COL_BLOCK, min(bl * COL_BLOCK + COL_BLOCK, nx),
+                                False, con_bot, con_top, A, B)
     clamped = False
     for i in range(nx):
         fb = fix_b or x_[i, 0] < 0.0
@@ -1105,20 +1148,9 @@ def wall_projection_cols(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top,
         if fb or ft:
             clamped = True
     if clamped:
-        A[:] = a_
-        B[:] = b_
-        C[:] = c_
-        D[:] = d_
-        for i in range(nx):
-            if con_bot[i] > 0.5:
-                B[i, 0] = 1.0
-                C[i, 0] = 0.0
-                D[i, 0] = 0.0
-            if con_top[i] > 0.5:
-                B[i, nz] = 1.0
-                A[i, nz] = 0.0
-                D[i, nz] = 0.0
-        _solve_cols(A, B, C, D, x_, nf, 0, nx)
+        for bl in prange(nb):
+            thomas_cols_clamped(a_, b_, c_, d_, x_, nf, bl * COL_BLOCK, min(bl * COL_BLOCK + COL_BLOCK, nx),
+                                True, con_bot, con_top, A, B)
     for i in range(nx):
         # wall forces: residual of the free wall rows (per-volume rows times dz/2)
         if con_bot[i] > 0.5:
