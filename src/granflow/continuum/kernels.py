@@ -1913,9 +1913,17 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     mu_c = gf[0]
     dudz_c = gf[1]
     dwdx_c = gf[2]
-    # the step's own cell and face arrays in two blocks (few allocations per step)
-    cells = np.zeros((2, nx, nz))  # Fx (zeros), sc (ones)
-    faces = np.zeros((2, nx, nf))  # Rh, Fz (zeros)
+    # the step's own cell and face arrays in two blocks (few allocations per step), not
+    # zeroed: Rh and sc are written in full; Fz and Fx are zero where mass_update does not
+    # write them (the floor and lid faces; the left side-wall face, all of Fx when nx == 1)
+    cells = np.empty((2, nx, nz))  # Fx, sc
+    faces = np.empty((2, nx, nf))  # Rh, Fz
+    for i in range(nx):
+        faces[1, i, 0] = 0.0
+        faces[1, i, nz] = 0.0
+    if nx == 1 or par[P_XWALL] >= 0.0:
+        for k in range(nz):
+            cells[0, 0, k] = 0.0
     # side walls (x_boundary "walls"): contact per row, wall faces of u_n
     x_walls(rho, u, dt, gx, par, p, pj, lam, mu, dudx, dwdz, side, u_n, info)
     # 2. w and the walls (first: the contact state of this step decides the friction)
@@ -2109,10 +2117,11 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
                            rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
 def extrap_step_parallel(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
                          rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side):
-    """``extrap_step`` with its sub-steps on numba's threads (``imex_core_parallel``); the
+    """``extrap_step`` with its sub-steps on numba's threads (``imex_core_parallel``) and its
+    combination's column loops too (``parallel=True``; serial until 2026-12-25); the
     combination works column by column with no reduction across columns, so any thread
     count gives the same bits. Two functions, not one with a flag: with a flag the
     one-column default run also compiled the parallel build (cold compile of the default
