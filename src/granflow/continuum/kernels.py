@@ -350,7 +350,8 @@ def thomas_cols(a, b, c, d, x, n, i0, i1):
 @njit(cache=True, fastmath=FASTMATH)
 def thomas_cols_clamped(a, b, c, d, x, n, i0, i1, clamp, cb, ct, cw, dw):
     """``thomas_cols`` that leaves a, b, c, d as they are (the eliminated c and d go to the
-    work arrays cw, dw, shaped as them) and, with clamp, replaces node 0 of system i by
+    work arrays cw, dw, shaped as them) and, with clamp > 0 (a float: a literal bool would
+    compile it twice), replaces node 0 of system i by
     x = 0 where cb[i] > 0.5 and node n-1 where ct[i] > 0.5 (b = 1, the other coefficients
     and the right-hand side 0: the arithmetic, and so the bits, of those rows written into
     a copy, without the copy)."""
@@ -358,7 +359,7 @@ def thomas_cols_clamped(a, b, c, d, x, n, i0, i1, clamp, cb, ct, cw, dw):
         c0 = c[i, 0]
         d0 = d[i, 0]
         b0 = b[i, 0]
-        if clamp and cb[i] > 0.5:
+        if clamp > 0.0 and cb[i] > 0.5:
             b0 = 1.0
             c0 = 0.0
             d0 = 0.0
@@ -375,7 +376,7 @@ def thomas_cols_clamped(a, b, c, d, x, n, i0, i1, clamp, cb, ct, cw, dw):
         ak = a[i, k]
         bk = b[i, k]
         dk = d[i, k]
-        if clamp and ct[i] > 0.5:
+        if clamp > 0.0 and ct[i] > 0.5:
             ak = 0.0
             bk = 1.0
             dk = 0.0
@@ -1138,7 +1139,7 @@ def wall_projection_cols(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top,
     if free:
         for bl in prange(nb):
             thomas_cols_clamped(a_, b_, c_, d_, x_, nf, bl * COL_BLOCK, min(bl * COL_BLOCK + COL_BLOCK, nx),
-                                False, con_bot, con_top, A, B)
+                                0.0, con_bot, con_top, A, B)
     clamped = False
     for i in range(nx):
         fb = fix_b or x_[i, 0] < 0.0
@@ -1150,7 +1151,7 @@ def wall_projection_cols(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top,
     if clamped:
         for bl in prange(nb):
             thomas_cols_clamped(a_, b_, c_, d_, x_, nf, bl * COL_BLOCK, min(bl * COL_BLOCK + COL_BLOCK, nx),
-                                True, con_bot, con_top, A, B)
+                                1.0, con_bot, con_top, A, B)
     for i in range(nx):
         # wall forces: residual of the free wall rows (per-volume rows times dz/2)
         if con_bot[i] > 0.5:
@@ -1886,9 +1887,10 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     as given, zeros, when x is periodic). Fz_acc (nx, nz+1), Fx_acc (nx, nz): when acc != 0,
     acc dt times the step's final face mass fluxes (z and x faces, as ``mass_update``'s Fz,
     Fx) is added to them, the time-integrated fluxes [m/sigma] with which ``extrap_step``
-    limits its correction (any shape, e.g. (0, 0), when acc == 0). limit: compute the
+    limits its correction (any shape, e.g. (0, 0), when acc == 0). limit > 0: compute the
     stable dt of the next step (INFO_DT_STABLE; +inf without: ``extrap_step``'s first half
-    step, whose limit is not used). Returns the status code.
+    step, whose limit is not used). limit is a float, not a bool: numba compiles a function
+    once per literal bool it is called with (the whole step twice, cold compile 261 -> 459 s). Returns the status code.
 
     Phases (after ``_state_terms``: closure_fields, velocity_gradients, x_face_densities):
     x_walls, z_momentum (with wall_projection_cols), x_implicit_w, x_momentum (friction
@@ -1969,7 +1971,7 @@ def _step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
     info[INFO_FLOOR_COUNT] = floor_count
     info[INFO_FLOOR_ENERGY] = floor_energy
     # 6. step limit for the next step: on the new velocities, closures at n
-    info[INFO_DT_STABLE] = step_limit(rho_n, u_n, w_n, c2, lam, mu, kap, par) if limit else math.inf
+    info[INFO_DT_STABLE] = step_limit(rho_n, u_n, w_n, c2, lam, mu, kap, par) if limit > 0.0 else math.inf
     wall_totals(S_bot, S_top, con_bot, con_top, par[P_DX], info, side, par[P_DZ])
     info[INFO_CAP] = cap_count
     return OK
@@ -2008,7 +2010,7 @@ def imex_step(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
         return status
     return imex_core(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                      rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                     Fz_acc, Fx_acc, acc, n_e, n_sb, cl, gc, gf, rhx, True)
+                     Fz_acc, Fx_acc, acc, n_e, n_sb, cl, gc, gf, rhx, 1.0)
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -2022,7 +2024,7 @@ def imex_step_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
         return status
     return imex_core_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                               rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                              Fz_acc, Fx_acc, acc, n_e, n_sb, cl, gc, gf, rhx, True)
+                              Fz_acc, Fx_acc, acc, n_e, n_sb, cl, gc, gf, rhx, 1.0)
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -2093,14 +2095,14 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
         return status
     status = imex_core(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                        rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
-                       Dz, Dx, -1.0, n_e, n_sb, cl, gc, gf, rhx, True)
+                       Dz, Dx, -1.0, n_e, n_sb, cl, gc, gf, rhx, 1.0)
     if status != OK:
         info[:] = info_c
         return status
     h = 0.5 * dt
     status = imex_core(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
                        rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h,
-                       Dz, Dx, 1.0, n_e, n_sb, cl, gc, gf, rhx, False)
+                       Dz, Dx, 1.0, n_e, n_sb, cl, gc, gf, rhx, 0.0)
     if status != OK:
         info[:] = info_h
         return status
@@ -2109,7 +2111,7 @@ def extrap_step(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mode_top,
         return status
     status = imex_core(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
                        rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                       Dz, Dx, 1.0, n_e, n_sb, cl, gc, gf, rhx, True)
+                       Dz, Dx, 1.0, n_e, n_sb, cl, gc, gf, rhx, 1.0)
     if status != OK:
         return status
     return _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
@@ -2137,14 +2139,14 @@ def extrap_step_parallel(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mo
         return status
     status = imex_core_parallel(rho, u, w, T, dt, gx, gz, par, mode_bot, mode_top,
                                 rho_c, u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
-                                Dz, Dx, -1.0, n_e, n_sb, cl, gc, gf, rhx, True)
+                                Dz, Dx, -1.0, n_e, n_sb, cl, gc, gf, rhx, 1.0)
     if status != OK:
         info[:] = info_c
         return status
     h = 0.5 * dt
     status = imex_core_parallel(rho, u, w, T, h, gx_h, gz_h, par, mode_bot, mode_top,
                                 rho_h, u_h, w_h, T_h, Sb_h, St_h, cb_h, ct_h, info_h, side_h,
-                                Dz, Dx, 1.0, n_e, n_sb, cl, gc, gf, rhx, False)
+                                Dz, Dx, 1.0, n_e, n_sb, cl, gc, gf, rhx, 0.0)
     if status != OK:
         info[:] = info_h
         return status
@@ -2153,7 +2155,7 @@ def extrap_step_parallel(rho, u, w, T, dt, gx, gz, gx_h, gz_h, par, mode_bot, mo
         return status
     status = imex_core_parallel(rho_h, u_h, w_h, T_h, h, gx, gz, par, mode_bot, mode_top,
                                 rho_n, u_n, w_n, T_n, S_bot, S_top, con_bot, con_top, info, side,
-                                Dz, Dx, 1.0, n_e, n_sb, cl, gc, gf, rhx, True)
+                                Dz, Dx, 1.0, n_e, n_sb, cl, gc, gf, rhx, 1.0)
     if status != OK:
         return status
     return _extrap_combine(u_c, w_c, T_c, Sb_c, St_c, cb_c, ct_c, info_c, side_c,
