@@ -7,7 +7,8 @@ flight included with the default 0.5) after a JIT warm-up. The wide cells are 10
 (dx = 0.78 D at nx = 128, 0.39 D at 256) between side walls (grid.x_boundary = walls).
 
     .venv/bin/python benchmarks/wide.py [--fraction 0.5] [--measure-256] [--no-base]
-                                        [--only-256 | --per-cycle] [--set KEY=VALUE ...]
+                                        [--only-256 | --per-cycle | --kernel-only]
+                                        [--kernel-reps 150] [--set KEY=VALUE ...]
 
 ``--per-cycle --fraction N`` runs N cycles at 256 x 161 and prints each cycle: its steps, the
 limit that set them, extrap2's first-order fallback (the cells that kept their first-order
@@ -28,9 +29,15 @@ printed too: the CPU time of each thread of the process (/proc/self/task) is rea
 the 1-thread CPU time over the busiest thread's CPU time of the 2-thread run is the
 speed-up the work split allows (the waits at the ends of the parallel regions, which
 the load inflates, not counted; libgomp's spin-waiting counts as busy). A host check runs
-first: the same cache-resident arithmetic on one thread and on each of two at once; its
-ratio (1.0 with two free cores; 1.3-1.5 on 2026-12-25) bounds the speed-up any 2-thread
-figure below can show at that hour.
+first: the same cache-resident arithmetic on one thread and on each of two at once, 20
+samples; its ratio (1.0 with two free cores; single samples 1.0-2.8 within minutes on
+2026-12-25) bounds the speed-up any 2-thread figure below can show at that hour.
+
+Because a whole run's wall-clock speed-up is the host's as much as the kernel's, the
+kernel's own is measured apart (``kernel_speedup``, ``--kernel-only``): one step of the
+128 x 161 run, the same step repeated, alternating 1 and 2 threads, 150 samples each; the
+speed-up of the fastest samples is what the kernel gives when the host gives two cores,
+the median of the paired ratios what a run got at that hour. Both are printed.
 """
 
 from __future__ import annotations
@@ -58,13 +65,14 @@ def thread_cpu() -> dict[int, float]:
     return out
 
 
-def host_check(reps: int = 400_000) -> tuple[float, float]:
+def host_check(reps: int = 100_000, samples: int = 20) -> tuple[float, float, float]:
     """How much of a second core this machine gives now: the same arithmetic (a cache-resident
     multiply-add loop, no memory traffic, no barrier inside) on one thread, then on each of
-    two threads at once. Returns (one-thread seconds, the ratio of the 2-thread wall time to
-    it): ~1.0 when the two vCPUs are two idle cores; 1.3-1.5 was measured on 2026-12-25 (the
-    hypervisor's two vCPUs then share one core's throughput, or the host is loaded), which
-    caps any 2-thread speed-up at ~2/ratio."""
+    two threads at once, ``samples`` times alternating. Returns (the fastest one-thread
+    sample [s], the ratio of the fastest 2-thread sample to it, the median of the paired
+    ratios): ~1.0 when the two vCPUs are two idle cores. On 2026-12-25 single samples gave
+    1.0-2.8 within minutes (the host's other tenants), which caps a run's 2-thread speed-up
+    at ~2/ratio while it lasts."""
     import numba
     import numpy as np
     from numba import njit, prange
@@ -87,7 +95,7 @@ def host_check(reps: int = 400_000) -> tuple[float, float]:
     numba.set_num_threads(2)
     both(A, B, 1)
     one, two = [], []
-    for _ in range(3):
+    for _ in range(samples):
         t0 = time.perf_counter()
         work(A[0], B[0], reps)
         one.append(time.perf_counter() - t0)
@@ -95,7 +103,7 @@ def host_check(reps: int = 400_000) -> tuple[float, float]:
         both(A, B, reps)
         two.append(time.perf_counter() - t0)
     numba.set_num_threads(old)
-    return min(one), min(two) / min(one)
+    return min(one), min(two) / min(one), float(np.median(np.array(two) / np.array(one)))
 
 
 NZ = 161  # the grid of the issue's targets; the vibrated preset's own default is nz = 321
@@ -186,6 +194,48 @@ def run_cycles(nx: int, threads: int, cycles: float, extra: tuple[str, ...] = ()
     return {"wall": wall, "steps": steps, "cells": nx * NZ, "cycles": cycles, "fallback_cells": fb_all}
 
 
+def kernel_speedup(nx: int = 128, reps: int = 150, at: float = 0.3) -> dict:
+    """The step kernel's own 2-thread speed-up, apart from the host's moments: the vibrated
+    preset at nx x NZ between side walls, advanced ``at`` of a drive cycle (the layer in
+    flight), then the same step (``solver.try_step``: the same state, dt and body force,
+    not accepted, so every call does the same arithmetic) timed ``reps`` times on 1 and on
+    2 threads, alternating, each sample the mean of 3 calls. Returns the minima and medians
+    [s] per thread count, the speed-up of the minima (what the kernel gives when the host
+    gives it two cores: the fastest sample of each count is the one least disturbed, as
+    ``timeit`` takes the minimum) and the median of the paired ratios (what a run gets at
+    this hour)."""
+    import numpy as np
+
+    _, solver, setup, state = prepare(nx, 2, True)
+    solver.advance(state, setup.t_start + at * setup.period, setup.body_force)
+    dt = solver.next_dt(state)
+    gx, gz = setup.body_force(state.t + dt)
+    g_half = setup.body_force(state.t + 0.5 * dt)
+    samples = {1: [], 2: []}
+    for th in (1, 2):  # warm-up of both thread counts
+        solver.threads = th
+        solver.try_step(state, dt, gx, gz, g_half)
+    for _ in range(reps):
+        for th in (1, 2):
+            solver.threads = th
+            t0 = time.perf_counter()
+            for _ in range(3):
+                solver.try_step(state, dt, gx, gz, g_half)
+            samples[th].append((time.perf_counter() - t0) / 3)
+    one, two = np.array(samples[1]), np.array(samples[2])
+    return {"nx": nx, "reps": reps, "min1": one.min(), "min2": two.min(), "med1": float(np.median(one)),
+            "med2": float(np.median(two)), "speedup_min": one.min() / two.min(),
+            "speedup_paired": float(np.median(one / two)), "load": os.getloadavg()[0]}
+
+
+def show_kernel(k: dict, nz: int) -> None:
+    print(f"kernel speed-up at {k['nx']} x {nz} (one step, {k['reps']} alternating samples per "
+          f"thread count): 1 thread min {1e3 * k['min1']:.3f} ms (median {1e3 * k['med1']:.3f}), "
+          f"2 threads min {1e3 * k['min2']:.3f} ms (median {1e3 * k['med2']:.3f}); speed-up of the "
+          f"minima {k['speedup_min']:.2f} (target >= 1.7), median of the paired ratios "
+          f"{k['speedup_paired']:.2f} (load average {k['load']:.1f})", flush=True)
+
+
 def show(r: dict) -> None:
     print(f"{r['nx']:>4d} x {r['nz']}  threads {r['threads']}  steps {r['steps']:>6d}  "
           f"steps/cycle {r['steps_per_cycle']:>7.0f}  wall us/cell-step {r['us_cell']:.4f}  "
@@ -206,16 +256,22 @@ def main() -> None:
                     help="run only 256 x 161 on 2 threads, cycle by cycle, printing each cycle's "
                          "steps, the limits that set them and the first-order fallbacks "
                          "(--per-cycle --fraction 100: the target)")
+    ap.add_argument("--kernel-reps", type=int, default=150,
+                    help="samples per thread count of the kernel speed-up (0: skip it)")
+    ap.add_argument("--kernel-only", action="store_true",
+                    help="only the host check and the kernel speed-up (~1 min)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="configuration change for every run (repeatable)")
     args = ap.parse_args()
     if args.set:
         print(f"configuration changes: {', '.join(args.set)}")
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
-    t1, ratio = host_check()
+    t1, ratio, ratio_med = host_check()
     print(f"host check: the same arithmetic on each of 2 threads takes {ratio:.2f}x the time of 1 thread "
-          f"({t1 * 1e3:.0f} ms; 1.0 = two free cores; the 2-thread speed-up is at most ~{2 / ratio:.2f})",
-          flush=True)
+          f"at best, {ratio_med:.2f}x in the median sample ({t1 * 1e3:.1f} ms; 1.0 = two free cores; "
+          f"a 2-thread speed-up is at most ~{2 / ratio_med:.2f} at this hour)", flush=True)
+    if args.kernel_only:
+        args.no_base = True
     if args.per_cycle:
         r = run_cycles(256, 2, args.fraction, extra=tuple(args.set))
         print(f"{args.fraction:g} cycles at 256 x {NZ}: {r['wall'] / 60:.1f} min wall, {r['steps']} steps "
@@ -237,6 +293,9 @@ def main() -> None:
         base = measure(5, 1, args.fraction, walls=False, extra=tuple(args.set))
         show(base)
     nx = args.nx
+    if args.kernel_only:
+        show_kernel(kernel_speedup(nx, max(args.kernel_reps, 1)), NZ)
+        return
     one = measure(nx, 1, args.fraction, walls=True, extra=tuple(args.set))
     show(one)
     two = measure(nx, 2, args.fraction, walls=True, extra=tuple(args.set))
@@ -249,6 +308,8 @@ def main() -> None:
           f"(target >= 1.7; load average {two['load']:.1f})")
     print(f"speed-up the work split allows (1-thread cpu / busiest thread's cpu on 2): "
           f"{one['cpu'] / two['busiest_cpu'] * per_step:.2f}")
+    if args.kernel_reps > 0:
+        show_kernel(kernel_speedup(nx, args.kernel_reps), one["nz"])
     best = min(one["us_cell"], two["us_cell"])
     if args.measure_256:
         r = measure(256, 2, args.fraction, walls=True, extra=tuple(args.set))
