@@ -200,10 +200,10 @@ def kernel_speedup(nx: int = 128, reps: int = 150, at: float = 0.3) -> dict:
     flight), then the same step (``solver.try_step``: the same state, dt and body force,
     not accepted, so every call does the same arithmetic) timed ``reps`` times on 1 and on
     2 threads, alternating, each sample the mean of 3 calls. Returns the minima and medians
-    [s] per thread count, the speed-up of the minima (what the kernel gives when the host
-    gives it two cores: the fastest sample of each count is the one least disturbed, as
-    ``timeit`` takes the minimum) and the median of the paired ratios (what a run gets at
-    this hour)."""
+    [s] per thread count, the median and quartiles of the paired ratios (a 1-thread sample
+    over the 2-thread sample taken next, tens of ms later: the pairs cancel the host's slow
+    changes of speed, up to 2x within minutes on 2026-12-25, which the minima do not) and
+    the speed-up of the minima (meaningful only when the host's speed held still)."""
     import numpy as np
 
     _, solver, setup, state = prepare(nx, 2, True)
@@ -225,15 +225,17 @@ def kernel_speedup(nx: int = 128, reps: int = 150, at: float = 0.3) -> dict:
     one, two = np.array(samples[1]), np.array(samples[2])
     return {"nx": nx, "reps": reps, "min1": one.min(), "min2": two.min(), "med1": float(np.median(one)),
             "med2": float(np.median(two)), "speedup_min": one.min() / two.min(),
-            "speedup_paired": float(np.median(one / two)), "load": os.getloadavg()[0]}
+            "speedup_paired": float(np.median(one / two)),
+            "paired_q25": float(np.percentile(one / two, 25)), "paired_q75": float(np.percentile(one / two, 75)),
+            "load": os.getloadavg()[0]}
 
 
 def show_kernel(k: dict, nz: int) -> None:
     print(f"kernel speed-up at {k['nx']} x {nz} (one step, {k['reps']} alternating samples per "
           f"thread count): 1 thread min {1e3 * k['min1']:.3f} ms (median {1e3 * k['med1']:.3f}), "
-          f"2 threads min {1e3 * k['min2']:.3f} ms (median {1e3 * k['med2']:.3f}); speed-up of the "
-          f"minima {k['speedup_min']:.2f} (target >= 1.7), median of the paired ratios "
-          f"{k['speedup_paired']:.2f} (load average {k['load']:.1f})", flush=True)
+          f"2 threads min {1e3 * k['min2']:.3f} ms (median {1e3 * k['med2']:.3f}); speed-up: median of "
+          f"the paired ratios {k['speedup_paired']:.2f} (quartiles {k['paired_q25']:.2f}-{k['paired_q75']:.2f}; "
+          f"target >= 1.7), of the minima {k['speedup_min']:.2f} (load average {k['load']:.1f})", flush=True)
 
 
 def show(r: dict) -> None:
@@ -259,7 +261,8 @@ def main() -> None:
     ap.add_argument("--kernel-reps", type=int, default=150,
                     help="samples per thread count of the kernel speed-up (0: skip it)")
     ap.add_argument("--kernel-only", action="store_true",
-                    help="only the host check and the kernel speed-up (~1 min)")
+                    help="only the host check, the kernel speed-up and the 100 cycles at 256 x 161 "
+                         "projected from the kernel's fastest step (~1 min)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="configuration change for every run (repeatable)")
     args = ap.parse_args()
@@ -295,6 +298,17 @@ def main() -> None:
     nx = args.nx
     if args.kernel_only:
         show_kernel(kernel_speedup(nx, max(args.kernel_reps, 1)), NZ)
+        # the 100 cycles at 256 x 161 from the kernel's fastest 2-thread step and the steps
+        # of one measured cycle (the first cycle: 515 steps; 509 per cycle over the 100 of
+        # the --per-cycle run on 2026-12-25, so the projection is ~1 % high on that count)
+        k = kernel_speedup(256, 40)
+        cyc = measure(256, 2, 1.0, walls=True, extra=tuple(args.set))
+        show(cyc)
+        print(f"100 cycles at 256 x {NZ} from the kernel's fastest 2-thread step ({1e3 * k['min2']:.2f} ms; "
+              f"median {1e3 * k['med2']:.2f}) x the {cyc['steps']} steps of the first cycle: "
+              f"{100 * cyc['steps'] * k['min2'] / 60:.1f} min (median {100 * cyc['steps'] * k['med2'] / 60:.1f}; "
+              f"target <= 10 min; the first cycle itself took {cyc['wall']:.1f} s, "
+              f"{100 * cyc['wall'] / 60:.1f} min per 100)", flush=True)
         return
     one = measure(nx, 1, args.fraction, walls=True, extra=tuple(args.set))
     show(one)
