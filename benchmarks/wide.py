@@ -8,7 +8,7 @@ flight included with the default 0.5) after a JIT warm-up. The wide cells are 10
 
     .venv/bin/python benchmarks/wide.py [--fraction 0.5] [--measure-256] [--no-base]
                                         [--only-256 | --per-cycle | --kernel-only]
-                                        [--kernel-reps 150] [--set KEY=VALUE ...]
+                                        [--pairs 3] [--kernel-reps 150] [--set KEY=VALUE ...]
 
 ``--per-cycle --fraction N`` runs N cycles at 256 x 161 and prints each cycle: its steps, the
 limit that set them, extrap2's first-order fallback (the cells that kept their first-order
@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import time
 
 from granflow.config import load_config
@@ -260,6 +261,8 @@ def main() -> None:
                          "(--per-cycle --fraction 100: the target)")
     ap.add_argument("--kernel-reps", type=int, default=150,
                     help="samples per thread count of the kernel speed-up (0: skip it)")
+    ap.add_argument("--pairs", type=int, default=3,
+                    help="whole 128 x 161 runs on 1 and 2 threads, alternating (median of the pairs' ratios)")
     ap.add_argument("--kernel-only", action="store_true",
                     help="only the host check, the kernel speed-up and the 100 cycles at 256 x 161 "
                          "projected from the kernel's fastest step (~1 min)")
@@ -310,33 +313,33 @@ def main() -> None:
               f"target <= 10 min; the first cycle itself took {cyc['wall']:.1f} s, "
               f"{100 * cyc['wall'] / 60:.1f} min per 100)", flush=True)
         return
-    one = measure(nx, 1, args.fraction, walls=True, extra=tuple(args.set))
-    show(one)
-    two = measure(nx, 2, args.fraction, walls=True, extra=tuple(args.set))
-    show(two)
+    ratios = []
+    for _ in range(max(args.pairs, 1)):  # whole runs, 1 and 2 threads alternating
+        one = measure(nx, 1, args.fraction, walls=True, extra=tuple(args.set))
+        show(one)
+        two = measure(nx, 2, args.fraction, walls=True, extra=tuple(args.set))
+        show(two)
+        ratios.append(one["wall"] / two["wall"] * two["steps"] / one["steps"])
     if base is not None:
         print(f"cost per cell-step {nx} x {one['nz']} / 5 x {base['nz']} (1 thread, wall): {one['us_cell'] / base['us_cell']:.2f} "
               f"(cpu: {one['cpu_us_cell'] / base['cpu_us_cell']:.2f}; target <= 1)")
-    per_step = two["steps"] / one["steps"]
-    print(f"speed-up on 2 threads at {nx} x {one['nz']} (wall): {one['wall'] / two['wall'] * per_step:.2f} "
-          f"(target >= 1.7; load average {two['load']:.1f})")
-    print(f"speed-up the work split allows (1-thread cpu / busiest thread's cpu on 2): "
-          f"{one['cpu'] / two['busiest_cpu'] * per_step:.2f}")
+    print(f"speed-up on 2 threads at {nx} x {one['nz']} (wall, whole runs): median {statistics.median(ratios):.2f} "
+          f"of {len(ratios)} pairs ({', '.join(f'{x:.2f}' for x in ratios)}; target >= 1.7; load average {two['load']:.1f})")
+    print(f"speed-up the work split allows (1-thread cpu / busiest thread's cpu on 2, last pair): "
+          f"{one['cpu'] / two['busiest_cpu'] * two['steps'] / one['steps']:.2f}")
     if args.kernel_reps > 0:
         show_kernel(kernel_speedup(nx, args.kernel_reps), one["nz"])
-    best = min(one["us_cell"], two["us_cell"])
+    nz = one["nz"]
     if args.measure_256:
         r = measure(256, 2, args.fraction, walls=True, extra=tuple(args.set))
         show(r)
-        spc, best256 = r["steps_per_cycle"], r["us_cell"]
-        how = "measured"
+        minutes = 100 * r["steps_per_cycle"] * 256 * nz * r["us_cell"] * 1e-6 / 60
+        print(f"100 cycles at 256 x {nz}, from {args.fraction:g} cycle(s) of it: {minutes:.1f} min (target <= 10 min)")
     else:
-        spc, best256 = 2.0 * one["steps_per_cycle"], best  # dx halves: the x limits halve dt
-        how = "projected (steps/cycle x2 from 128, cost per cell-step of 128)"
-    nz = one["nz"]
-    minutes = 100 * spc * 256 * nz * best256 * 1e-6 / 60
-    print(f"100 cycles at 256 x {nz}, {how}: {minutes:.1f} min (target <= 10 min)")
-
+        # (until 2026-12-25 a projection from 128 x 161 with twice its steps per cycle was
+        # printed here: 25-27 min against 10-14 min measured, the x limits do not halve dt)
+        print(f"100 cycles at 256 x {nz}: --per-cycle --fraction 100 runs them (the target itself, "
+              f"10-14 min), --kernel-only projects them from the kernel's step")
 
 if __name__ == "__main__":
     main()
