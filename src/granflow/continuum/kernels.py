@@ -1113,8 +1113,19 @@ def x_implicit_w(rho, dt, par, mu_c, w_n):
 
 # ------------------------------------------------------------------------- 3. w momentum
 @njit(cache=True, inline="always", fastmath=FASTMATH)
+def _solve_cols_clamped(ta, tb, tc, td, tx, n, i0, i1, clamp, cb, ct, cw, dw):
+    """``_solve_cols`` with ``thomas_cols_clamped`` (a..d left as they are, cw, dw the work
+    arrays; the clamps of cb, ct when clamp > 0): blocks of COL_BLOCK columns in parallel."""
+    nb = (i1 - i0 + COL_BLOCK - 1) // COL_BLOCK
+    for bl in prange(nb):
+        b0 = i0 + bl * COL_BLOCK
+        b1 = min(b0 + COL_BLOCK, i1)
+        thomas_cols_clamped(ta, tb, tc, td, tx, n, b0, b1, clamp, cb, ct, cw, dw)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def wall_projection_cols(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top,
-                         S_bot, S_top, con_bot, con_top, A, B, C, D):
+                         S_bot, S_top, con_bot, con_top, A, B):
     """The normal-velocity wall condition of every column: solve the w systems (rows
     0..nz of column i in row i of the (nx, nz+1) arrays, assembled with free wall rows,
     i.e. zero wall stress) into x_ [sqrt(g sigma)].
@@ -1124,7 +1135,7 @@ def wall_projection_cols(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top,
     the wall, then the face is clamped (contact). The wall force per unit wall length
     [m g / sigma] is the residual of the free wall row times dz/2, written to S_bot[i] /
     S_top[i] along the inward normal (0 when released); con_bot[i] / con_top[i] = 1 in
-    contact, 0 released. a_..d_ are left as assembled; A..D (shaped as them) are work
+    contact, 0 released. a_..d_ are left as assembled; A, B (shaped as them) are work
     arrays. The free systems are solved in batches of COL_BLOCK columns
     (``thomas_cols_clamped``, the blocks in parallel), then, if any column is clamped, all
     systems again with their columns' clamps (a column without one gets the bits of its
@@ -1135,11 +1146,8 @@ def wall_projection_cols(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top,
     fix_b = mode_bot == WALL_NO_PENETRATION
     fix_t = mode_top == WALL_NO_PENETRATION
     free = not (fix_b and fix_t)
-    nb = (nx + COL_BLOCK - 1) // COL_BLOCK
     if free:
-        for bl in prange(nb):
-            thomas_cols_clamped(a_, b_, c_, d_, x_, nf, bl * COL_BLOCK, min(bl * COL_BLOCK + COL_BLOCK, nx),
-                                0.0, con_bot, con_top, A, B)
+        _solve_cols_clamped(a_, b_, c_, d_, x_, nf, 0, nx, 0.0, con_bot, con_top, A, B)
     clamped = False
     for i in range(nx):
         fb = fix_b or x_[i, 0] < 0.0
@@ -1149,9 +1157,7 @@ def wall_projection_cols(a_, b_, c_, d_, x_, nz, dz, mode_bot, mode_top,
         if fb or ft:
             clamped = True
     if clamped:
-        for bl in prange(nb):
-            thomas_cols_clamped(a_, b_, c_, d_, x_, nf, bl * COL_BLOCK, min(bl * COL_BLOCK + COL_BLOCK, nx),
-                                1.0, con_bot, con_top, A, B)
+        _solve_cols_clamped(a_, b_, c_, d_, x_, nf, 0, nx, 1.0, con_bot, con_top, A, B)
     for i in range(nx):
         # wall forces: residual of the free wall rows (per-volume rows times dz/2)
         if con_bot[i] > 0.5:
@@ -1200,7 +1206,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
     cnt = np.zeros((nx, 5))  # inertia floor, rest faces, friction cap, x MUSCL dropped, implicit upwind
     amx = np.zeros(nx)  # over the faces with mass
     # work rows, one per column (allocated once per step, not per column)
-    wk = np.empty((11, nx, nf))
+    wk = np.empty((9, nx, nf))  # a, b, c, d, x, P_zz explicit, eta, 2 for the wall projection
     sws = np.empty((nx, nf))  # written in full (faces 0..nz)
     swx = np.empty((nx, nf))  # van Leer x-slopes of w at the z-faces, once (four uses per face)
     if has_x:
@@ -1321,7 +1327,7 @@ def z_momentum(rho, u, w, dt, gz, par, mode_bot, mode_top, p, pj, c2, lam, mu, d
         td[nz] = rN / dt * w[i, nz] + rN * gz + 2.0 * Pe[nz - 1] / dz
     # the wall condition of every column, its systems solved in batches
     wall_projection_cols(wk[0], wk[1], wk[2], wk[3], wk[4], nz, dz, mode_bot, mode_top,
-                         S_bot, S_top, con_bot, con_top, wk[7], wk[8], wk[9], wk[10])
+                         S_bot, S_top, con_bot, con_top, wk[7], wk[8])
     for i in prange(nx):
         tx = wk[4, i]
         for k in range(nf):
