@@ -35,9 +35,10 @@ samples; its ratio (1.0 with two free cores; single samples 1.0-2.8 within minut
 
 Because a whole run's wall-clock speed-up is the host's as much as the kernel's, the
 kernel's own is measured apart (``kernel_speedup``, ``--kernel-only``): one step of the
-128 x 161 run, the same step repeated, alternating 1 and 2 threads, 150 samples each; the
-speed-up of the fastest samples is what the kernel gives when the host gives two cores,
-the median of the paired ratios what a run got at that hour. Both are printed.
+128 x 161 run, the same step repeated, alternating 1 and 2 threads, 150 samples each. The
+median of the paired ratios (a pair lies tens of ms apart) is the figure; the ratio of the
+two counts' minima is printed too, but it can pair different host states. The whole-run
+speed-up is the median of ``--pairs`` alternating 1- and 2-thread runs.
 """
 
 from __future__ import annotations
@@ -195,7 +196,7 @@ def run_cycles(nx: int, threads: int, cycles: float, extra: tuple[str, ...] = ()
     return {"wall": wall, "steps": steps, "cells": nx * NZ, "cycles": cycles, "fallback_cells": fb_all}
 
 
-def kernel_speedup(nx: int = 128, reps: int = 150, at: float = 0.3) -> dict:
+def kernel_speedup(nx: int = 128, reps: int = 150, at: float = 0.3, extra: tuple[str, ...] = ()) -> dict:
     """The step kernel's own 2-thread speed-up, apart from the host's moments: the vibrated
     preset at nx x NZ between side walls, advanced ``at`` of a drive cycle (the layer in
     flight), then the same step (``solver.try_step``: the same state, dt and body force,
@@ -207,7 +208,7 @@ def kernel_speedup(nx: int = 128, reps: int = 150, at: float = 0.3) -> dict:
     the speed-up of the minima (meaningful only when the host's speed held still)."""
     import numpy as np
 
-    _, solver, setup, state = prepare(nx, 2, True)
+    _, solver, setup, state = prepare(nx, 2, True, extra)
     solver.advance(state, setup.t_start + at * setup.period, setup.body_force)
     dt = solver.next_dt(state)
     gx, gz = setup.body_force(state.t + dt)
@@ -276,8 +277,6 @@ def main() -> None:
     print(f"host check: the same arithmetic on each of 2 threads takes {ratio:.2f}x the time of 1 thread "
           f"at best, {ratio_med:.2f}x in the median sample ({t1 * 1e3:.1f} ms; 1.0 = two free cores; "
           f"a 2-thread speed-up is at most ~{2 / ratio_med:.2f} at this hour)", flush=True)
-    if args.kernel_only:
-        args.no_base = True
     if args.per_cycle:
         r = run_cycles(256, 2, args.fraction, extra=tuple(args.set))
         print(f"{args.fraction:g} cycles at 256 x {NZ}: {r['wall'] / 60:.1f} min wall, {r['steps']} steps "
@@ -293,18 +292,12 @@ def main() -> None:
               f"({100 * r['steps_per_cycle'] * r['cells'] * r['us_cell'] * 1e-6 / 60:.1f} min for 100 "
               f"cycles; target <= 10 min)")
         return
-    base = None
-    if not args.no_base:
-        # the nx-column kernel (x-uniform fast path off), as the per cell-step reference
-        base = measure(5, 1, args.fraction, walls=False, extra=tuple(args.set))
-        show(base)
-    nx = args.nx
     if args.kernel_only:
-        show_kernel(kernel_speedup(nx, max(args.kernel_reps, 1)), NZ)
+        show_kernel(kernel_speedup(args.nx, max(args.kernel_reps, 1), extra=tuple(args.set)), NZ)
         # the 100 cycles at 256 x 161 from the kernel's fastest 2-thread step and the steps
         # of one measured cycle (the first cycle: 515 steps; 509 per cycle over the 100 of
         # the --per-cycle run on 2026-12-25, so the projection is ~1 % high on that count)
-        k = kernel_speedup(256, 40)
+        k = kernel_speedup(256, 40, extra=tuple(args.set))
         cyc = measure(256, 2, 1.0, walls=True, extra=tuple(args.set))
         show(cyc)
         print(f"100 cycles at 256 x {NZ} from the kernel's fastest 2-thread step ({1e3 * k['min2']:.2f} ms; "
@@ -313,6 +306,12 @@ def main() -> None:
               f"target <= 10 min; the first cycle itself took {cyc['wall']:.1f} s, "
               f"{100 * cyc['wall'] / 60:.1f} min per 100)", flush=True)
         return
+    base = None
+    if not args.no_base:
+        # the nx-column kernel (x-uniform fast path off), as the per cell-step reference
+        base = measure(5, 1, args.fraction, walls=False, extra=tuple(args.set))
+        show(base)
+    nx = args.nx
     ratios = []
     for _ in range(max(args.pairs, 1)):  # whole runs, 1 and 2 threads alternating
         one = measure(nx, 1, args.fraction, walls=True, extra=tuple(args.set))
@@ -328,7 +327,7 @@ def main() -> None:
     print(f"speed-up the work split allows (1-thread cpu / busiest thread's cpu on 2, last pair): "
           f"{one['cpu'] / two['busiest_cpu'] * two['steps'] / one['steps']:.2f}")
     if args.kernel_reps > 0:
-        show_kernel(kernel_speedup(nx, args.kernel_reps), one["nz"])
+        show_kernel(kernel_speedup(nx, args.kernel_reps, extra=tuple(args.set)), one["nz"])
     nz = one["nz"]
     if args.measure_256:
         r = measure(256, 2, args.fraction, walls=True, extra=tuple(args.set))
@@ -340,6 +339,7 @@ def main() -> None:
         # printed here: 25-27 min against 10-14 min measured, the x limits do not halve dt)
         print(f"100 cycles at 256 x {nz}: --per-cycle --fraction 100 runs them (the target itself, "
               f"10-14 min), --kernel-only projects them from the kernel's step")
+
 
 if __name__ == "__main__":
     main()
