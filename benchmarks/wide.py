@@ -14,7 +14,10 @@ flight included with the default 0.5) after a JIT warm-up. The wide cells are 10
 limit that set them, extrap2's first-order fallback (the cells that kept their first-order
 result, as a fraction of the cycle's cell-steps, and the steps with any such cell), and the
 nets stress_bound (a fraction of the cell-sub-steps), vacuum_speed (faces) and vacuum_T
-(cells), and the largest T at the cycle's end.
+(cells), and the largest T at the cycle's end. A short host check (``HOST_REPS``,
+``HOST_SAMPLES``) runs between the cycles, outside their timing, and tags each cycle; the
+summary gives the 100 cycles at the pace of the cycles with the host giving two cores at
+both ends (check <= ``HOST_TWO_CORES``), beside the measured total.
 
 The grid has nz = 161 rows (``NZ``; the vibrated preset's default is 321: before
 2026-12-22, fourth session, this script ran 321 rows while it printed 161, so its figures
@@ -44,6 +47,7 @@ speed-up is the median of ``--pairs`` alternating 1- and 2-thread runs.
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import statistics
 import time
@@ -67,16 +71,10 @@ def thread_cpu() -> dict[int, float]:
     return out
 
 
-def host_check(reps: int = 100_000, samples: int = 20) -> tuple[float, float, float]:
-    """How much of a second core this machine gives now: the same arithmetic (a cache-resident
-    multiply-add loop, no memory traffic, no barrier inside) on one thread, then on each of
-    two threads at once, ``samples`` times alternating. Returns (the fastest one-thread
-    sample [s], the ratio of the fastest 2-thread sample to it, the median of the paired
-    ratios): ~1.0 when the two vCPUs are two idle cores. On 2026-12-25 single samples gave
-    1.0-2.8 within minutes (the host's other tenants), which caps a run's 2-thread speed-up
-    at ~2/ratio while it lasts."""
-    import numba
-    import numpy as np
+@functools.cache
+def _host_kernels():
+    """The host check's two kernels, compiled once per process: a multiply-add loop on one
+    thread, and the same loop on each of two threads at once."""
     from numba import njit, prange
 
     @njit(fastmath=True)
@@ -90,6 +88,21 @@ def host_check(reps: int = 100_000, samples: int = 20) -> tuple[float, float, fl
         for t in prange(2):
             work(A[t], B[t], n)
 
+    return work, both
+
+
+def host_check(reps: int = 100_000, samples: int = 20) -> tuple[float, float, float]:
+    """How much of a second core this machine gives now: the same arithmetic (a cache-resident
+    multiply-add loop, no memory traffic, no barrier inside) on one thread, then on each of
+    two threads at once, ``samples`` times alternating. Returns (the fastest one-thread
+    sample [s], the ratio of the fastest 2-thread sample to it, the median of the paired
+    ratios): ~1.0 when the two vCPUs are two idle cores. On 2026-12-25 single samples gave
+    1.0-2.8 within minutes (the host's other tenants), which caps a run's 2-thread speed-up
+    at ~2/ratio while it lasts."""
+    import numba
+    import numpy as np
+
+    work, both = _host_kernels()
     rng = np.random.default_rng(0)
     A, B = 0.5 * rng.random((2, 1024)), 0.5 * rng.random((2, 1024))
     work(A[0], B[0], 1)
@@ -107,6 +120,11 @@ def host_check(reps: int = 100_000, samples: int = 20) -> tuple[float, float, fl
     numba.set_num_threads(old)
     return min(one), min(two) / min(one), float(np.median(np.array(two) / np.array(one)))
 
+
+# the short host check between the cycles of ``run_cycles`` (~15 ms): its ratio tags a cycle
+# as run on two cores (<= HOST_TWO_CORES at both ends of the cycle; 1.0-1.1 when the host
+# gives two cores, 1.4-2 when not on 2026-12-25)
+HOST_REPS, HOST_SAMPLES, HOST_TWO_CORES = 20_000, 3, 1.15
 
 NZ = 161  # the grid of the issue's targets; the vibrated preset's own default is nz = 321
 
@@ -163,6 +181,9 @@ def run_cycles(nx: int, threads: int, cycles: float, extra: tuple[str, ...] = ()
     w_all = time.perf_counter()
     c = 0
     fb_all = 0
+    hosts = [host_check(HOST_REPS, HOST_SAMPLES)[1]]  # before cycle 1, then after every cycle
+    cycle_s = []
+    w_host = 0.0  # wall time of the host checks between cycles, taken out of the total
     while state.t < setup.t_start + cycles * setup.period - 1e-9:
         c += 1
         t_end = min(setup.t_start + c * setup.period, setup.t_start + cycles * setup.period)
@@ -185,15 +206,23 @@ def run_cycles(nx: int, threads: int, cycles: float, extra: tuple[str, ...] = ()
             n += 1
         fb_all += fb
         w = time.perf_counter() - w0
+        h0 = time.perf_counter()
+        hosts.append(host_check(HOST_REPS, HOST_SAMPLES)[1])
+        w_host += time.perf_counter() - h0
+        cycle_s.append((w, n))
         print(f"cycle {c:3d}: {n:5d} steps (limit cfl {why['cfl']}, accel {why['accel']}, dt_max "
               f"{why['dt_max']}, growth {why['growth']}), first-order cells "
               f"{100 * fb / (n * nx * NZ):.2f} % of cell-steps ({fb_steps} steps with any), stress_bound "
               f"{100 * sb / (3 * n * nx * NZ):.1f} % of cell-sub-steps, vacuum_speed {int(vs)}, vacuum_T {int(vt)}, "
               f"T max {state.T.max():.3g}, {w:.1f} s, "
-              f"{1e6 * w / (n * nx * NZ):.3f} us/cell-step, load {os.getloadavg()[0]:.1f}", flush=True)
-    wall = time.perf_counter() - w_all
+              f"{1e6 * w / (n * nx * NZ):.3f} us/cell-step, load {os.getloadavg()[0]:.1f}, "
+              f"host {hosts[-2]:.2f} / {hosts[-1]:.2f}", flush=True)
+    wall = time.perf_counter() - w_all - w_host
     steps = solver.steps - steps0
-    return {"wall": wall, "steps": steps, "cells": nx * NZ, "cycles": cycles, "fallback_cells": fb_all}
+    # cycles with the host giving two cores at both ends (host check <= HOST_TWO_CORES)
+    two = [cs for cs, a, b in zip(cycle_s, hosts[:-1], hosts[1:]) if max(a, b) <= HOST_TWO_CORES]
+    return {"wall": wall, "steps": steps, "cells": nx * NZ, "cycles": cycles, "fallback_cells": fb_all,
+            "two_core_cycles": two, "host_checks": hosts}
 
 
 def kernel_speedup(nx: int = 128, reps: int = 150, at: float = 0.3, extra: tuple[str, ...] = ()) -> dict:
@@ -284,6 +313,14 @@ def main() -> None:
               f"us/cell-step; 100 cycles at this rate: {100 * r['wall'] / args.fraction / 60:.1f} min "
               f"(target <= 10 min); first-order cells {100 * r['fallback_cells'] / (r['steps'] * r['cells']):.2f} % "
               f"of cell-steps")
+        two = r["two_core_cycles"]
+        if two:
+            sec = sum(w for w, _ in two) / sum(n for _, n in two) * r["steps"] / args.fraction
+            print(f"cycles run with two free cores at both ends (host check <= {HOST_TWO_CORES}): "
+                  f"{len(two)} of {len(r['host_checks']) - 1}; 100 cycles at their pace (seconds per "
+                  f"step x this run's steps per cycle): {100 * sec / 60:.1f} min")
+        else:
+            print(f"no cycle ran with two free cores at both ends (host check <= {HOST_TWO_CORES})")
         return
     if args.only_256:
         r = measure(256, 2, args.fraction, walls=True, extra=tuple(args.set))

@@ -169,7 +169,16 @@ def _copy_source(dest: Path) -> Path:
     return src
 
 
-def _pytest(src: Path, tests, timeout: float = 120.0) -> tuple[int, str]:
+# Per-run time limits [s]. The unmutated baseline runs every named test (5 s on an idle
+# machine) and must pass, so its limit is generous. A mutant's run stops at MUTANT_TIMEOUT and
+# counts as killed: the longest mutant takes 15 s alone, but in fresh-clone CI runs
+# ``cell_list_neighbours`` ran into the limit (300 s on 2026-12-22, 120 s on 2026-12-25)
+# where alone it is killed by its assertion in 10 s (docs/testing.md).
+BASELINE_TIMEOUT = 600.0
+MUTANT_TIMEOUT = 60.0
+
+
+def _pytest(src: Path, tests, timeout: float) -> tuple[int, str]:
     env = dict(os.environ, PYTHONPATH=str(src))
     cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", "--no-header",
            "-o", "addopts=", *tests]
@@ -209,7 +218,7 @@ def main(names: list[str]) -> int:
             return 1
         tests = sorted({t for m in chosen for t in m.tests})
         t0 = time.perf_counter()
-        rc, last = _pytest(src, tests)
+        rc, last = _pytest(src, tests, BASELINE_TIMEOUT)
         print(f"baseline (unmutated): {last} [{time.perf_counter() - t0:.0f} s]")
         if rc != 0:
             print("the named tests fail without a mutant: fix them first")
@@ -220,7 +229,7 @@ def main(names: list[str]) -> int:
             f.write_text(text.replace(m.old, m.new))
             t0 = time.perf_counter()
             try:
-                rc, last = _pytest(src, m.tests)
+                rc, last = _pytest(src, m.tests, MUTANT_TIMEOUT)
             finally:
                 f.write_text(text)
                 os.utime(f, ns=(st.st_atime_ns, st.st_mtime_ns))
