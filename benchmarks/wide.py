@@ -16,8 +16,9 @@ result, as a fraction of the cycle's cell-steps, and the steps with any such cel
 nets stress_bound (a fraction of the cell-sub-steps), vacuum_speed (faces) and vacuum_T
 (cells), and the largest T at the cycle's end. A short host check (``HOST_REPS``,
 ``HOST_SAMPLES``) runs between the cycles, outside their timing, and tags each cycle; the
-summary gives the 100 cycles at the pace of the cycles with the host giving two cores at
-both ends (check <= ``HOST_TWO_CORES``), beside the measured total.
+summary gives, beside the measured total, the 100 cycles at the pace of the cycles with the
+check <= ``HOST_TWO_CORES`` at both ends (a second core given) and at the pace of the fastest
+cycle.
 
 The grid has nz = 161 rows (``NZ``; the vibrated preset's default is 321: before
 2026-12-22, fourth session, this script ran 321 rows while it printed 161, so its figures
@@ -122,8 +123,9 @@ def host_check(reps: int = 100_000, samples: int = 20) -> tuple[float, float, fl
 
 
 # the short host check between the cycles of ``run_cycles`` (~15 ms): its ratio tags a cycle
-# as run on two cores (<= HOST_TWO_CORES at both ends of the cycle; 1.0-1.1 when the host
-# gives two cores, 1.4-2 when not on 2026-12-25)
+# whose both ends read <= HOST_TWO_CORES (the host gave a second core; 1.0-1.1 then, 1.3-2.8
+# otherwise on 2026-12-25). Necessary for a fast cycle, not sufficient: at ~1.0 the cycles
+# of one run took 4.1-8 s on 2026-12-25 (docs/continuum.md, "What is not done")
 HOST_REPS, HOST_SAMPLES, HOST_TWO_CORES = 20_000, 3, 1.15
 
 NZ = 161  # the grid of the targets; the vibrated preset's own default is nz = 321
@@ -178,10 +180,10 @@ def run_cycles(nx: int, threads: int, cycles: float, extra: tuple[str, ...] = ()
     _, solver, setup, state = prepare(nx, threads, True, extra)
     num = solver.num
     steps0 = solver.steps
+    hosts = [host_check(HOST_REPS, HOST_SAMPLES)[1]]  # before cycle 1, then after every cycle
     w_all = time.perf_counter()
     c = 0
     fb_all = 0
-    hosts = [host_check(HOST_REPS, HOST_SAMPLES)[1]]  # before cycle 1, then after every cycle
     cycle_s = []
     w_host = 0.0  # wall time of the host checks between cycles, taken out of the total
     while state.t < setup.t_start + cycles * setup.period - 1e-9:
@@ -219,10 +221,10 @@ def run_cycles(nx: int, threads: int, cycles: float, extra: tuple[str, ...] = ()
               f"host {hosts[-2]:.2f} / {hosts[-1]:.2f}", flush=True)
     wall = time.perf_counter() - w_all - w_host
     steps = solver.steps - steps0
-    # cycles with the host giving two cores at both ends (host check <= HOST_TWO_CORES)
+    # cycles with the host check <= HOST_TWO_CORES at both ends
     two = [cs for cs, a, b in zip(cycle_s, hosts[:-1], hosts[1:]) if max(a, b) <= HOST_TWO_CORES]
     return {"wall": wall, "steps": steps, "cells": nx * NZ, "cycles": cycles, "fallback_cells": fb_all,
-            "two_core_cycles": two, "host_checks": hosts}
+            "two_core_cycles": two, "host_checks": hosts, "cycle_s": cycle_s}
 
 
 def kernel_speedup(nx: int = 128, reps: int = 150, at: float = 0.3, extra: tuple[str, ...] = ()) -> dict:
@@ -316,11 +318,14 @@ def main() -> None:
         two = r["two_core_cycles"]
         if two:
             sec = sum(w for w, _ in two) / sum(n for _, n in two) * r["steps"] / args.fraction
-            print(f"cycles run with two free cores at both ends (host check <= {HOST_TWO_CORES}): "
+            print(f"cycles with the host check <= {HOST_TWO_CORES} at both ends (a second core given): "
                   f"{len(two)} of {len(r['host_checks']) - 1}; 100 cycles at their pace (seconds per "
                   f"step x this run's steps per cycle): {100 * sec / 60:.1f} min")
         else:
-            print(f"no cycle ran with two free cores at both ends (host check <= {HOST_TWO_CORES})")
+            print(f"no cycle had the host check <= {HOST_TWO_CORES} at both ends")
+        fastest = min(r["cycle_s"], key=lambda wn: wn[0] / wn[1])
+        print(f"fastest cycle: {fastest[0]:.1f} s for {fastest[1]} steps, 100 cycles at its pace: "
+              f"{100 * fastest[0] / fastest[1] * r['steps'] / args.fraction / 60:.1f} min")
         return
     if args.only_256:
         r = measure(256, 2, args.fraction, walls=True, extra=tuple(args.set))
