@@ -179,12 +179,20 @@ MUTANT_TIMEOUT = 60.0
 
 
 def _pytest(src: Path, tests, timeout: float) -> tuple[int, str]:
+    """Run the tests on the copy; (return code, last line of output), (-1, "timeout") after
+    ``timeout`` s. pytest's faulthandler dumps every thread's stack 10 s before the limit,
+    and a timeout prints the dump's first lines (the innermost frames: where a hung run
+    waits)."""
     env = dict(os.environ, PYTHONPATH=str(src))
     cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", "--no-header",
-           "-o", "addopts=", *tests]
+           "-o", "addopts=", "-o", f"faulthandler_timeout={max(timeout - 10.0, 1.0):g}", *tests]
     try:
         r = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired:
+    except subprocess.TimeoutExpired as exc:
+        out = b"".join(x for x in (exc.stdout, exc.stderr) if isinstance(x, bytes))
+        lines = out.decode(errors="replace").splitlines()
+        at = next((n for n, t in enumerate(lines) if t.startswith("Timeout (")), max(len(lines) - 25, 0))
+        print("\n".join(f"    | {t}" for t in lines[at:at + 25]))  # the innermost frames first
         return -1, "timeout"
     lines = (r.stdout + r.stderr).strip().splitlines()
     return r.returncode, lines[-1] if lines else ""
