@@ -171,9 +171,10 @@ def _copy_source(dest: Path) -> Path:
 
 # Per-run time limits [s]. The unmutated baseline runs every named test (5 s on an idle
 # machine) and must pass, so its limit is generous. A mutant's run stops at MUTANT_TIMEOUT and
-# counts as killed: the longest mutant takes 15 s alone, but in fresh-clone CI runs
-# ``cell_list_neighbours`` ran into the limit (300 s on 2026-12-22, 120 s on 2026-12-25)
-# where alone it is killed by its assertion in 10 s (docs/testing.md).
+# counts as killed: the longest mutant takes 15 s. ``cell_list_neighbours`` ran into the
+# limit in CI (300 s on 2026-12-22, 120 s on 2026-12-25): under CI=true pytest explained its
+# failed set comparison with an untruncated difflib diff (docs/testing.md; the test now
+# compares the sets itself).
 BASELINE_TIMEOUT = 600.0
 MUTANT_TIMEOUT = 60.0
 
