@@ -174,7 +174,7 @@ def _pairs_by_hand(p):
 
 def _assert_same_pairs(got, want):
     """got == want as sets of pairs, with a short message: pytest's own explanation of two
-    unequal sets of hundreds of pairs is a difflib diff that took over 60 s under CI=true
+    unequal sets of hundreds of pairs is a difflib diff that ran for over 50 s under CI=true
     (no truncation), which made the cell_list_neighbours mutant a timeout (docs/testing.md)."""
     missing, extra = want - got, got - want
     assert not missing and not extra, (f"{len(missing)} pairs missing (e.g. {sorted(missing)[:3]}), "
@@ -188,10 +188,12 @@ def test_close_pairs_cell_list_and_tree_give_every_pair_closer_than_2d():
     p = np.column_stack([rng.uniform(0, 12 * D, 150), rng.uniform(0, 5 * D, 150)])
     p[0], p[1], p[2] = [0.0, 0.0], [2 * D, 0.0], [0.0, 2 * D * (1 - 1e-12)]  # 2 D exactly: not a pair
     got = close_pairs(p, D)
+    pairs = set(map(tuple, got))
     assert np.all(got[:, 0] < got[:, 1])
-    _assert_same_pairs(set(map(tuple, got)), _pairs_by_hand(p))
-    assert len(got) == len(_pairs_by_hand(p))  # no pair twice
-    assert (0, 2) in set(map(tuple, got)) and (0, 1) not in set(map(tuple, got))
+    want = _pairs_by_hand(p)
+    _assert_same_pairs(pairs, want)
+    assert len(got) == len(want)  # no pair twice
+    assert (0, 2) in pairs and (0, 1) not in pairs
     far = np.vstack([p[:20], [[1e6, 1e6]]])  # sparse: the k-d tree path, same pairs
     _assert_same_pairs(set(map(tuple, close_pairs(far, D))), _pairs_by_hand(far))
     dense = np.repeat(p[3:5], 60, axis=0)  # many coincident centres: the pair list grows
